@@ -1,0 +1,34 @@
+//! Status bits carried by every [`crate::CueOutput`], so a host can log what limited a sample.
+
+/// The sample's input was non-finite or implausible; the last valid input was used instead.
+pub const INPUT_FAULT: u32 = 1 << 0;
+/// Input faults lasted longer than `fault_hold_s`: the cueing is driven towards the safe input
+/// (level flight, stick free) and the platform ramps there within its limits.
+pub const SAFE_RAMP: u32 = 1 << 1;
+/// The centrifuge yaw-rate limit clipped the command.
+pub const YAW_RATE_LIMIT: u32 = 1 << 2;
+/// The centrifuge yaw-acceleration limit clipped the command.
+pub const YAW_ACC_LIMIT: u32 = 1 << 3;
+/// The centrifuge yaw-jerk limit clipped the command.
+pub const YAW_JERK_LIMIT: u32 = 1 << 4;
+/// The cabin tilt range clipped the command.
+pub const TILT_RANGE_LIMIT: u32 = 1 << 5;
+/// The cabin tilt-rate limit clipped the command.
+pub const TILT_RATE_LIMIT: u32 = 1 << 6;
+/// The cabin tilt-acceleration limit clipped the command.
+pub const TILT_ACC_LIMIT: u32 = 1 << 7;
+/// COHAM's lookup was saturated: `G_act` outside `[g_low, G_max]`, deviation at a CAZ bound.
+pub const CAZ_SATURATED: u32 = 1 << 8;
+
+/// Flag names in bit order, for hosts and logs.
+pub const NAMES: [&str; 9] = [
+    "input_fault",
+    "safe_ramp",
+    "yaw_rate_limit",
+    "yaw_acc_limit",
+    "yaw_jerk_limit",
+    "tilt_range_limit",
+    "tilt_rate_limit",
+    "tilt_acc_limit",
+    "caz_saturated",
+];

@@ -1,0 +1,200 @@
+//! A follower that tracks a command within a range, a rate limit and an acceleration limit.
+//!
+//! Used for the centrifuge yaw rate (position = `Omega` [rad/s], rate = yaw acceleration,
+//! acceleration = yaw jerk) and for the cabin tilt (position = angle [rad]).
+//!
+//! Law, per sample of length `dt`: with `e` the distance to the (range-clamped) command and
+//! `v_ff` the command's own rate, the desired velocity is `v_ff` plus the fastest approach that can
+//! still brake to zero relative speed exactly on the command in discrete time,
+//! `w = -a dt + sqrt((a dt)^2 + 2 a |e_rel|)` (the positive root of `w^2 + 2 a dt w = 2 a e_rel`).
+//! It is then clipped to the rate limit and to `v_prev +- a dt`. Consequences, tested below:
+//! the command is reproduced exactly while its own rate and acceleration are within limits; a
+//! step is approached at the limits and stopped on, without overshoot; the limits always hold.
+
+use crate::error::{positive, positive_or_inf, ConfigError};
+use libm::sqrt;
+
+/// Limits of one axis, in SI units of its "position" (rad or rad/s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    /// Lowest position.
+    pub min: f64,
+    /// Highest position.
+    pub max: f64,
+    /// Largest |rate| (> 0, `inf` for none).
+    pub rate_max: f64,
+    /// Largest |acceleration| (> 0, `inf` for none).
+    pub acc_max: f64,
+}
+
+/// Built follower coefficients.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limiter {
+    limits: Limits,
+    dt_s: f64,
+    inv_dt: f64,
+    acc_dt: f64,
+}
+
+/// Follower state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LimiterState {
+    /// Position.
+    pub x: f64,
+    /// Rate over the last sample.
+    pub v: f64,
+    /// Last (clamped) command, for the command's own rate.
+    pub cmd_prev: f64,
+}
+
+/// One sample of the follower.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LimiterOutput {
+    /// Position reached.
+    pub x: f64,
+    /// Rate over the sample (backward difference).
+    pub v: f64,
+    /// Acceleration over the sample (backward difference of `v`).
+    pub a: f64,
+    /// The command was outside the range.
+    pub range_limited: bool,
+    /// The rate limit clipped the motion.
+    pub rate_limited: bool,
+    /// The acceleration limit clipped the motion.
+    pub acc_limited: bool,
+}
+
+impl LimiterState {
+    /// At rest on `x` (clamped into the range).
+    pub fn at_rest(limiter: &Limiter, x: f64) -> Self {
+        let x = limiter.clamp(x);
+        LimiterState { x, v: 0.0, cmd_prev: x }
+    }
+}
+
+impl Limiter {
+    /// Validate `limits` (names the fields with the given prefix-free names) and build for `dt_s`.
+    pub fn try_build(
+        limits: Limits,
+        dt_s: f64,
+        fields: [&'static str; 4],
+    ) -> Result<Self, ConfigError> {
+        let [f_min, f_max, f_rate, f_acc] = fields;
+        let dt_s = positive(dt_s, "dt_s")?;
+        if !limits.min.is_finite() {
+            return Err(ConfigError::NonFinite(f_min));
+        }
+        if limits.max.is_nan() {
+            return Err(ConfigError::NonFinite(f_max));
+        }
+        if !(limits.max > limits.min) {
+            return Err(ConfigError::Inconsistent(f_max));
+        }
+        positive_or_inf(limits.rate_max, f_rate)?;
+        positive_or_inf(limits.acc_max, f_acc)?;
+        Ok(Limiter { limits, dt_s, inv_dt: 1.0 / dt_s, acc_dt: limits.acc_max * dt_s })
+    }
+
+    /// The limits this follower enforces.
+    pub fn limits(&self) -> &Limits {
+        &self.limits
+    }
+
+    #[inline]
+    fn clamp(&self, x: f64) -> f64 {
+        x.max(self.limits.min).min(self.limits.max)
+    }
+
+    /// Follow `cmd` for one sample. `cmd` must be finite (the cueing validates its input).
+    #[inline]
+    pub fn step(&self, st: &mut LimiterState, cmd: f64) -> LimiterOutput {
+        let Limits { rate_max, acc_max, .. } = self.limits;
+        let cmd_c = self.clamp(cmd);
+        let range_limited = cmd_c != cmd;
+        let e = cmd_c - st.x;
+        let v_req = e * self.inv_dt;
+        let v_ff_raw = (cmd_c - st.cmd_prev) * self.inv_dt;
+        let v_ff = v_ff_raw.max(-rate_max).min(rate_max);
+        // Error relative to the command's own motion over this sample; exactly 0 when tracking.
+        let e_rel = if v_ff == v_ff_raw { st.cmd_prev - st.x } else { e - v_ff * self.dt_s };
+        let one_step = e_rel.abs() * self.inv_dt;
+        let w = if acc_max.is_finite() {
+            let braking = -self.acc_dt + sqrt(self.acc_dt * self.acc_dt + 2.0 * acc_max * e_rel.abs());
+            braking.min(one_step)
+        } else {
+            one_step
+        };
+        let v_des = if e_rel >= 0.0 { v_ff + w } else { v_ff - w };
+        let v_rate = v_des.max(-rate_max).min(rate_max);
+        let rate_limited = v_rate != v_des;
+        let v_lo = st.v - self.acc_dt;
+        let v_hi = st.v + self.acc_dt;
+        let mut v_new = v_rate.max(v_lo).min(v_hi);
+        let acc_limited = v_new != v_rate;
+        let mut x_new = if v_new == v_req { cmd_c } else { st.x + v_new * self.dt_s };
+        let x_clamped = self.clamp(x_new);
+        if x_clamped != x_new {
+            // Safety net; the braking law keeps the position on the near side of the command.
+            x_new = x_clamped;
+            v_new = (x_new - st.x) * self.inv_dt;
+        }
+        let a = (v_new - st.v) * self.inv_dt;
+        st.x = x_new;
+        st.v = v_new;
+        st.cmd_prev = cmd_c;
+        LimiterOutput { x: x_new, v: v_new, a, range_limited, rate_limited, acc_limited }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const F: [&str; 4] = ["min", "max", "rate", "acc"];
+
+    fn lim(rate: f64, acc: f64) -> Limiter {
+        Limiter::try_build(Limits { min: -10.0, max: 10.0, rate_max: rate, acc_max: acc }, 0.01, F).unwrap()
+    }
+
+    #[test]
+    fn tracks_a_feasible_command_exactly() {
+        let l = lim(2.0, 5.0);
+        let mut st = LimiterState::at_rest(&l, 0.0);
+        for k in 0..500 {
+            let t = k as f64 * 0.01;
+            let cmd = 0.5 * (1.0 - libm::cos(t)); // starts at rest; rate <= 0.5, acc <= 0.5
+            let out = l.step(&mut st, cmd);
+            assert_eq!(out.x, cmd);
+            assert!(!out.rate_limited && !out.acc_limited);
+        }
+    }
+
+    #[test]
+    fn step_is_approached_at_limits_and_stopped_on_without_overshoot() {
+        let l = lim(2.0, 5.0);
+        let mut st = LimiterState::at_rest(&l, 0.0);
+        let mut max_x: f64 = 0.0;
+        for _ in 0..400 {
+            let out = l.step(&mut st, 3.0);
+            max_x = max_x.max(out.x);
+            assert!(out.v.abs() <= 2.0 + 1e-12);
+            assert!(out.a.abs() <= 5.0 * (1.0 + 1e-9));
+        }
+        assert!(max_x <= 3.0, "overshoot to {max_x}");
+        assert!((st.x - 3.0).abs() < 1e-12 && st.v == 0.0, "settled at {} with v {}", st.x, st.v);
+    }
+
+    #[test]
+    fn infinite_limits_follow_in_one_sample() {
+        let l = lim(f64::INFINITY, f64::INFINITY);
+        let mut st = LimiterState::at_rest(&l, 0.0);
+        assert_eq!(l.step(&mut st, 4.0).x, 4.0);
+        assert_eq!(l.step(&mut st, 12.0).x, 10.0, "clamped to the range");
+    }
+
+    #[test]
+    fn refuses_inverted_range() {
+        let bad = Limits { min: 1.0, max: 0.0, rate_max: 1.0, acc_max: 1.0 };
+        assert_eq!(Limiter::try_build(bad, 0.01, F).unwrap_err(), ConfigError::Inconsistent("max"));
+    }
+}

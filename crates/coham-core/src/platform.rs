@@ -1,0 +1,121 @@
+//! Centrifuge platforms: arm radius, yaw and cabin-tilt limits, tilt axis; published presets.
+
+use crate::error::{positive, ConfigError};
+use crate::limiter::{Limiter, Limits};
+use crate::{RAD_PER_DEG};
+
+/// Which cabin axis aligns the pilot with the GIA.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum TiltAxis {
+    /// "Rocket Man": the pilot faces the centre and the cabin pitches; `a_t` acts sideways.
+    Pitch = 0,
+    /// Conventional: the pilot faces along the rotation and the cabin rolls; `a_t` acts fore-aft.
+    Roll = 1,
+}
+
+/// A centrifuge's geometry and drive limits, in the units people write. `inf` means no limit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlatformConfig {
+    /// Distance from the central axis to the pilot's head [m].
+    pub arm_radius_m: f64,
+    /// Largest central yaw rate [deg/s].
+    pub yaw_rate_max_deg_s: f64,
+    /// Largest central yaw acceleration [deg/s^2].
+    pub yaw_acc_max_deg_s2: f64,
+    /// Largest central yaw jerk [deg/s^3] (`inf` when the drive has none documented).
+    pub yaw_jerk_max_deg_s3: f64,
+    /// Lowest cabin tilt angle [deg].
+    pub tilt_min_deg: f64,
+    /// Highest cabin tilt angle [deg].
+    pub tilt_max_deg: f64,
+    /// Largest cabin tilt rate [deg/s].
+    pub tilt_rate_max_deg_s: f64,
+    /// Largest cabin tilt acceleration [deg/s^2].
+    pub tilt_acc_max_deg_s2: f64,
+    /// The cabin axis that aligns the pilot.
+    pub tilt_axis: TiltAxis,
+}
+
+impl PlatformConfig {
+    /// Desdemona (TNO/AMST, Soesterberg), the paper's simulator, in Rocket Man orientation.
+    ///
+    /// Measured/published: arm 4 m (paper), 0-3 G sustained, yaw rate "as high as 150 deg/s",
+    /// gimbal with unlimited rotation (Wentink et al. ~2005). **Assumed** (no primary source
+    /// found, DOMAIN.md §2): yaw rate limit 155 deg/s, yaw acceleration 45 deg/s^2, cabin tilt
+    /// rate 90 deg/s and acceleration 90 deg/s^2; no yaw jerk limit; tilt range +-180 deg.
+    pub const fn desdemona() -> Self {
+        PlatformConfig {
+            arm_radius_m: 4.0,
+            yaw_rate_max_deg_s: 155.0,
+            yaw_acc_max_deg_s2: 45.0,
+            yaw_jerk_max_deg_s3: f64::INFINITY,
+            tilt_min_deg: -180.0,
+            tilt_max_deg: 180.0,
+            tilt_rate_max_deg_s: 90.0,
+            tilt_acc_max_deg_s2: 90.0,
+            tilt_axis: TiltAxis::Pitch,
+        }
+    }
+
+    /// An ideal platform with Desdemona's 4 m arm and no drive limits: the paper's algorithms as
+    /// written, unaltered by hardware (used for the reference vectors).
+    pub const fn ideal() -> Self {
+        PlatformConfig {
+            arm_radius_m: 4.0,
+            yaw_rate_max_deg_s: f64::INFINITY,
+            yaw_acc_max_deg_s2: f64::INFINITY,
+            yaw_jerk_max_deg_s3: f64::INFINITY,
+            tilt_min_deg: -180.0,
+            tilt_max_deg: 180.0,
+            tilt_rate_max_deg_s: f64::INFINITY,
+            tilt_acc_max_deg_s2: f64::INFINITY,
+            tilt_axis: TiltAxis::Pitch,
+        }
+    }
+
+    /// Preset by name: `"desdemona"` or `"ideal"`.
+    pub fn preset(name: &str) -> Option<Self> {
+        match name {
+            "desdemona" => Some(Self::desdemona()),
+            "ideal" => Some(Self::ideal()),
+            _ => None,
+        }
+    }
+
+    /// Names accepted by [`PlatformConfig::preset`].
+    pub const PRESETS: [&'static str; 2] = ["desdemona", "ideal"];
+
+    /// Build the yaw-rate follower (position `Omega` [rad/s]) and the cabin-tilt follower
+    /// (position `theta` [rad]) for `dt_s`.
+    pub fn try_build(&self, dt_s: f64) -> Result<(Limiter, Limiter), ConfigError> {
+        positive(self.arm_radius_m, "arm_radius_m")?;
+        let yaw = Limiter::try_build(
+            Limits {
+                min: 0.0,
+                max: self.yaw_rate_max_deg_s * RAD_PER_DEG,
+                rate_max: self.yaw_acc_max_deg_s2 * RAD_PER_DEG,
+                acc_max: self.yaw_jerk_max_deg_s3 * RAD_PER_DEG,
+            },
+            dt_s,
+            ["yaw_rate_min", "yaw_rate_max_deg_s", "yaw_acc_max_deg_s2", "yaw_jerk_max_deg_s3"],
+        )?;
+        let tilt = Limiter::try_build(
+            Limits {
+                min: self.tilt_min_deg * RAD_PER_DEG,
+                max: self.tilt_max_deg * RAD_PER_DEG,
+                rate_max: self.tilt_rate_max_deg_s * RAD_PER_DEG,
+                acc_max: self.tilt_acc_max_deg_s2 * RAD_PER_DEG,
+            },
+            dt_s,
+            ["tilt_min_deg", "tilt_max_deg", "tilt_rate_max_deg_s", "tilt_acc_max_deg_s2"],
+        )?;
+        Ok((yaw, tilt))
+    }
+}
+
+impl Default for PlatformConfig {
+    fn default() -> Self {
+        Self::desdemona()
+    }
+}

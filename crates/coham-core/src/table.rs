@@ -1,0 +1,106 @@
+//! Fixed-capacity piecewise-linear table, clamped at both ends: the shape of "Calc Gact" and of
+//! the stick law. No allocation: at most [`TABLE_MAX_POINTS`] points live inline.
+
+use crate::error::{finite, ConfigError};
+
+/// The most points a [`Table`] holds.
+pub const TABLE_MAX_POINTS: usize = 16;
+
+/// A validated piecewise-linear function `y(x)`; outside `[x_first, x_last]` it holds the end
+/// values (clamped interpolation, like `numpy.interp`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Table {
+    x: [f64; TABLE_MAX_POINTS],
+    y: [f64; TABLE_MAX_POINTS],
+    len: usize,
+}
+
+impl Table {
+    /// Build from `x` and `y` (same length, 2..=16 points, `x` strictly rising, all finite).
+    /// `field` names the table in errors.
+    pub fn try_new(x: &[f64], y: &[f64], field: &'static str) -> Result<Self, ConfigError> {
+        if x.len() != y.len() || x.len() < 2 || x.len() > TABLE_MAX_POINTS {
+            return Err(ConfigError::TableLength(field));
+        }
+        let mut table = Table { x: [0.0; TABLE_MAX_POINTS], y: [0.0; TABLE_MAX_POINTS], len: x.len() };
+        for i in 0..x.len() {
+            table.x[i] = finite(x[i], field)?;
+            table.y[i] = finite(y[i], field)?;
+            if i > 0 && x[i] <= x[i - 1] {
+                return Err(ConfigError::TableNotIncreasing(field));
+            }
+        }
+        Ok(table)
+    }
+
+    /// Like [`Table::try_new`] for a compile-time-known table; panics on a bad one (for defaults).
+    pub(crate) fn from_points<const N: usize>(points: [(f64, f64); N], field: &'static str) -> Self {
+        let mut x = [0.0; N];
+        let mut y = [0.0; N];
+        for (i, (px, py)) in points.iter().enumerate() {
+            x[i] = *px;
+            y[i] = *py;
+        }
+        match Table::try_new(&x, &y, field) {
+            Ok(t) => t,
+            Err(_) => panic!("invalid built-in table"),
+        }
+    }
+
+    /// The x values.
+    pub fn xs(&self) -> &[f64] {
+        &self.x[..self.len]
+    }
+
+    /// The y values.
+    pub fn ys(&self) -> &[f64] {
+        &self.y[..self.len]
+    }
+
+    /// Evaluate with clamped linear interpolation. A NaN `x` yields the first y value (callers
+    /// validate input first; this keeps the output finite regardless).
+    #[inline]
+    pub fn eval(&self, x: f64) -> f64 {
+        let n = self.len;
+        if !(x > self.x[0]) {
+            return self.y[0];
+        }
+        if x >= self.x[n - 1] {
+            return self.y[n - 1];
+        }
+        let mut i = 1;
+        while x > self.x[i] {
+            i += 1;
+        }
+        let (x0, x1, y0, y1) = (self.x[i - 1], self.x[i], self.y[i - 1], self.y[i]);
+        y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolates_and_clamps() {
+        let t = Table::try_new(&[0.0, 1.0, 3.0], &[0.0, 10.0, 0.0], "t").unwrap();
+        assert_eq!(t.eval(-1.0), 0.0);
+        assert_eq!(t.eval(0.5), 5.0);
+        assert_eq!(t.eval(2.0), 5.0);
+        assert_eq!(t.eval(9.0), 0.0);
+        assert_eq!(t.eval(f64::NAN), 0.0);
+    }
+
+    #[test]
+    fn refuses_bad_tables_naming_the_field() {
+        assert_eq!(Table::try_new(&[0.0], &[0.0], "g").unwrap_err(), ConfigError::TableLength("g"));
+        assert_eq!(
+            Table::try_new(&[0.0, 0.0], &[0.0, 1.0], "g").unwrap_err(),
+            ConfigError::TableNotIncreasing("g")
+        );
+        assert_eq!(
+            Table::try_new(&[0.0, f64::NAN], &[0.0, 1.0], "g").unwrap_err(),
+            ConfigError::NonFinite("g")
+        );
+    }
+}

@@ -1,0 +1,142 @@
+"""Build the golden vectors in ``testdata/golden/`` from the independent numpy/scipy reference.
+
+Run: ``.venv/bin/python tools/gen_golden.py`` (``make golden``). Every CSV has unit-suffixed
+headers; each case has a TOML beside it with its configuration. The Rust tests, the Python
+tests and the C example read these same files.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import reference as ref  # noqa: E402
+import synthetic  # noqa: E402
+
+OUT = Path(__file__).resolve().parent.parent / "testdata" / "golden"
+
+
+def write_csv(name: str, columns: dict[str, np.ndarray]) -> None:
+    """Write columns with full double precision, atomically (temp file, then rename)."""
+    names = list(columns)
+    data = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
+    path = OUT / name
+    tmp = path.with_suffix(".csv.tmp")
+    np.savetxt(tmp, data, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+    tmp.replace(path)
+    print(f"wrote {path.relative_to(OUT.parent.parent)} ({data.shape[0]} rows)")
+
+
+def write_toml(name: str, text: str) -> None:
+    path = OUT / name
+    tmp = path.with_suffix(".toml.tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def kinematics() -> None:
+    g = np.repeat([1.0, 1.2, 1.4, 1.8, 2.0, 2.5, 3.0, 4.0, 6.0], 3)
+    r = np.tile([4.0, 7.6, 8.0], 9)
+    omega = ref.omega_for_g_rad_s(g, r)
+    a_r = omega**2 * r
+    write_csv("omega_for_g.csv", {
+        "g_level_g": g, "radius_m": r, "omega_rad_s": omega,
+        "theta_true_deg": np.degrees(np.arctan2(a_r, ref.G0_M_S2)),
+    })
+    om, omd = np.meshgrid([0.0, 1.0, 1.55, 2.06, 2.63], [-0.8, 0.0, 0.3, 0.8])
+    om, omd = om.ravel(), omd.ravel()
+    r = np.full_like(om, 4.0)
+    a_r, a_t = om**2 * r, omd * r
+    gia = np.sqrt(a_t**2 + a_r**2 + ref.G0_M_S2**2)
+    write_csv("kinematics_grid.csv", {
+        "omega_rad_s": om, "omega_dot_rad_s2": omd, "radius_m": r,
+        "g_level_g": gia / ref.G0_M_S2,
+        "theta_true_deg": np.degrees(np.arctan(a_r / ref.G0_M_S2)),
+        "a_t_misalignment_deg": np.degrees(np.arctan(a_t / np.sqrt(a_r**2 + ref.G0_M_S2**2))),
+        "gia_tilt_deg": np.degrees(np.arccos(ref.G0_M_S2 / gia)),
+    })
+
+
+def lp2() -> None:
+    dt = 0.01
+    t = np.arange(1500) * dt
+    u = np.where(t >= 0.5, 1.0, 0.0) + np.where(t >= 8.0, 1.5, 0.0)
+    cols = {"t_s": t, "u": u}
+    lines = [f"dt_s = {dt}", "natural_freq_rad_s = 1.0", "u_before = 0.0", ""]
+    for z, tag in [(0.5, "0p5"), (1.0, "1"), (2.0, "2")]:
+        cols[f"y_zeta_{tag}"] = ref.lp2_filter(u, z, 1.0, dt, y0=0.0)
+        ad, bd, _, _ = ref.lp2_discrete(z, 1.0, dt)
+        lines += [f"[zeta_{tag}]", f"damping = {z}",
+                  f"ad = [{ad[0,0]!r}, {ad[0,1]!r}, {ad[1,0]!r}, {ad[1,1]!r}]",
+                  f"bd = [{bd[0,0]!r}, {bd[1,0]!r}]", ""]
+    write_csv("lp2_step.csv", cols)
+    write_toml("lp2_step.toml", "# LP2 step responses: scipy cont2discrete(zoh) + dlsim.\n" + "\n".join(lines))
+
+
+def lookup_and_stick() -> None:
+    ga, gm = np.meshgrid(np.linspace(1.0, 3.2, 23), [1.0, 1.4, 1.8, 2.2, 3.0])
+    ga, gm = ga.ravel(), gm.ravel()
+    write_csv("lookup.csv", {
+        "g_act_g": ga, "g_max_g": gm,
+        "u_coham_deg": ref.dynamic_lookup_deg(ga, 1.4, gm, 5.0),
+    })
+    s = np.linspace(-25.0, 40.0, 66)
+    inc = np.interp(s, *ref.STICK_LAW)
+    write_csv("stick_law.csv", {
+        "stick_pitch_lbf": s, "nz_incremental_g": inc,
+        "g_lead_g": np.interp(1.0 + inc, *ref.G_SCALE),
+    })
+
+
+def holly() -> None:
+    rng = np.random.default_rng(20261213)
+    n = 40
+    th = rng.uniform(-10, 80, n)
+    thd = rng.uniform(-40, 40, n)
+    thdd = rng.uniform(-90, 90, n)
+    om = rng.uniform(0, 2.7, n)
+    omd = rng.uniform(-0.8, 0.8, n)
+    ax, ay, az = ref.holly_rad_s2(np.radians(th), np.radians(thd), np.radians(thdd), om, omd)
+    write_csv("holly.csv", {
+        "theta_deg": th, "theta_dot_deg_s": thd, "theta_ddot_deg_s2": thdd,
+        "omega_rad_s": om, "omega_dot_rad_s2": omd,
+        "alpha_x_deg_s2": np.degrees(ax), "alpha_y_deg_s2": np.degrees(ay), "alpha_z_deg_s2": np.degrees(az),
+    })
+
+
+def cue_pulls() -> None:
+    dt = 0.02
+    t, nz, stick = synthetic.pull_sequence([3.0, 7.0, 5.0], dt)
+    for name in ("rocketman", "coham"):
+        cols = {"t_s": t, "nz_g": nz, "stick_pitch_lbf": stick}
+        cols.update(ref.cue_reference(nz, stick, dt, name, vectorised_lookup=False))
+        write_csv(f"cue_pulls_{name}.csv", cols)
+    write_toml("cue_pulls.toml", f"""# Rocket Man and COHAM on a synthetic 3/7/5 G pull sequence, ideal platform.
+# Reference: tools/reference.py (numpy/scipy). Inputs: tools/synthetic.py, no noise.
+dt_s = {dt}
+platform = "ideal"
+# Core vs reference agree within these (double rounding through different formula orders;
+# rates divide angle differences by dt, accelerations by dt twice).
+tolerance_deg = 1e-9
+tolerance_deg_s = 1e-7
+tolerance_deg_s2 = 1e-4
+
+[coham]
+caz_deg = 5.0
+g_floor_g = 1.8
+g_low_g = 1.4
+lp2_damping = 1.0
+lp2_natural_freq_rad_s = 1.0
+""")
+
+
+if __name__ == "__main__":
+    OUT.mkdir(parents=True, exist_ok=True)
+    kinematics()
+    lp2()
+    lookup_and_stick()
+    holly()
+    cue_pulls()

@@ -1,0 +1,129 @@
+"""Independent numpy/scipy reference of the paper's cueing, on an ideal (unlimited) platform.
+
+Written from the paper and DOMAIN.md, not from the Rust code: vectorised numpy, ``np.interp``
+for the tables and lookup, ``scipy.signal.cont2discrete`` + ``dlsim`` for LP2. Used to build the
+golden vectors (``gen_golden.py``) and as the numpy/scipy pipeline in the throughput benchmark.
+
+Discrete conventions shared with the core (documented in the README): rates and accelerations
+are backward differences over ``dt_s``; the run starts trimmed (at rest) on its first sample.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import signal
+
+G0_M_S2 = 9.80665
+G_SCALE = (np.array([1.0, 9.0]), np.array([1.4, 3.0]))
+STICK_LAW = (np.array([-17.0, -1.0, 2.0, 32.0]), np.array([-4.0, 0.0, 0.0, 8.0]))
+COHAM = {"caz_deg": 5.0, "g_floor_g": 1.8, "g_low_g": 1.4, "lp2_damping": 1.0, "lp2_natural_freq_rad_s": 1.0}
+
+
+def omega_for_g_rad_s(g_level_g, radius_m):
+    """Yaw rate [rad/s] for a G-level at radius [m] with a_t = 0 (a_R = g sqrt(G^2 - 1))."""
+    g = np.asarray(g_level_g, dtype=float)
+    return np.sqrt(G0_M_S2 * np.sqrt(np.maximum(g * g - 1.0, 0.0)) / radius_m)
+
+
+def lp2_discrete(damping, natural_freq_rad_s, dt_s):
+    """ZOH discretisation of wn^2/(s^2 + 2 zeta wn s + wn^2), state [y, dy/dt]."""
+    wn, z = natural_freq_rad_s, damping
+    a = np.array([[0.0, 1.0], [-wn * wn, -2.0 * z * wn]])
+    b = np.array([[0.0], [wn * wn]])
+    c = np.array([[1.0, 0.0]])
+    d = np.array([[0.0]])
+    ad, bd, cd, dd, _ = signal.cont2discrete((a, b, c, d), dt_s, method="zoh")
+    return ad, bd, cd, dd
+
+
+def lp2_filter(u, damping, natural_freq_rad_s, dt_s, y0=None):
+    """LP2 of ``u`` starting in steady state at ``y0`` (default ``u[0]``)."""
+    ad, bd, cd, dd = lp2_discrete(damping, natural_freq_rad_s, dt_s)
+    y0 = u[0] if y0 is None else y0
+    _, y, _ = signal.dlsim((ad, bd, cd, dd, dt_s), u, x0=np.array([y0, 0.0]))
+    return y[:, 0]
+
+
+def dynamic_lookup_deg(g_act_g, g_low_g, g_max_g, caz_deg):
+    """U_COHAM [deg] = interp(G_act; [g_low, G_max] -> [+caz, -caz]), clamped."""
+    g_act_g = np.asarray(g_act_g, dtype=float)
+    g_max_g = np.broadcast_to(np.asarray(g_max_g, dtype=float), g_act_g.shape)
+    out = np.empty_like(g_act_g)
+    collapsed = g_max_g - g_low_g <= 1e-9
+    out[collapsed] = np.where(g_act_g[collapsed] <= g_low_g, caz_deg, -caz_deg)
+    ok = ~collapsed
+    for i in np.flatnonzero(ok):  # np.interp needs a scalar x-vector per sample
+        out[i] = np.interp(g_act_g[i], [g_low_g, g_max_g[i]], [caz_deg, -caz_deg])
+    return out
+
+
+def holly_rad_s2(theta, theta_dot, theta_ddot, omega, omega_dot):
+    """Holly's head angular accelerations (paper Eq. holly) [rad/s^2]."""
+    s, c = np.sin(theta), np.cos(theta)
+    return (
+        theta_ddot,
+        omega * theta_dot * c + omega_dot * s,
+        -omega * theta_dot * s + omega_dot * c,
+    )
+
+
+def backward_diff(x, dt_s, first=0.0):
+    """(x[k] - x[k-1]) / dt with ``first`` at k = 0 (the run starts at rest)."""
+    d = np.empty_like(x)
+    d[0] = first
+    d[1:] = np.diff(x) / dt_s
+    return d
+
+
+def cue_reference(nz_g, stick_pitch_lbf, dt_s, filter_name, radius_m=4.0, coham=None, vectorised_lookup=True):
+    """Rocket Man or COHAM on an ideal platform; returns a dict of CLI-named columns (deg, G)."""
+    p = dict(COHAM, **(coham or {}))
+    nz_g = np.asarray(nz_g, dtype=float)
+    stick = np.asarray(stick_pitch_lbf, dtype=float)
+    g_demand = np.interp(nz_g, *G_SCALE)
+    omega = omega_for_g_rad_s(g_demand, radius_m)
+    omega_dot = backward_diff(omega, dt_s)
+    a_r = omega**2 * radius_m
+    a_t = omega_dot * radius_m
+    g_act = np.sqrt(a_r**2 + G0_M_S2**2) / G0_M_S2
+    theta_true = np.arctan2(a_r, G0_M_S2)
+    g_lead = np.interp(1.0 + np.interp(stick, *STICK_LAW), *G_SCALE)
+    out = {}
+    if filter_name == "coham":
+        g_max_unf = np.maximum(np.maximum(g_act, g_lead), p["g_floor_g"])
+        g_max = lp2_filter(g_max_unf, p["lp2_damping"], p["lp2_natural_freq_rad_s"], dt_s)
+        if vectorised_lookup:
+            width = g_max - p["g_low_g"]
+            frac = np.clip((g_act - p["g_low_g"]) / np.where(width > 1e-9, width, 1.0), 0.0, 1.0)
+            u_deg = np.where(
+                width > 1e-9,
+                p["caz_deg"] - 2.0 * p["caz_deg"] * frac,
+                np.where(g_act <= p["g_low_g"], p["caz_deg"], -p["caz_deg"]),
+            )
+        else:
+            u_deg = dynamic_lookup_deg(g_act, p["g_low_g"], g_max, p["caz_deg"])
+        theta_cabin = theta_true + np.radians(u_deg)
+        out.update(g_lead_g=g_lead, g_max_unf_g=g_max_unf, g_max_filt_g=g_max, u_coham_deg=u_deg)
+    elif filter_name == "rocketman":
+        theta_cabin = theta_true.copy()
+    else:
+        raise ValueError(f"filter: expected 'coham' or 'rocketman', got {filter_name!r}")
+    rate = backward_diff(theta_cabin, dt_s)
+    acc = backward_diff(rate, dt_s)
+    ax, ay, az = holly_rad_s2(theta_cabin, rate, acc, omega, omega_dot)
+    deg = np.degrees
+    base = {
+        "g_sim_g": np.sqrt(a_t**2 + a_r**2 + G0_M_S2**2) / G0_M_S2,
+        "omega_centrifuge_rad_s": omega,
+        "theta_true_deg": deg(theta_true),
+        "theta_cabin_deg": deg(theta_cabin),
+        "mismatch_deg": deg(theta_cabin - theta_true),
+        "cabin_rate_deg_s": deg(rate),
+        "cabin_acc_deg_s2": deg(acc),
+        "alpha_x_deg_s2": deg(ax),
+        "alpha_y_deg_s2": deg(ay),
+        "alpha_z_deg_s2": deg(az),
+        "coriolis_deg_s2": deg(omega * rate),
+    }
+    base.update(out)
+    return base
