@@ -1,0 +1,71 @@
+# One Makefile for people and CI. `make demo` and `make test` work from a clean clone: they
+# create the project-local virtual environment .venv and build the Rust core into it.
+SHELL := /bin/bash
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.coham-installed
+RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml Cargo.lock
+CC ?= cc
+SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
+
+.PHONY: all install demo test rust-test c-example py-test lint fmt bench bench-rust bench-py golden header clean
+
+all: test
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip==25.3
+
+$(STAMP): $(BIN)/python pyproject.toml $(RUST_SRC)
+	@echo "building coham into $(VENV) (Rust core in release mode; a few minutes the first time)"
+	$(BIN)/python -m pip install -q -e '.[dev]'
+	@touch $@
+
+install: $(STAMP)
+
+demo: install
+	$(BIN)/coham demo
+
+test: install rust-test c-example py-test
+
+rust-test:
+	cargo test --workspace --exclude coham-py
+
+c-example:
+	cargo build --release -p coham-capi
+	@mkdir -p examples/c/build
+	$(CC) -std=c11 -Wall -Wextra -Werror -O1 -g $(SAN) -Icrates/coham-capi/include \
+		examples/c/replay.c target/release/libcoham.a -lm -lpthread -ldl -o examples/c/build/replay
+	ASAN_OPTIONS=detect_leaks=1 examples/c/build/replay testdata/golden
+
+py-test: install
+	$(BIN)/pytest -q
+
+lint: install
+	cargo fmt --all --check
+	cargo clippy --workspace --all-targets -- -D warnings
+	$(BIN)/ruff check python tests tools benchmarks
+	$(BIN)/ruff format --check python tests tools benchmarks
+
+fmt: install
+	cargo fmt --all
+	$(BIN)/ruff format python tests tools benchmarks
+	$(BIN)/ruff check --fix python tests tools benchmarks
+
+bench: bench-rust bench-py
+
+bench-rust:
+	cargo bench -p coham-core --bench step
+
+bench-py: install
+	$(BIN)/python benchmarks/bench_cue.py
+
+golden: install
+	$(BIN)/python tools/gen_golden.py
+
+header:
+	COHAM_BLESS=1 cargo test -p coham-capi --test header
+
+clean:
+	rm -rf $(VENV) target examples/c/build out

@@ -1,0 +1,162 @@
+/*
+ * A minimal simulator host: links the coham core through its C ABI, replays the golden
+ * Rocket Man and COHAM cases (testdata/golden/cue_pulls_*.csv) and compares every sample with
+ * the independent numpy/scipy reference. Also exercises the ABI's error paths.
+ *
+ * Build and run: `make c-example` (compiled with -fsanitize=address,undefined).
+ * Usage: replay GOLDEN_DIR        exit status 0 when every check passes.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "coham.h"
+
+#define MAX_COLS 32
+#define MAX_ROWS 20000
+#define RAD2DEG (180.0 / 3.14159265358979323846)
+
+typedef struct {
+    char names[MAX_COLS][64];
+    int ncols;
+    int nrows;
+    double *data; /* row-major nrows x ncols */
+} Csv;
+
+static int csv_read(const char *path, Csv *csv) {
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        fprintf(stderr, "cannot open %s\n", path);
+        return -1;
+    }
+    char line[8192];
+    if (!fgets(line, sizeof line, f)) {
+        fclose(f);
+        return -1;
+    }
+    csv->ncols = 0;
+    for (char *tok = strtok(line, ",\r\n"); tok && csv->ncols < MAX_COLS; tok = strtok(NULL, ",\r\n")) {
+        snprintf(csv->names[csv->ncols++], 64, "%s", tok);
+    }
+    csv->data = malloc(sizeof(double) * MAX_ROWS * MAX_COLS);
+    csv->nrows = 0;
+    while (csv->nrows < MAX_ROWS && fgets(line, sizeof line, f)) {
+        char *p = line;
+        for (int j = 0; j < csv->ncols; j++) {
+            char *end;
+            csv->data[csv->nrows * csv->ncols + j] = strtod(p, &end);
+            p = (*end == ',') ? end + 1 : end;
+        }
+        csv->nrows++;
+    }
+    fclose(f);
+    return 0;
+}
+
+static int csv_col(const Csv *csv, const char *name) {
+    for (int j = 0; j < csv->ncols; j++)
+        if (strcmp(csv->names[j], name) == 0) return j;
+    fprintf(stderr, "no column %s\n", name);
+    exit(2);
+}
+
+static int failures = 0;
+
+static void check(int ok, const char *what) {
+    if (!ok) {
+        fprintf(stderr, "FAIL: %s\n", what);
+        failures++;
+    }
+}
+
+/* Replay one golden case; tolerances as in testdata/golden/cue_pulls.toml. */
+static void replay(const char *dir, const char *filter_name, uint32_t filter) {
+    char path[1024];
+    snprintf(path, sizeof path, "%s/cue_pulls_%s.csv", dir, filter_name);
+    Csv csv;
+    if (csv_read(path, &csv) != 0) {
+        failures++;
+        return;
+    }
+    int c_nz = csv_col(&csv, "nz_g"), c_st = csv_col(&csv, "stick_pitch_lbf");
+    int c_th = csv_col(&csv, "theta_cabin_deg"), c_mm = csv_col(&csv, "mismatch_deg");
+    int c_rt = csv_col(&csv, "cabin_rate_deg_s"), c_co = csv_col(&csv, "coriolis_deg_s2");
+    int c_om = csv_col(&csv, "omega_centrifuge_rad_s");
+
+    CohamConfig cfg;
+    check(coham_config_default("ideal", filter, &cfg) == COHAM_OK, "config default");
+    double dt = csv.data[1 * csv.ncols + 0] - csv.data[0];
+    CohamCue cue;
+    char err[256] = "";
+    CohamResult r = coham_cue_init(&cue, &cfg, dt, csv.data[c_nz], csv.data[c_st], err, sizeof err);
+    check(r == COHAM_OK, "init");
+    double worst_th = 0, worst_mm = 0, worst_rt = 0, worst_co = 0, worst_om = 0;
+    for (int i = 0; i < csv.nrows; i++) {
+        const double *row = &csv.data[i * csv.ncols];
+        CohamOutput o;
+        if (coham_cue_step(&cue, row[c_nz], row[c_st], &o) != COHAM_OK) {
+            failures++;
+            break;
+        }
+        worst_th = fmax(worst_th, fabs(o.theta_cabin_rad * RAD2DEG - row[c_th]));
+        worst_mm = fmax(worst_mm, fabs(o.mismatch_rad * RAD2DEG - row[c_mm]));
+        worst_rt = fmax(worst_rt, fabs(o.cabin_rate_rad_s * RAD2DEG - row[c_rt]));
+        worst_co = fmax(worst_co, fabs(o.coriolis_rad_s2 * RAD2DEG - row[c_co]));
+        worst_om = fmax(worst_om, fabs(o.omega_centrifuge_rad_s - row[c_om]));
+    }
+    printf("replay %-9s %5d samples: max |error| theta %.1e deg, mismatch %.1e deg, rate %.1e deg/s, "
+           "coriolis %.1e deg/s^2, omega %.1e rad/s\n",
+           filter_name, csv.nrows, worst_th, worst_mm, worst_rt, worst_co, worst_om);
+    check(worst_th <= 1e-9 && worst_mm <= 1e-9, "angles within 1e-9 deg of the reference");
+    check(worst_rt <= 1e-7 && worst_co <= 1e-7, "rates within 1e-7 deg/s of the reference");
+    check(worst_om <= 1e-12, "omega within 1e-12 rad/s of the reference");
+    free(csv.data);
+}
+
+static void error_paths(void) {
+    CohamConfig cfg;
+    CohamCue cue;
+    CohamOutput o;
+    char err[256] = "";
+    check(coham_config_default(NULL, COHAM_FILTER_COHAM, &cfg) == COHAM_NULL_POINTER, "NULL platform");
+    check(coham_config_default("nope", COHAM_FILTER_COHAM, &cfg) == COHAM_INVALID_ARGUMENT, "unknown preset");
+    check(coham_config_default("desdemona", COHAM_FILTER_COHAM, &cfg) == COHAM_OK, "desdemona preset");
+
+    memset(&cue, 0, sizeof cue);
+    memset(&o, 0x5a, sizeof o);
+    CohamOutput untouched = o;
+    check(coham_cue_step(&cue, 1.0, 0.0, &o) == COHAM_NOT_INITIALISED, "step before init");
+    check(memcmp(&o, &untouched, sizeof o) == 0, "output untouched on failure");
+    check(coham_cue_step(NULL, 1.0, 0.0, &o) == COHAM_NULL_POINTER, "NULL cue");
+
+    cfg.arm_radius_m = -4.0;
+    check(coham_cue_init(&cue, &cfg, 0.01, 1.0, 0.0, err, sizeof err) == COHAM_INVALID_CONFIG, "bad radius");
+    check(strstr(err, "arm_radius_m") != NULL, "error names the field");
+    printf("invalid config message: %s\n", err);
+    cfg.arm_radius_m = 4.0;
+    cfg.g_scale_len = 1;
+    check(coham_cue_init(&cue, &cfg, 0.01, 1.0, 0.0, err, sizeof err) == COHAM_INVALID_CONFIG, "bad table");
+    check(strstr(err, "g_scale") != NULL, "table error names the field");
+    cfg.g_scale_len = 2;
+
+    check(coham_cue_init(&cue, &cfg, 0.01, 1.0, 0.0, NULL, 0) == COHAM_OK, "init desdemona");
+    check(coham_cue_step(&cue, NAN, 0.0, &o) == COHAM_OK, "NaN sample is not an error");
+    check((o.flags & 1u) != 0, "NaN sample flagged as input fault");
+    check(isfinite(o.theta_cabin_rad) && isfinite(o.omega_centrifuge_rad_s), "finite output on NaN");
+    check(coham_cue_reset(&cue, 1.0, 0.0) == COHAM_OK, "reset");
+    printf("coham %s, %s\n", coham_version(), coham_result_str(COHAM_NOT_INITIALISED));
+}
+
+int main(int argc, char **argv) {
+    const char *dir = argc > 1 ? argv[1] : "testdata/golden";
+    replay(dir, "rocketman", COHAM_FILTER_ROCKETMAN);
+    replay(dir, "coham", COHAM_FILTER_COHAM);
+    error_paths();
+    if (failures) {
+        fprintf(stderr, "%d check(s) failed\n", failures);
+        return 1;
+    }
+    printf("C example: all checks passed\n");
+    return 0;
+}

@@ -1,0 +1,42 @@
+"""Typed stubs of the Rust extension ``coham._core`` (crates/coham-py)."""
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+OUTPUT_FIELDS: list[str]
+FLAG_NAMES: list[str]
+PLATFORMS: list[str]
+G0_M_S2: float
+
+def default_config(platform: str = "desdemona", filter: str = "coham") -> dict[str, Any]:
+    """Default nested config dict of a platform preset and filter."""
+
+def validate_config(config: dict[str, Any], dt_s: float) -> dict[str, Any]:
+    """Validate (raises ValueError/TypeError/KeyError naming the field); returns it completed."""
+
+def cue_batch(
+    config: dict[str, Any],
+    dt_s: float,
+    nz_g: npt.NDArray[np.float64],
+    stick_pitch_lbf: npt.NDArray[np.float64],
+) -> dict[str, npt.NDArray[Any]]:
+    """Run the cueing over arrays, trimmed on the first sample; SI outputs and ``flags``."""
+
+class Cueing:
+    """Streaming cueing (one sample per call)."""
+
+    def __init__(self, config: dict[str, Any], dt_s: float, nz_g: float = 1.0, stick_pitch_lbf: float = 0.0) -> None: ...
+    def step(self, nz_g: float, stick_pitch_lbf: float) -> dict[str, float]: ...
+    def reset(self, nz_g: float = 1.0, stick_pitch_lbf: float = 0.0) -> None: ...
+    @property
+    def dt_s(self) -> float: ...
+    @property
+    def filter(self) -> str: ...
+
+def omega_for_g_rad_s(g_level_g: float, radius_m: float) -> float:
+    """Steady yaw rate [rad/s] for a G-level at a radius [m]."""
+
+def theta_true_from_g_rad(g_level_g: float) -> float:
+    """Alignment angle arccos(1/G) [rad]."""

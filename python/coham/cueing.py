@@ -1,0 +1,183 @@
+"""Offline and streaming cueing: a log of stick and Nz in, cabin and centrifuge commands out.
+
+The per-sample loop runs in the Rust core (``coham._core``); this module checks the input,
+converts units at the edge (rad -> deg) and names the columns.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from coham import _core
+from coham.config import CueConfig, default_config, validate
+from coham.errors import ConfigError
+from coham.io import as_frame, check_log, resample
+
+_DEG = 180.0 / np.pi
+
+#: (core field, output column, scale), in column order. Angles leave the core in rad.
+COLUMN_MAP: tuple[tuple[str, str, float], ...] = (
+    ("g_demand_g", "g_demand_g", 1.0),
+    ("g_act_g", "g_act_g", 1.0),
+    ("g_sim_g", "g_sim_g", 1.0),
+    ("omega_centrifuge_rad_s", "omega_centrifuge_rad_s", 1.0),
+    ("omega_dot_centrifuge_rad_s2", "omega_dot_centrifuge_rad_s2", 1.0),
+    ("theta_true_rad", "theta_true_deg", _DEG),
+    ("theta_cmd_rad", "theta_cmd_deg", _DEG),
+    ("theta_cabin_rad", "theta_cabin_deg", _DEG),
+    ("mismatch_rad", "mismatch_deg", _DEG),
+    ("cabin_rate_rad_s", "cabin_rate_deg_s", _DEG),
+    ("cabin_acc_rad_s2", "cabin_acc_deg_s2", _DEG),
+    ("a_t_misalignment_rad", "a_t_misalignment_deg", _DEG),
+    ("alpha_x_rad_s2", "alpha_x_deg_s2", _DEG),
+    ("alpha_y_rad_s2", "alpha_y_deg_s2", _DEG),
+    ("alpha_z_rad_s2", "alpha_z_deg_s2", _DEG),
+    ("coriolis_rad_s2", "coriolis_deg_s2", _DEG),
+    ("g_lead_g", "g_lead_g", 1.0),
+    ("g_max_unf_g", "g_max_unf_g", 1.0),
+    ("g_max_filt_g", "g_max_filt_g", 1.0),
+    ("u_coham_rad", "u_coham_deg", _DEG),
+)
+#: Columns only COHAM produces.
+COHAM_COLUMNS: tuple[str, ...] = ("g_lead_g", "g_max_unf_g", "g_max_filt_g", "u_coham_deg")
+#: Flag bit names, bit 0 first (``flags`` column).
+FLAG_NAMES: tuple[str, ...] = tuple(_core.FLAG_NAMES)
+
+
+def resolve_config(
+    filter: str | None = None, platform: str = "desdemona", config: CueConfig | Mapping[str, Any] | None = None
+) -> CueConfig:
+    """The configuration a call means: ``config`` (or the platform's defaults) running ``filter``."""
+    if config is None:
+        cfg = default_config(platform, filter or "coham")
+    elif isinstance(config, CueConfig):
+        cfg = config
+    elif isinstance(config, Mapping):
+        base = default_config(platform, filter or "coham").to_dict()
+        for section, values in config.items():
+            base[section] = {**base[section], **values} if isinstance(values, Mapping) else values
+        cfg = validate(base)
+    else:
+        raise ConfigError(f"config: expected a CueConfig or dict, got {type(config).__name__}")
+    return cfg.with_filter(filter) if filter is not None else cfg
+
+
+def _columns(raw: Mapping[str, Any], filter: str) -> dict[str, Any]:
+    out = {}
+    for field, column, scale in COLUMN_MAP:
+        if filter != "coham" and column in COHAM_COLUMNS:
+            continue
+        out[column] = raw[field] * scale if scale != 1.0 else raw[field]
+    out["flags"] = raw["flags"]
+    return out
+
+
+def cue(
+    log: pd.DataFrame | Mapping[str, Any],
+    filter: str | None = None,
+    platform: str = "desdemona",
+    config: CueConfig | Mapping[str, Any] | None = None,
+    resample_hz: float | None = None,
+) -> pd.DataFrame:
+    """Cue a recorded log with Rocket Man or COHAM.
+
+    Parameters
+    ----------
+    log : DataFrame or dict of arrays
+        Columns ``t_s`` [s] (uniform), ``nz_g`` [G, +1 in level flight] and
+        ``stick_pitch_lbf`` [lbf, positive = aft/pull].
+    filter : {"coham", "rocketman"}, optional
+        The cueing filter; default: the filter of ``config``, else ``"coham"``.
+    platform : str
+        Platform preset (``"desdemona"`` or ``"ideal"``), used when ``config`` is not a
+        :class:`~coham.config.CueConfig`.
+    config : CueConfig or dict, optional
+        Full configuration, or a nested dict of fields overriding the platform's defaults.
+    resample_hz : float, optional
+        Interpolate the log onto a uniform grid at this rate [Hz] first.
+
+    Returns
+    -------
+    DataFrame
+        The input columns, then the output columns with units in their names (README,
+        "Output columns"); COHAM adds ``g_lead_g, g_max_unf_g, g_max_filt_g, u_coham_deg``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(0, 5, 0.01)
+    >>> out = cue({"t_s": t, "nz_g": np.ones_like(t), "stick_pitch_lbf": np.zeros_like(t)})
+    >>> round(float(out["theta_cabin_deg"].iloc[-1]), 2), round(float(out["theta_true_deg"].iloc[-1]), 2)
+    (49.42, 44.42)
+    """
+    df = as_frame(log)
+    if resample_hz is not None:
+        df = resample(df, resample_hz)
+    t, nz, stick, dt_s = check_log(df)
+    cfg = resolve_config(filter, platform, config)
+    try:
+        raw = _core.cue_batch(cfg.to_dict(), dt_s, nz, stick)
+    except (KeyError, TypeError, ValueError) as e:
+        raise ConfigError(e.args[0] if e.args else str(e)) from None
+    return pd.DataFrame({"t_s": t, "nz_g": nz, "stick_pitch_lbf": stick, **_columns(raw, cfg.filter)})
+
+
+class Cueing:
+    """Streaming cueing for a real-time host: one :meth:`step` per sample, no allocation in Rust.
+
+    Parameters
+    ----------
+    dt_s : float
+        Sample time [s].
+    filter, platform, config
+        As for :func:`cue`.
+    nz_g, stick_pitch_lbf : float
+        Input to trim on (default level flight, stick free).
+
+    Examples
+    --------
+    >>> c = Cueing(0.01)
+    >>> out = c.step(nz_g=1.0, stick_pitch_lbf=0.0)
+    >>> round(out["theta_cabin_deg"], 2), out["cabin_rate_deg_s"]
+    (49.42, 0.0)
+    """
+
+    def __init__(
+        self,
+        dt_s: float,
+        filter: str | None = None,
+        platform: str = "desdemona",
+        config: CueConfig | Mapping[str, Any] | None = None,
+        nz_g: float = 1.0,
+        stick_pitch_lbf: float = 0.0,
+    ) -> None:
+        self.config = resolve_config(filter, platform, config)
+        try:
+            self._core = _core.Cueing(self.config.to_dict(), float(dt_s), float(nz_g), float(stick_pitch_lbf))
+        except (KeyError, TypeError, ValueError) as e:
+            raise ConfigError(e.args[0] if e.args else str(e)) from None
+
+    @property
+    def dt_s(self) -> float:
+        """Sample time [s]."""
+        return self._core.dt_s
+
+    def step(self, nz_g: float, stick_pitch_lbf: float) -> dict[str, float]:
+        """One sample; returns the output columns of :func:`cue` as floats (and ``flags``).
+
+        Bad samples (NaN, implausible) are held and flagged (``flags & 1``), never raised.
+        """
+        return _columns(self._core.step(float(nz_g), float(stick_pitch_lbf)), self.config.filter)
+
+    def reset(self, nz_g: float = 1.0, stick_pitch_lbf: float = 0.0) -> None:
+        """Re-trim on a constant input."""
+        self._core.reset(float(nz_g), float(stick_pitch_lbf))
+
+
+def decode_flags(flags: int) -> list[str]:
+    """Names of the bits set in a ``flags`` value."""
+    return [name for bit, name in enumerate(FLAG_NAMES) if int(flags) >> bit & 1]

@@ -1,0 +1,15 @@
+"""Exceptions. Each says what was expected, what was received, and where (column, row, field)."""
+
+from __future__ import annotations
+
+
+class CohamError(Exception):
+    """Base class of coham's own errors."""
+
+
+class ConfigError(CohamError, ValueError):
+    """A configuration field is missing, unknown or out of range; the message names the field."""
+
+
+class InputError(CohamError, ValueError):
+    """An input log is unusable; the message names the column and row."""

@@ -1,0 +1,173 @@
+"""Reading and checking pilot logs; writing results atomically (temporary file, then rename)."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from coham.errors import InputError
+
+INPUT_COLUMNS: tuple[str, ...] = ("t_s", "nz_g", "stick_pitch_lbf")
+#: Relative deviation of a time step from the mean step that still counts as uniform sampling.
+UNIFORM_RTOL = 1e-3
+SUFFIXES = (".csv", ".parquet")
+
+
+def _suffix(path: Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix not in SUFFIXES:
+        raise InputError(f"{path}: unknown file type {suffix!r}; expected .csv or .parquet")
+    return suffix
+
+
+def read_table(path: str | Path) -> pd.DataFrame:
+    """Read a CSV or Parquet file (by extension)."""
+    path = Path(path)
+    suffix = _suffix(path)
+    if not path.exists():
+        raise InputError(f"{path}: no such file")
+    try:
+        if suffix == ".csv":
+            return pd.read_csv(path)
+        return pd.read_parquet(path)
+    except (ValueError, OSError, pd.errors.ParserError) as e:
+        raise InputError(f"{path}: could not be read as {suffix[1:]}: {e}") from None
+
+
+def write_table(df: pd.DataFrame, path: str | Path) -> Path:
+    """Write CSV or Parquet (by extension) to a temporary file beside ``path``, then rename it
+    over ``path``: a failure leaves any earlier file untouched and no partial file behind."""
+    path = Path(path)
+    suffix = _suffix(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        if suffix == ".csv":
+            df.to_csv(tmp, index=False, float_format="%.10g")
+        else:
+            df.to_parquet(tmp, index=False)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_text(text: str, path: str | Path) -> Path:
+    """Write text atomically (temporary file, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def as_frame(log: pd.DataFrame | Mapping[str, Any]) -> pd.DataFrame:
+    """Accept a DataFrame or a dict of equal-length arrays."""
+    if isinstance(log, pd.DataFrame):
+        return log
+    if isinstance(log, Mapping):
+        try:
+            return pd.DataFrame({k: np.asarray(v) for k, v in log.items()})
+        except ValueError as e:
+            raise InputError(f"log: columns must have equal lengths ({e})") from None
+    raise InputError(f"log: expected a pandas DataFrame or a dict of arrays, got {type(log).__name__}")
+
+
+def _row_ref(t: np.ndarray, i: int) -> str:
+    return f"row {i + 1} (t_s = {t[i]:g})" if i < t.size and np.isfinite(t[i]) else f"row {i + 1}"
+
+
+def check_log(df: pd.DataFrame, source: str = "log") -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Validate a log; return ``t_s``, ``nz_g``, ``stick_pitch_lbf`` as float arrays and ``dt_s``.
+
+    Rows are counted from 1 over the data (the CSV header is not a row). Raises
+    :class:`InputError` naming the column and row: missing columns, non-numeric or non-finite
+    values, fewer than two samples, time not strictly increasing or not uniform, and ``nz_g``
+    values that look like m/s^2.
+    """
+    missing = [c for c in INPUT_COLUMNS if c not in df.columns]
+    if missing:
+        raise InputError(
+            f"{source}: missing column(s) {', '.join(missing)}; expected columns "
+            f"{', '.join(INPUT_COLUMNS)} (got: {', '.join(map(str, df.columns)) or 'none'})"
+        )
+    if len(df) < 2:
+        raise InputError(f"{source}: expected at least 2 samples, got {len(df)}")
+    cols = {}
+    for c in INPUT_COLUMNS:
+        values = pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=float)
+        bad_type = np.flatnonzero(np.isnan(values) & df[c].notna().to_numpy())
+        if bad_type.size:
+            i = int(bad_type[0])
+            raise InputError(f"{source}: column {c} row {i + 1}: expected a number, got {df[c].iloc[i]!r}")
+        cols[c] = values
+    t = cols["t_s"]
+    for c in INPUT_COLUMNS:
+        bad = np.flatnonzero(~np.isfinite(cols[c]))
+        if bad.size:
+            i = int(bad[0])
+            raise InputError(
+                f"{source}: column {c} {_row_ref(t, i)}: expected a finite number, got {cols[c][i]} "
+                f"({bad.size} such value(s) in the column)"
+            )
+    steps = np.diff(t)
+    back = np.flatnonzero(steps <= 0)
+    if back.size:
+        i = int(back[0]) + 1
+        raise InputError(
+            f"{source}: column t_s {_row_ref(t, i)}: time must increase strictly, "
+            f"but it goes from {t[i - 1]:g} to {t[i]:g} s"
+        )
+    dt_s = (t[-1] - t[0]) / (t.size - 1)
+    off = np.flatnonzero(np.abs(steps - dt_s) > UNIFORM_RTOL * dt_s)
+    if off.size:
+        i = int(off[0]) + 1
+        raise InputError(
+            f"{source}: column t_s {_row_ref(t, i)}: samples must be uniform, but this step is "
+            f"{steps[i - 1]:.6g} s against a mean of {dt_s:.6g} s; resample the log "
+            f"(CLI: --resample HZ; Python: resample_hz=HZ)"
+        )
+    nz = cols["nz_g"]
+    median_nz = float(np.median(nz))
+    if 6.0 < median_nz < 20.0:
+        raise InputError(
+            f"{source}: column nz_g looks like m/s^2, not G (median {median_nz:.3g}; level flight "
+            f"reads 1.0 G): divide it by 9.80665"
+        )
+    return t, nz, cols["stick_pitch_lbf"], float(dt_s)
+
+
+def resample(df: pd.DataFrame, hz: float, source: str = "log") -> pd.DataFrame:
+    """Linearly interpolate the input columns onto a uniform grid at ``hz`` [Hz]."""
+    if not (np.isfinite(hz) and hz > 0):
+        raise InputError(f"resample: expected a rate in Hz greater than 0, got {hz}")
+    missing = [c for c in INPUT_COLUMNS if c not in df.columns]
+    if missing:
+        raise InputError(f"{source}: missing column(s) {', '.join(missing)}")
+    t = pd.to_numeric(df["t_s"], errors="coerce").to_numpy(dtype=float)
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        raise InputError(f"{source}: column t_s row {int(bad[0]) + 1}: expected a finite number")
+    back = np.flatnonzero(np.diff(t) <= 0)
+    if back.size:
+        i = int(back[0]) + 1
+        raise InputError(f"{source}: column t_s {_row_ref(t, i)}: time must increase strictly to resample")
+    grid = t[0] + np.arange(int(np.floor((t[-1] - t[0]) * hz + 1e-9)) + 1) / hz
+    out = {"t_s": grid}
+    for c in INPUT_COLUMNS[1:]:
+        out[c] = np.interp(grid, t, pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=float))
+    return pd.DataFrame(out)

@@ -1,0 +1,128 @@
+"""The command line: cue, summary, compare, demo; bad input gets clear errors, no partial files."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from coham.cli import app
+from coham.metrics import METRIC_KEYS
+
+runner = CliRunner()
+
+
+def run(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+@pytest.fixture()
+def log_csv(tmp_path, pull_log):
+    p = tmp_path / "log.csv"
+    pull_log.to_csv(p, index=False)
+    return p
+
+
+def test_cue_csv_and_summary_json(tmp_path, log_csv):
+    out = tmp_path / "out.csv"
+    r = run("cue", log_csv, "-o", out, "--filter", "coham")
+    assert r.exit_code == 0, r.output
+    df = pd.read_csv(out)
+    for col in ("t_s", "g_sim_g", "omega_centrifuge_rad_s", "theta_true_deg", "theta_cabin_deg",
+                "mismatch_deg", "cabin_rate_deg_s", "cabin_acc_deg_s2", "alpha_x_deg_s2",
+                "alpha_y_deg_s2", "alpha_z_deg_s2", "coriolis_deg_s2", "g_lead_g", "g_max_unf_g",
+                "g_max_filt_g", "u_coham_deg"):
+        assert col in df.columns, col
+    r = run("summary", out, "--json")
+    assert r.exit_code == 0, r.output
+    s = json.loads(r.output)
+    for k in METRIC_KEYS:
+        assert k in s and all(k in o for o in s["onsets"])
+    assert len(s["onsets"]) == 1
+    assert s["max_abs_mismatch_deg"] == pytest.approx(df.mismatch_deg.abs().max(), rel=1e-12)
+    assert s["samples"] == len(df)
+
+
+def test_cue_parquet_rocketman_and_compare(tmp_path, log_csv):
+    rm, co = tmp_path / "rm.parquet", tmp_path / "co.parquet"
+    assert run("cue", log_csv, "-o", rm, "--filter", "rocketman").exit_code == 0
+    assert run("cue", log_csv, "-o", co).exit_code == 0
+    df = pd.read_parquet(rm)
+    assert "u_coham_deg" not in df and "theta_cabin_deg" in df
+    r = run("compare", rm, co, "--json")
+    assert r.exit_code == 0, r.output
+    ratio = json.loads(r.output)["ratio"]
+    assert ratio["rms_cabin_rate_deg_s"] < 1.0
+
+
+def test_cue_with_config_file(tmp_path, log_csv):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[coham]\ncaz_deg = 3.0\n")
+    out = tmp_path / "o.csv"
+    assert run("cue", log_csv, "-o", out, "--platform", "ideal", "--config", cfg).exit_code == 0
+    assert pd.read_csv(out).mismatch_deg.abs().max() == pytest.approx(3.0, abs=1e-6)
+
+
+def write(tmp_path, df, name="bad.csv"):
+    p = tmp_path / name
+    df.to_csv(p, index=False)
+    return p
+
+
+@pytest.mark.parametrize(
+    "mutate,needles",
+    [
+        (lambda d: d.drop(columns=["stick_pitch_lbf"]), ["missing column", "stick_pitch_lbf"]),
+        (lambda d: d.assign(t_s=d.t_s.where(d.index != 50, d.t_s[48])), ["t_s", "row 51", "increase"]),
+        (lambda d: d.assign(t_s=d.t_s + (d.index >= 100) * 0.005), ["t_s", "row 101", "uniform", "--resample"]),
+        (lambda d: d.assign(nz_g=d.nz_g.where(d.index != 7, np.nan)), ["nz_g", "row 8", "finite"]),
+        (lambda d: d.assign(nz_g=d.nz_g * 9.80665), ["nz_g", "m/s^2", "9.80665"]),
+        (lambda d: d.assign(nz_g=d.nz_g.astype(object).where(d.index != 3, "x")), ["nz_g", "row 4", "number"]),
+        (lambda d: d.iloc[:1], ["at least 2 samples"]),
+    ],
+)
+def test_bad_input_is_named_and_leaves_no_partial_file(tmp_path, pull_log, mutate, needles):
+    bad = write(tmp_path, mutate(pull_log.copy()))
+    out = tmp_path / "out.csv"
+    out.write_text("earlier result\n")
+    r = run("cue", bad, "-o", out)
+    assert r.exit_code == 2
+    for n in needles:
+        assert n in r.output, (n, r.output)
+    assert out.read_text() == "earlier result\n", "an earlier output must survive a failed run"
+    assert not list(tmp_path.glob(".out.csv.*")), "no temporary file left behind"
+
+
+def test_resample_repairs_jittered_time(tmp_path, pull_log):
+    jitter = pull_log.assign(t_s=pull_log.t_s + 0.002 * np.sin(np.arange(len(pull_log))))
+    bad = write(tmp_path, jitter)
+    out = tmp_path / "o.csv"
+    assert run("cue", bad, "-o", out).exit_code == 2
+    r = run("cue", bad, "-o", out, "--resample", 100)
+    assert r.exit_code == 0, r.output
+    assert np.allclose(np.diff(pd.read_csv(out).t_s), 0.01)
+
+
+def test_unknown_extension_and_missing_file(tmp_path, log_csv):
+    r = run("cue", log_csv, "-o", tmp_path / "out.xlsx")
+    assert r.exit_code == 2 and ".csv or .parquet" in r.output
+    r = run("cue", tmp_path / "nope.csv", "-o", tmp_path / "o.csv")
+    assert r.exit_code == 2 and "no such file" in r.output
+
+
+def test_summary_of_a_non_cue_file(tmp_path, log_csv):
+    r = run("summary", log_csv)
+    assert r.exit_code == 2 and "output of `coham cue`" in r.output
+
+
+def test_demo_writes_both_platforms(tmp_path):
+    r = run("demo", "-o", tmp_path)
+    assert r.exit_code == 0, r.output
+    for p in ("ideal", "desdemona"):
+        for f in ("rocketman", "coham"):
+            assert (tmp_path / f"{p}_{f}.csv").exists()
+            assert json.loads((tmp_path / f"{p}_{f}.json").read_text())["onsets"]
+    assert "Rocket Man vs COHAM" in r.output

@@ -1,0 +1,69 @@
+"""Configuration: defaults from the core, TOML files, errors that name the field."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import coham
+from coham.config import default_config, load_config, validate
+from coham.errors import ConfigError
+
+
+def test_defaults_are_the_papers():
+    cfg = default_config()
+    assert cfg.filter == "coham"
+    assert (cfg.coham.caz_deg, cfg.coham.g_floor_g, cfg.coham.g_low_g) == (5.0, 1.8, 1.4)
+    assert (cfg.coham.lp2_damping, cfg.coham.lp2_natural_freq_rad_s) == (1.0, 1.0)
+    assert cfg.g_scale.nz_g == (1.0, 9.0) and cfg.g_scale.g_sim_g == (1.4, 3.0)
+    assert cfg.stick_law.stick_pitch_lbf == (-17.0, -1.0, 2.0, 32.0)
+    assert cfg.platform.arm_radius_m == 4.0 and cfg.platform.tilt_axis == "pitch"
+    assert math.isinf(default_config("ideal").platform.tilt_acc_max_deg_s2)
+
+
+def test_round_trip_through_the_core():
+    cfg = default_config("desdemona", "rocketman")
+    assert validate(cfg) == cfg
+
+
+def test_toml_overrides(tmp_path):
+    p = tmp_path / "c.toml"
+    p.write_text('preset = "ideal"\nfilter = "rocketman"\n[coham]\ncaz_deg = 3.5\n'
+                 '[g_scale]\nnz_g = [1.0, 5.0, 9.0]\ng_sim_g = [1.4, 2.5, 3.0]\n')
+    cfg = load_config(p)
+    assert cfg.filter == "rocketman" and cfg.coham.caz_deg == 3.5
+    assert cfg.g_scale.nz_g == (1.0, 5.0, 9.0)
+    assert math.isinf(cfg.platform.yaw_acc_max_deg_s2)
+    assert load_config(p, filter="coham", platform="desdemona").platform.yaw_acc_max_deg_s2 == 45.0
+
+
+@pytest.mark.parametrize(
+    "body,needle",
+    [
+        ("[coham]\ncaz_deg = -1.0\n", "caz_deg"),
+        ("[coham]\ncaz_dg = 4.0\n", "caz_dg"),
+        ("[platfrom]\narm_radius_m = 4.0\n", "platfrom"),
+        ("[platform]\narm_radius_m = \"four\"\n", "platform.arm_radius_m"),
+        ("[platform]\ntilt_axis = \"yaw\"\n", "tilt_axis"),
+        ("[g_scale]\nnz_g = [1.0, 1.0]\ng_sim_g = [1.4, 3.0]\n", "g_scale"),
+        ("[coham]\ng_floor_g = 1.0\n", "g_floor_g"),
+        ('preset = "hexapod"\n', "platform"),
+        ("caz_deg = 4\n", "caz_deg"),
+        ("[coham\n", "not valid TOML"),
+    ],
+)
+def test_bad_config_names_the_field(tmp_path, body, needle):
+    p = tmp_path / "bad.toml"
+    p.write_text(body)
+    with pytest.raises(ConfigError, match=needle) as e:
+        load_config(p)
+    assert str(p) in str(e.value)
+    assert isinstance(e.value, ValueError)
+
+
+def test_bad_dict_override_names_the_field(pull_log):
+    with pytest.raises(ConfigError, match="lp2_damping"):
+        coham.cue(pull_log, config={"coham": {"lp2_damping": 0.0}})
+    with pytest.raises(ConfigError, match="filter"):
+        coham.cue(pull_log, filter="washout")

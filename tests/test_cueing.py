@@ -1,0 +1,96 @@
+"""Physics and properties of cueing through the Python API."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import coham
+from coham.cueing import FLAG_NAMES
+
+
+def level(seconds: float = 10.0, dt: float = 0.01) -> pd.DataFrame:
+    t = np.arange(0, seconds, dt)
+    return pd.DataFrame({"t_s": t, "nz_g": np.ones_like(t), "stick_pitch_lbf": np.zeros_like(t)})
+
+
+@pytest.mark.parametrize("filter,theta", [("rocketman", 44.415), ("coham", 49.415)])
+def test_level_flight_is_baseline_with_zero_rate(filter, theta):
+    out = coham.cue(level(), filter=filter)
+    assert np.allclose(out.g_sim_g, 1.4, atol=1e-12)
+    assert np.allclose(out.theta_cabin_deg, theta, atol=1e-3)
+    assert np.all(out.cabin_rate_deg_s == 0.0)
+    assert np.all(out.coriolis_deg_s2 == 0.0)
+
+
+def test_coham_leads_then_lags_through_a_pull(pull_log):
+    out = coham.cue(pull_log, filter="coham", platform="ideal")
+    rm = coham.cue(pull_log, filter="rocketman", platform="ideal")
+    # Before the pull: 5 deg beyond true; at the plateau: 5 deg short; never beyond the CAZ.
+    assert out.mismatch_deg.iloc[100] == pytest.approx(5.0, abs=1e-9)
+    plateau = out[(out.t_s > 6.0) & (out.t_s < 7.4)]  # stick holds 4-7.5 s, Nz lags ~0.3 s
+    assert np.allclose(plateau.mismatch_deg, -5.0, atol=1e-6)
+    assert out.mismatch_deg.abs().max() <= 5.0 + 1e-9
+    # G-lead runs ahead of the actual G (stick leads Nz).
+    i_lead = int(np.argmax(out.g_lead_g.to_numpy() > 1.6))
+    i_act = int(np.argmax(out.g_act_g.to_numpy() > 1.6))
+    assert i_lead < i_act
+    # COHAM rotates the cabin less: smaller RMS rate and total travel.
+    assert np.sqrt(np.mean(out.cabin_rate_deg_s**2)) < np.sqrt(np.mean(rm.cabin_rate_deg_s**2))
+    assert np.sum(np.abs(np.diff(out.theta_cabin_deg))) < np.sum(np.abs(np.diff(rm.theta_cabin_deg)))
+
+
+def test_desdemona_limits_hold(pull_log):
+    cfg = coham.default_config("desdemona")
+    out = coham.cue(pull_log, config=cfg)
+    p = cfg.platform
+    assert out.cabin_rate_deg_s.abs().max() <= p.tilt_rate_max_deg_s * (1 + 1e-9)
+    assert out.cabin_acc_deg_s2.abs().max() <= p.tilt_acc_max_deg_s2 * (1 + 1e-9)
+    assert np.degrees(out.omega_centrifuge_rad_s.max()) <= p.yaw_rate_max_deg_s * (1 + 1e-9)
+    assert np.degrees(out.omega_dot_centrifuge_rad_s2.abs().max()) <= p.yaw_acc_max_deg_s2 * (1 + 1e-9)
+
+
+def test_config_overrides_change_the_result(pull_log):
+    base = coham.cue(pull_log, platform="ideal")
+    narrow = coham.cue(pull_log, platform="ideal", config={"coham": {"caz_deg": 2.0}})
+    assert narrow.mismatch_deg.abs().max() == pytest.approx(2.0, abs=1e-9)
+    assert base.mismatch_deg.abs().max() == pytest.approx(5.0, abs=1e-9)
+
+
+def test_streaming_holds_and_flags_bad_samples():
+    c = coham.Cueing(0.01)
+    good = c.step(1.0, 0.0)
+    bad = c.step(float("nan"), 0.0)
+    assert "input_fault" in coham.decode_flags(bad["flags"])
+    assert bad["theta_cabin_deg"] == pytest.approx(good["theta_cabin_deg"], abs=1e-12)
+    for _ in range(100):
+        bad = c.step(float("inf"), float("nan"))
+    assert "safe_ramp" in coham.decode_flags(bad["flags"])
+    assert all(np.isfinite(v) for v in bad.values())
+    assert FLAG_NAMES[0] == "input_fault"
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(allow_nan=True, allow_infinity=True), st.floats(-200, 200)),
+                min_size=1, max_size=300))
+def test_any_sample_stream_gives_finite_in_limit_commands(samples):
+    c = coham.Cueing(0.01, filter="coham", platform="desdemona")
+    p = c.config.platform
+    for nz, stick in samples:
+        o = c.step(nz, stick)
+        assert all(np.isfinite(v) for v in o.values())
+        assert abs(o["cabin_rate_deg_s"]) <= p.tilt_rate_max_deg_s * (1 + 1e-9)
+        assert abs(o["cabin_acc_deg_s2"]) <= p.tilt_acc_max_deg_s2 * (1 + 1e-9)
+        assert abs(o["u_coham_deg"]) <= 5.0 + 1e-12
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.floats(-3.0, 6.0), min_size=2, max_size=400), st.lists(st.floats(-30, 45), min_size=2, max_size=400))
+def test_mismatch_never_beyond_caz_on_ideal_platform(nz, stick):
+    n = min(len(nz), len(stick))
+    t = np.arange(n) * 0.01
+    out = coham.cue({"t_s": t, "nz_g": nz[:n], "stick_pitch_lbf": stick[:n]}, platform="ideal")
+    assert out.mismatch_deg.abs().max() <= 5.0 + 1e-9

@@ -1,0 +1,16 @@
+"""The docstring examples run."""
+
+from __future__ import annotations
+
+import doctest
+
+import pytest
+
+import coham.config
+import coham.cueing
+
+
+@pytest.mark.parametrize("module", [coham.config, coham.cueing])
+def test_docstring_examples(module):
+    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0

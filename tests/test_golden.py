@@ -1,0 +1,55 @@
+"""Python API against the independent numpy/scipy reference, and binding against core."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import coham
+from coham import _core
+from tests.conftest import golden
+
+
+def worst(got: np.ndarray, want: np.ndarray, t: np.ndarray) -> tuple[float, float]:
+    err = np.abs(np.asarray(got) - np.asarray(want))
+    i = int(np.argmax(err))
+    return float(err[i]), float(t[i])
+
+
+@pytest.mark.parametrize("filter", ["rocketman", "coham"])
+def test_cue_matches_reference(filter, golden_cfg):
+    ref = golden(f"cue_pulls_{filter}.csv")
+    out = coham.cue(ref[["t_s", "nz_g", "stick_pitch_lbf"]], filter=filter, platform="ideal")
+    tol = {"_deg": golden_cfg["tolerance_deg"], "_deg_s": golden_cfg["tolerance_deg_s"],
+           "_deg_s2": golden_cfg["tolerance_deg_s2"], "_g": 1e-12, "_rad_s": 1e-12}
+    checked = 0
+    for col in ref.columns[3:]:
+        unit = next(s for s in ("_deg_s2", "_deg_s", "_deg", "_rad_s", "_g") if col.endswith(s))
+        err, at = worst(out[col], ref[col], ref["t_s"].to_numpy())
+        assert err <= tol[unit], f"{filter}: column {col} off by {err:.3g} at t = {at} s"
+        checked += 1
+    assert checked == (15 if filter == "coham" else 11)
+    if filter == "rocketman":
+        assert "u_coham_deg" not in out
+
+
+def test_streaming_equals_batch_exactly(pull_log):
+    """The binding's step-by-step object and its batch loop run the same core: bit-equal."""
+    batch = coham.cue(pull_log, filter="coham")
+    c = coham.Cueing(0.01, nz_g=pull_log.nz_g[0], stick_pitch_lbf=pull_log.stick_pitch_lbf[0])
+    rows = [c.step(n, s) for n, s in zip(pull_log.nz_g, pull_log.stick_pitch_lbf, strict=True)]
+    stream = pd.DataFrame(rows)
+    for col in stream.columns:
+        np.testing.assert_array_equal(stream[col].to_numpy(), batch[col].to_numpy(), err_msg=col)
+
+
+def test_kinematics_grid_through_binding():
+    g = golden("omega_for_g.csv")
+    for row in g.itertuples():
+        assert _core.omega_for_g_rad_s(row.g_level_g, row.radius_m) == pytest.approx(row.omega_rad_s, abs=1e-12)
+    # DOMAIN.md §1 check values (quoted to 4 digits).
+    assert _core.omega_for_g_rad_s(1.4, 4.0) == pytest.approx(1.550, abs=5e-4)
+    assert _core.omega_for_g_rad_s(2.0, 4.0) == pytest.approx(2.061, abs=5e-4)
+    assert np.degrees(_core.theta_true_from_g_rad(1.4)) == pytest.approx(44.42, abs=5e-3)
+    assert np.degrees(_core.theta_true_from_g_rad(3.0)) == pytest.approx(70.53, abs=5e-3)
