@@ -7,10 +7,9 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-from typer.testing import CliRunner
-
 from coham.cli import app
 from coham.metrics import METRIC_KEYS
+from typer.testing import CliRunner
 
 runner = CliRunner()
 
@@ -31,10 +30,24 @@ def test_cue_csv_and_summary_json(tmp_path, log_csv):
     r = run("cue", log_csv, "-o", out, "--filter", "coham")
     assert r.exit_code == 0, r.output
     df = pd.read_csv(out)
-    for col in ("t_s", "g_sim_g", "omega_centrifuge_rad_s", "theta_true_deg", "theta_cabin_deg",
-                "mismatch_deg", "cabin_rate_deg_s", "cabin_acc_deg_s2", "alpha_x_deg_s2",
-                "alpha_y_deg_s2", "alpha_z_deg_s2", "coriolis_deg_s2", "g_lead_g", "g_max_unf_g",
-                "g_max_filt_g", "u_coham_deg"):
+    for col in (
+        "t_s",
+        "g_sim_g",
+        "omega_centrifuge_rad_s",
+        "theta_true_deg",
+        "theta_cabin_deg",
+        "mismatch_deg",
+        "cabin_rate_deg_s",
+        "cabin_acc_deg_s2",
+        "alpha_x_deg_s2",
+        "alpha_y_deg_s2",
+        "alpha_z_deg_s2",
+        "coriolis_deg_s2",
+        "g_lead_g",
+        "g_max_unf_g",
+        "g_max_filt_g",
+        "u_coham_deg",
+    ):
         assert col in df.columns, col
     r = run("summary", out, "--json")
     assert r.exit_code == 0, r.output
@@ -77,10 +90,16 @@ def write(tmp_path, df, name="bad.csv"):
     [
         (lambda d: d.drop(columns=["stick_pitch_lbf"]), ["missing column", "stick_pitch_lbf"]),
         (lambda d: d.assign(t_s=d.t_s.where(d.index != 50, d.t_s[48])), ["t_s", "row 51", "increase"]),
-        (lambda d: d.assign(t_s=d.t_s + (d.index >= 100) * 0.005), ["t_s", "row 101", "uniform", "--resample"]),
+        (
+            lambda d: d.assign(t_s=d.t_s + (d.index >= 100) * 0.005),
+            ["t_s", "row 101", "uniform", "--resample"],
+        ),
         (lambda d: d.assign(nz_g=d.nz_g.where(d.index != 7, np.nan)), ["nz_g", "row 8", "finite"]),
         (lambda d: d.assign(nz_g=d.nz_g * 9.80665), ["nz_g", "m/s^2", "9.80665"]),
-        (lambda d: d.assign(nz_g=d.nz_g.astype(object).where(d.index != 3, "x")), ["nz_g", "row 4", "number"]),
+        (
+            lambda d: d.assign(nz_g=d.nz_g.astype(object).where(d.index != 3, "x")),
+            ["nz_g", "row 4", "number"],
+        ),
         (lambda d: d.iloc[:1], ["at least 2 samples"]),
     ],
 )

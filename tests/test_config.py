@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import math
 
-import pytest
-
 import coham
+import pytest
 from coham.config import default_config, load_config, validate
 from coham.errors import ConfigError
 
@@ -29,8 +28,10 @@ def test_round_trip_through_the_core():
 
 def test_toml_overrides(tmp_path):
     p = tmp_path / "c.toml"
-    p.write_text('preset = "ideal"\nfilter = "rocketman"\n[coham]\ncaz_deg = 3.5\n'
-                 '[g_scale]\nnz_g = [1.0, 5.0, 9.0]\ng_sim_g = [1.4, 2.5, 3.0]\n')
+    p.write_text(
+        'preset = "ideal"\nfilter = "rocketman"\n[coham]\ncaz_deg = 3.5\n'
+        "[g_scale]\nnz_g = [1.0, 5.0, 9.0]\ng_sim_g = [1.4, 2.5, 3.0]\n"
+    )
     cfg = load_config(p)
     assert cfg.filter == "rocketman" and cfg.coham.caz_deg == 3.5
     assert cfg.g_scale.nz_g == (1.0, 5.0, 9.0)
@@ -44,8 +45,8 @@ def test_toml_overrides(tmp_path):
         ("[coham]\ncaz_deg = -1.0\n", "caz_deg"),
         ("[coham]\ncaz_dg = 4.0\n", "caz_dg"),
         ("[platfrom]\narm_radius_m = 4.0\n", "platfrom"),
-        ("[platform]\narm_radius_m = \"four\"\n", "platform.arm_radius_m"),
-        ("[platform]\ntilt_axis = \"yaw\"\n", "tilt_axis"),
+        ('[platform]\narm_radius_m = "four"\n', "platform.arm_radius_m"),
+        ('[platform]\ntilt_axis = "yaw"\n', "tilt_axis"),
         ("[g_scale]\nnz_g = [1.0, 1.0]\ng_sim_g = [1.4, 3.0]\n", "g_scale"),
         ("[coham]\ng_floor_g = 1.0\n", "g_floor_g"),
         ('preset = "hexapod"\n', "platform"),

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
+import coham
 import numpy as np
 import pandas as pd
 import pytest
+from coham.cueing import FLAG_NAMES
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-import coham
-from coham.cueing import FLAG_NAMES
 
 
 def level(seconds: float = 10.0, dt: float = 0.01) -> pd.DataFrame:
@@ -74,8 +73,13 @@ def test_streaming_holds_and_flags_bad_samples():
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.lists(st.tuples(st.floats(allow_nan=True, allow_infinity=True), st.floats(-200, 200)),
-                min_size=1, max_size=300))
+@given(
+    st.lists(
+        st.tuples(st.floats(allow_nan=True, allow_infinity=True), st.floats(-200, 200)),
+        min_size=1,
+        max_size=300,
+    )
+)
 def test_any_sample_stream_gives_finite_in_limit_commands(samples):
     c = coham.Cueing(0.01, filter="coham", platform="desdemona")
     p = c.config.platform
@@ -88,7 +92,10 @@ def test_any_sample_stream_gives_finite_in_limit_commands(samples):
 
 
 @settings(max_examples=25, deadline=None)
-@given(st.lists(st.floats(-3.0, 6.0), min_size=2, max_size=400), st.lists(st.floats(-30, 45), min_size=2, max_size=400))
+@given(
+    st.lists(st.floats(-3.0, 6.0), min_size=2, max_size=400),
+    st.lists(st.floats(-30, 45), min_size=2, max_size=400),
+)
 def test_mismatch_never_beyond_caz_on_ideal_platform(nz, stick):
     n = min(len(nz), len(stick))
     t = np.arange(n) * 0.01

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import doctest
 
-import pytest
-
 import coham.config
 import coham.cueing
+import pytest
 
 
 @pytest.mark.parametrize("module", [coham.config, coham.cueing])

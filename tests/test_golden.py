@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
+import coham
 import numpy as np
 import pandas as pd
 import pytest
-
-import coham
 from coham import _core
+
 from tests.conftest import golden
 
 
@@ -21,8 +21,13 @@ def worst(got: np.ndarray, want: np.ndarray, t: np.ndarray) -> tuple[float, floa
 def test_cue_matches_reference(filter, golden_cfg):
     ref = golden(f"cue_pulls_{filter}.csv")
     out = coham.cue(ref[["t_s", "nz_g", "stick_pitch_lbf"]], filter=filter, platform="ideal")
-    tol = {"_deg": golden_cfg["tolerance_deg"], "_deg_s": golden_cfg["tolerance_deg_s"],
-           "_deg_s2": golden_cfg["tolerance_deg_s2"], "_g": 1e-12, "_rad_s": 1e-12}
+    tol = {
+        "_deg": golden_cfg["tolerance_deg"],
+        "_deg_s": golden_cfg["tolerance_deg_s"],
+        "_deg_s2": golden_cfg["tolerance_deg_s2"],
+        "_g": 1e-12,
+        "_rad_s": 1e-12,
+    }
     checked = 0
     for col in ref.columns[3:]:
         unit = next(s for s in ("_deg_s2", "_deg_s", "_deg", "_rad_s", "_g") if col.endswith(s))
@@ -47,7 +52,9 @@ def test_streaming_equals_batch_exactly(pull_log):
 def test_kinematics_grid_through_binding():
     g = golden("omega_for_g.csv")
     for row in g.itertuples():
-        assert _core.omega_for_g_rad_s(row.g_level_g, row.radius_m) == pytest.approx(row.omega_rad_s, abs=1e-12)
+        assert _core.omega_for_g_rad_s(row.g_level_g, row.radius_m) == pytest.approx(
+            row.omega_rad_s, abs=1e-12
+        )
     # DOMAIN.md §1 check values (quoted to 4 digits).
     assert _core.omega_for_g_rad_s(1.4, 4.0) == pytest.approx(1.550, abs=5e-4)
     assert _core.omega_for_g_rad_s(2.0, 4.0) == pytest.approx(2.061, abs=5e-4)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-
 from coham.metrics import compare, find_onsets, summarize
 
 
@@ -13,12 +12,17 @@ def synthetic_output(dt=0.01):
     t = np.arange(0, 30, dt)
     g = 1.4 + 1.0 * np.exp(-(((t - 10) / 1.5) ** 2)) + 0.5 * np.exp(-(((t - 22) / 1.0) ** 2))
     rate = 10.0 * np.sin(2 * np.pi * t / 10.0)
-    return pd.DataFrame({
-        "t_s": t, "g_sim_g": g, "cabin_rate_deg_s": rate,
-        "cabin_acc_deg_s2": np.gradient(rate, dt), "coriolis_deg_s2": 2.0 * rate,
-        "mismatch_deg": np.clip(6 * np.sin(2 * np.pi * t / 15), -5, 5),
-        "flags": np.where(t > 29, 1, 0).astype(np.uint32),
-    })
+    return pd.DataFrame(
+        {
+            "t_s": t,
+            "g_sim_g": g,
+            "cabin_rate_deg_s": rate,
+            "cabin_acc_deg_s2": np.gradient(rate, dt),
+            "coriolis_deg_s2": 2.0 * rate,
+            "mismatch_deg": np.clip(6 * np.sin(2 * np.pi * t / 15), -5, 5),
+            "flags": np.where(t > 29, 1, 0).astype(np.uint32),
+        }
+    )
 
 
 def test_run_metrics_known_values():

@@ -42,22 +42,32 @@ def kinematics() -> None:
     r = np.tile([4.0, 7.6, 8.0], 9)
     omega = ref.omega_for_g_rad_s(g, r)
     a_r = omega**2 * r
-    write_csv("omega_for_g.csv", {
-        "g_level_g": g, "radius_m": r, "omega_rad_s": omega,
-        "theta_true_deg": np.degrees(np.arctan2(a_r, ref.G0_M_S2)),
-    })
+    write_csv(
+        "omega_for_g.csv",
+        {
+            "g_level_g": g,
+            "radius_m": r,
+            "omega_rad_s": omega,
+            "theta_true_deg": np.degrees(np.arctan2(a_r, ref.G0_M_S2)),
+        },
+    )
     om, omd = np.meshgrid([0.0, 1.0, 1.55, 2.06, 2.63], [-0.8, 0.0, 0.3, 0.8])
     om, omd = om.ravel(), omd.ravel()
     r = np.full_like(om, 4.0)
     a_r, a_t = om**2 * r, omd * r
     gia = np.sqrt(a_t**2 + a_r**2 + ref.G0_M_S2**2)
-    write_csv("kinematics_grid.csv", {
-        "omega_rad_s": om, "omega_dot_rad_s2": omd, "radius_m": r,
-        "g_level_g": gia / ref.G0_M_S2,
-        "theta_true_deg": np.degrees(np.arctan(a_r / ref.G0_M_S2)),
-        "a_t_misalignment_deg": np.degrees(np.arctan(a_t / np.sqrt(a_r**2 + ref.G0_M_S2**2))),
-        "gia_tilt_deg": np.degrees(np.arccos(ref.G0_M_S2 / gia)),
-    })
+    write_csv(
+        "kinematics_grid.csv",
+        {
+            "omega_rad_s": om,
+            "omega_dot_rad_s2": omd,
+            "radius_m": r,
+            "g_level_g": gia / ref.G0_M_S2,
+            "theta_true_deg": np.degrees(np.arctan(a_r / ref.G0_M_S2)),
+            "a_t_misalignment_deg": np.degrees(np.arctan(a_t / np.sqrt(a_r**2 + ref.G0_M_S2**2))),
+            "gia_tilt_deg": np.degrees(np.arccos(ref.G0_M_S2 / gia)),
+        },
+    )
 
 
 def lp2() -> None:
@@ -69,26 +79,40 @@ def lp2() -> None:
     for z, tag in [(0.5, "0p5"), (1.0, "1"), (2.0, "2")]:
         cols[f"y_zeta_{tag}"] = ref.lp2_filter(u, z, 1.0, dt, y0=0.0)
         ad, bd, _, _ = ref.lp2_discrete(z, 1.0, dt)
-        lines += [f"[zeta_{tag}]", f"damping = {z}",
-                  f"ad = [{ad[0,0]!r}, {ad[0,1]!r}, {ad[1,0]!r}, {ad[1,1]!r}]",
-                  f"bd = [{bd[0,0]!r}, {bd[1,0]!r}]", ""]
+        lines += [
+            f"[zeta_{tag}]",
+            f"damping = {z}",
+            f"ad = [{ad[0, 0]!r}, {ad[0, 1]!r}, {ad[1, 0]!r}, {ad[1, 1]!r}]",
+            f"bd = [{bd[0, 0]!r}, {bd[1, 0]!r}]",
+            "",
+        ]
     write_csv("lp2_step.csv", cols)
-    write_toml("lp2_step.toml", "# LP2 step responses: scipy cont2discrete(zoh) + dlsim.\n" + "\n".join(lines))
+    write_toml(
+        "lp2_step.toml", "# LP2 step responses: scipy cont2discrete(zoh) + dlsim.\n" + "\n".join(lines)
+    )
 
 
 def lookup_and_stick() -> None:
     ga, gm = np.meshgrid(np.linspace(1.0, 3.2, 23), [1.0, 1.4, 1.8, 2.2, 3.0])
     ga, gm = ga.ravel(), gm.ravel()
-    write_csv("lookup.csv", {
-        "g_act_g": ga, "g_max_g": gm,
-        "u_coham_deg": ref.dynamic_lookup_deg(ga, 1.4, gm, 5.0),
-    })
+    write_csv(
+        "lookup.csv",
+        {
+            "g_act_g": ga,
+            "g_max_g": gm,
+            "u_coham_deg": ref.dynamic_lookup_deg(ga, 1.4, gm, 5.0),
+        },
+    )
     s = np.linspace(-25.0, 40.0, 66)
     inc = np.interp(s, *ref.STICK_LAW)
-    write_csv("stick_law.csv", {
-        "stick_pitch_lbf": s, "nz_incremental_g": inc,
-        "g_lead_g": np.interp(1.0 + inc, *ref.G_SCALE),
-    })
+    write_csv(
+        "stick_law.csv",
+        {
+            "stick_pitch_lbf": s,
+            "nz_incremental_g": inc,
+            "g_lead_g": np.interp(1.0 + inc, *ref.G_SCALE),
+        },
+    )
 
 
 def holly() -> None:
@@ -100,11 +124,19 @@ def holly() -> None:
     om = rng.uniform(0, 2.7, n)
     omd = rng.uniform(-0.8, 0.8, n)
     ax, ay, az = ref.holly_rad_s2(np.radians(th), np.radians(thd), np.radians(thdd), om, omd)
-    write_csv("holly.csv", {
-        "theta_deg": th, "theta_dot_deg_s": thd, "theta_ddot_deg_s2": thdd,
-        "omega_rad_s": om, "omega_dot_rad_s2": omd,
-        "alpha_x_deg_s2": np.degrees(ax), "alpha_y_deg_s2": np.degrees(ay), "alpha_z_deg_s2": np.degrees(az),
-    })
+    write_csv(
+        "holly.csv",
+        {
+            "theta_deg": th,
+            "theta_dot_deg_s": thd,
+            "theta_ddot_deg_s2": thdd,
+            "omega_rad_s": om,
+            "omega_dot_rad_s2": omd,
+            "alpha_x_deg_s2": np.degrees(ax),
+            "alpha_y_deg_s2": np.degrees(ay),
+            "alpha_z_deg_s2": np.degrees(az),
+        },
+    )
 
 
 def cue_pulls() -> None:
@@ -114,7 +146,9 @@ def cue_pulls() -> None:
         cols = {"t_s": t, "nz_g": nz, "stick_pitch_lbf": stick}
         cols.update(ref.cue_reference(nz, stick, dt, name, vectorised_lookup=False))
         write_csv(f"cue_pulls_{name}.csv", cols)
-    write_toml("cue_pulls.toml", f"""# Rocket Man and COHAM on a synthetic 3/7/5 G pull sequence, ideal platform.
+    write_toml(
+        "cue_pulls.toml",
+        f"""# Rocket Man and COHAM on a synthetic 3/7/5 G pull sequence, ideal platform.
 # Reference: tools/reference.py (numpy/scipy). Inputs: tools/synthetic.py, no noise.
 dt_s = {dt}
 platform = "ideal"
@@ -130,7 +164,8 @@ g_floor_g = 1.8
 g_low_g = 1.4
 lp2_damping = 1.0
 lp2_natural_freq_rad_s = 1.0
-""")
+""",
+    )
 
 
 if __name__ == "__main__":

@@ -23,6 +23,8 @@ if __name__ == "__main__":
     )
     data = np.column_stack([t, nz, stick])
     tmp = OUT.with_suffix(".tmp")
-    np.savetxt(tmp, data, delimiter=",", header="t_s,nz_g,stick_pitch_lbf", comments="", fmt=["%.2f", "%.5f", "%.4f"])
+    np.savetxt(
+        tmp, data, delimiter=",", header="t_s,nz_g,stick_pitch_lbf", comments="", fmt=["%.2f", "%.5f", "%.4f"]
+    )
     tmp.replace(OUT)
     print(f"wrote {OUT} ({t.size} samples, {t[-1]:.0f} s)")

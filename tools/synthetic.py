@@ -22,8 +22,18 @@ def _ramp(t, t0, width):
     return 0.5 - 0.5 * np.cos(np.pi * x)
 
 
-def pull_sequence(peaks_g, dt_s, onset_s=1.2, hold_s=2.5, release_s=1.5, gap_s=6.0, lead_in_s=4.0,
-                  tremor_lbf=0.0, nz_noise_g=0.0, seed=0):
+def pull_sequence(
+    peaks_g,
+    dt_s,
+    onset_s=1.2,
+    hold_s=2.5,
+    release_s=1.5,
+    gap_s=6.0,
+    lead_in_s=4.0,
+    tremor_lbf=0.0,
+    nz_noise_g=0.0,
+    seed=0,
+):
     """A log of pulls to ``peaks_g``; returns ``(t_s, nz_g, stick_pitch_lbf)``.
 
     Between pulls the stick rests at 0 lbf (1 G). Noise is seeded and optional.

@@ -56,7 +56,9 @@ def _version(value: bool) -> None:
 
 @app.callback()
 def _main(
-    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version.")] = False,
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version.")
+    ] = False,
 ) -> None:
     """Motion cueing for centrifuge flight simulators."""
 
@@ -64,11 +66,21 @@ def _main(
 @app.command("cue")
 def cue_cmd(
     input: Annotated[Path, typer.Argument(help="Log with t_s, nz_g, stick_pitch_lbf (.csv or .parquet).")],
-    output: Annotated[Path, typer.Option("-o", "--output", help="Where to write the cueing (.csv or .parquet).")],
-    filter: Annotated[str | None, typer.Option("--filter", help=f"One of: {', '.join(FILTERS)} (default coham).")] = None,
-    platform: Annotated[str, typer.Option("--platform", help=f"Platform preset: {', '.join(PLATFORMS)}.")] = "desdemona",
-    config: Annotated[Path | None, typer.Option("--config", help="TOML overriding the preset's fields.")] = None,
-    resample: Annotated[float | None, typer.Option("--resample", metavar="HZ", help="Resample the log to HZ first.")] = None,
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="Where to write the cueing (.csv or .parquet).")
+    ],
+    filter: Annotated[
+        str | None, typer.Option("--filter", help=f"One of: {', '.join(FILTERS)} (default coham).")
+    ] = None,
+    platform: Annotated[
+        str, typer.Option("--platform", help=f"Platform preset: {', '.join(PLATFORMS)}.")
+    ] = "desdemona",
+    config: Annotated[
+        Path | None, typer.Option("--config", help="TOML overriding the preset's fields.")
+    ] = None,
+    resample: Annotated[
+        float | None, typer.Option("--resample", metavar="HZ", help="Resample the log to HZ first.")
+    ] = None,
 ) -> None:
     """Cue a recorded log: cabin and centrifuge commands with Coriolis measures."""
     try:
@@ -80,7 +92,8 @@ def cue_cmd(
         write_table(out, output)
     except CohamError as e:
         raise _fail(e) from None
-    console.print(f"wrote {output} ({len(out):,} samples, filter {cfg.filter}, dt {out.t_s.iloc[1] - out.t_s.iloc[0]:g} s)")
+    dt_s = out.t_s.iloc[1] - out.t_s.iloc[0]
+    console.print(f"wrote {output} ({len(out):,} samples, filter {cfg.filter}, dt {dt_s:g} s)")
 
 
 def _summary_table(title: str, s: dict[str, Any]) -> Table:
@@ -94,11 +107,29 @@ def _summary_table(title: str, s: dict[str, Any]) -> Table:
 
 def _onset_table(onsets: list[dict[str, Any]]) -> Table:
     table = Table(title="per G onset", title_justify="left")
-    for col in ("t peak [s]", "peak G", "peak rate [deg/s]", "peak acc [deg/s²]", "peak |Ω·θ̇| [deg/s²]", "max |mismatch| [deg]"):
+    for col in (
+        "t peak [s]",
+        "peak G",
+        "peak rate [deg/s]",
+        "peak acc [deg/s²]",
+        "peak |Ω·θ̇| [deg/s²]",
+        "max |mismatch| [deg]",
+    ):
         table.add_column(col, justify="right")
     for o in onsets:
-        table.add_row(*(f"{o[k]:.2f}" for k in ("t_peak_s", "peak_g_sim_g", "peak_cabin_rate_deg_s",
-                      "peak_cabin_acc_deg_s2", "peak_coriolis_deg_s2", "max_abs_mismatch_deg")))
+        table.add_row(
+            *(
+                f"{o[k]:.2f}"
+                for k in (
+                    "t_peak_s",
+                    "peak_g_sim_g",
+                    "peak_cabin_rate_deg_s",
+                    "peak_cabin_acc_deg_s2",
+                    "peak_coriolis_deg_s2",
+                    "max_abs_mismatch_deg",
+                )
+            )
+        )
     return table
 
 
@@ -107,7 +138,9 @@ def summary_cmd(
     output: Annotated[Path, typer.Argument(help="A file written by `coham cue`.")],
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of tables.")] = False,
     caz_deg: Annotated[float, typer.Option("--caz-deg", help="CAZ half-width [deg].")] = 5.0,
-    onset_threshold_g: Annotated[float, typer.Option("--onset-threshold-g", help="G above which an onset counts.")] = 1.5,
+    onset_threshold_g: Annotated[
+        float, typer.Option("--onset-threshold-g", help="G above which an onset counts.")
+    ] = 1.5,
 ) -> None:
     """Peak and RMS cabin rate, peak acceleration, peak Ω·θ̇, mismatch: per run and per onset."""
     try:
@@ -191,7 +224,9 @@ def example_log_path() -> Path:
 
 @app.command("demo")
 def demo_cmd(
-    out_dir: Annotated[Path, typer.Option("-o", "--out-dir", help="Where to write the demo's files.")] = Path("out/demo"),
+    out_dir: Annotated[Path, typer.Option("-o", "--out-dir", help="Where to write the demo's files.")] = Path(
+        "out/demo"
+    ),
     platform: Annotated[
         list[str] | None, typer.Option("--platform", help=f"Platform preset(s): {', '.join(PLATFORMS)}.")
     ] = None,
@@ -202,8 +237,10 @@ def demo_cmd(
     runs: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {}
     try:
         log = read_table(example_log_path())
-        console.print(f"example log: {example_log_path().name} (synthetic), {len(log):,} samples, "
-                      f"{log.t_s.iloc[-1] - log.t_s.iloc[0]:.0f} s, peak Nz {log.nz_g.max():.1f} G")
+        console.print(
+            f"example log: {example_log_path().name} (synthetic), {len(log):,} samples, "
+            f"{log.t_s.iloc[-1] - log.t_s.iloc[0]:.0f} s, peak Nz {log.nz_g.max():.1f} G"
+        )
         for p in platforms:
             pair = []
             for name in ("rocketman", "coham"):

@@ -49,7 +49,9 @@ FLAG_NAMES: tuple[str, ...] = tuple(_core.FLAG_NAMES)
 
 
 def resolve_config(
-    filter: str | None = None, platform: str = "desdemona", config: CueConfig | Mapping[str, Any] | None = None
+    filter: str | None = None,
+    platform: str = "desdemona",
+    config: CueConfig | Mapping[str, Any] | None = None,
 ) -> CueConfig:
     """The configuration a call means: ``config`` (or the platform's defaults) running ``filter``."""
     if config is None:

@@ -12,8 +12,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use coham_core::table::{Table, TABLE_MAX_POINTS};
 use coham_core::{
-    CohamConfig as CoreCohamConfig, Cue, CueConfig, CueInput, CueOutput, CueState, FilterKind, InputLimits,
-    PlatformConfig, TiltAxis,
+    CohamConfig as CoreCohamConfig, Cue, CueConfig, CueInput, CueOutput, CueState, FilterKind,
+    InputLimits, PlatformConfig, TiltAxis,
 };
 
 /// 64-bit words of opaque storage in a `CohamCue` .
@@ -166,7 +166,6 @@ pub struct CohamCue {
 #[repr(C)] // `magic` must sit at offset 0: `inner()` reads it through a raw `u64` pointer.
 struct Inner {
     #[allow(dead_code)] // read through the raw pointer, never by name
-
     magic: u64,
     cue: Cue,
     state: CueState,
@@ -200,7 +199,12 @@ fn to_c(o: &CueOutput) -> CohamOutput {
     }
 }
 
-fn fill_table(t: &Table, len: &mut u32, x: &mut [f64; COHAM_TABLE_MAX_POINTS], y: &mut [f64; COHAM_TABLE_MAX_POINTS]) {
+fn fill_table(
+    t: &Table,
+    len: &mut u32,
+    x: &mut [f64; COHAM_TABLE_MAX_POINTS],
+    y: &mut [f64; COHAM_TABLE_MAX_POINTS],
+) {
     *len = t.xs().len() as u32;
     x.fill(0.0);
     y.fill(0.0);
@@ -237,8 +241,18 @@ fn from_core(c: &CueConfig) -> CohamConfig {
         stick_pitch_abs_max_lbf: c.input_limits.stick_pitch_abs_max_lbf,
         fault_hold_s: c.input_limits.fault_hold_s,
     };
-    fill_table(&c.g_scale, &mut out.g_scale_len, &mut out.g_scale_nz_g, &mut out.g_scale_g_sim_g);
-    fill_table(&c.stick_law, &mut out.stick_law_len, &mut out.stick_law_stick_pitch_lbf, &mut out.stick_law_nz_incremental_g);
+    fill_table(
+        &c.g_scale,
+        &mut out.g_scale_len,
+        &mut out.g_scale_nz_g,
+        &mut out.g_scale_g_sim_g,
+    );
+    fill_table(
+        &c.stick_law,
+        &mut out.stick_law_len,
+        &mut out.stick_law_stick_pitch_lbf,
+        &mut out.stick_law_nz_incremental_g,
+    );
     out
 }
 
@@ -247,13 +261,18 @@ fn to_core(c: &CohamConfig) -> Result<CueConfig, &'static str> {
     let filter = match c.filter {
         COHAM_FILTER_ROCKETMAN => FilterKind::RocketMan,
         COHAM_FILTER_COHAM => FilterKind::Coham,
-        _ => return Err("config field `filter`: expected COHAM_FILTER_ROCKETMAN (0) or COHAM_FILTER_COHAM (1)"),
+        _ => return Err(
+            "config field `filter`: expected COHAM_FILTER_ROCKETMAN (0) or COHAM_FILTER_COHAM (1)",
+        ),
     };
-    let tilt_axis = match c.tilt_axis {
-        COHAM_TILT_PITCH => TiltAxis::Pitch,
-        COHAM_TILT_ROLL => TiltAxis::Roll,
-        _ => return Err("config field `tilt_axis`: expected COHAM_TILT_PITCH (0) or COHAM_TILT_ROLL (1)"),
-    };
+    let tilt_axis =
+        match c.tilt_axis {
+            COHAM_TILT_PITCH => TiltAxis::Pitch,
+            COHAM_TILT_ROLL => TiltAxis::Roll,
+            _ => return Err(
+                "config field `tilt_axis`: expected COHAM_TILT_PITCH (0) or COHAM_TILT_ROLL (1)",
+            ),
+        };
     let table = |len: u32, x: &[f64; 16], y: &[f64; 16], field: &'static str, msg: &'static str| {
         let n = len as usize;
         if n > COHAM_TABLE_MAX_POINTS {
@@ -316,20 +335,30 @@ fn guard(f: impl FnOnce() -> CohamResult) -> CohamResult {
 /// # Safety
 /// `platform` must be NULL or a NUL-terminated string; `out` NULL or valid for writes.
 #[no_mangle]
-pub unsafe extern "C" fn coham_config_default(platform: *const c_char, filter: u32, out: *mut CohamConfig) -> CohamResult {
+pub unsafe extern "C" fn coham_config_default(
+    platform: *const c_char,
+    filter: u32,
+    out: *mut CohamConfig,
+) -> CohamResult {
     guard(|| {
         if platform.is_null() || out.is_null() {
             return CohamResult::CohamNullPointer;
         }
         // SAFETY: checked non-NULL; the caller guarantees NUL termination.
         let name = unsafe { CStr::from_ptr(platform) }.to_str().unwrap_or("");
-        let Some(p) = PlatformConfig::preset(name) else { return CohamResult::CohamInvalidArgument };
+        let Some(p) = PlatformConfig::preset(name) else {
+            return CohamResult::CohamInvalidArgument;
+        };
         let f = match filter {
             COHAM_FILTER_ROCKETMAN => FilterKind::RocketMan,
             COHAM_FILTER_COHAM => FilterKind::Coham,
             _ => return CohamResult::CohamInvalidArgument,
         };
-        let cfg = from_core(&CueConfig { filter: f, platform: p, ..CueConfig::default() });
+        let cfg = from_core(&CueConfig {
+            filter: f,
+            platform: p,
+            ..CueConfig::default()
+        });
         // SAFETY: checked non-NULL; the caller guarantees it is valid for writes.
         unsafe { out.write(cfg) };
         CohamResult::CohamOk
@@ -375,9 +404,21 @@ pub unsafe extern "C" fn coham_cue_init(
                 return CohamResult::CohamInvalidConfig;
             }
         };
-        let state = CueState::trimmed(&built, CueInput { nz_g, stick_pitch_lbf });
+        let state = CueState::trimmed(
+            &built,
+            CueInput {
+                nz_g,
+                stick_pitch_lbf,
+            },
+        );
         // SAFETY: `CohamCue` is COHAM_CUE_WORDS u64s (8-aligned); `Inner` fits (const assert).
-        unsafe { cue.cast::<Inner>().write(Inner { magic: MAGIC, cue: built, state }) };
+        unsafe {
+            cue.cast::<Inner>().write(Inner {
+                magic: MAGIC,
+                cue: built,
+                state,
+            })
+        };
         CohamResult::CohamOk
     })
 }
@@ -410,7 +451,12 @@ unsafe fn inner<'a>(cue: *mut CohamCue) -> Result<&'a mut Inner, CohamResult> {
 /// # Safety
 /// `cue` as for `coham_cue_init`; `out` NULL or valid for writes.
 #[no_mangle]
-pub unsafe extern "C" fn coham_cue_step(cue: *mut CohamCue, nz_g: f64, stick_pitch_lbf: f64, out: *mut CohamOutput) -> CohamResult {
+pub unsafe extern "C" fn coham_cue_step(
+    cue: *mut CohamCue,
+    nz_g: f64,
+    stick_pitch_lbf: f64,
+    out: *mut CohamOutput,
+) -> CohamResult {
     guard(|| {
         if out.is_null() {
             return CohamResult::CohamNullPointer;
@@ -420,7 +466,13 @@ pub unsafe extern "C" fn coham_cue_step(cue: *mut CohamCue, nz_g: f64, stick_pit
             Ok(i) => i,
             Err(r) => return r,
         };
-        let o = inner.cue.step(&mut inner.state, CueInput { nz_g, stick_pitch_lbf });
+        let o = inner.cue.step(
+            &mut inner.state,
+            CueInput {
+                nz_g,
+                stick_pitch_lbf,
+            },
+        );
         // SAFETY: checked non-NULL; the caller guarantees validity for writes.
         unsafe { out.write(to_c(&o)) };
         CohamResult::CohamOk
@@ -432,14 +484,24 @@ pub unsafe extern "C" fn coham_cue_step(cue: *mut CohamCue, nz_g: f64, stick_pit
 /// # Safety
 /// `cue` as for `coham_cue_init`.
 #[no_mangle]
-pub unsafe extern "C" fn coham_cue_reset(cue: *mut CohamCue, nz_g: f64, stick_pitch_lbf: f64) -> CohamResult {
+pub unsafe extern "C" fn coham_cue_reset(
+    cue: *mut CohamCue,
+    nz_g: f64,
+    stick_pitch_lbf: f64,
+) -> CohamResult {
     guard(|| {
         // SAFETY: forwarded contract.
         let inner = match unsafe { inner(cue) } {
             Ok(i) => i,
             Err(r) => return r,
         };
-        inner.state = CueState::trimmed(&inner.cue, CueInput { nz_g, stick_pitch_lbf });
+        inner.state = CueState::trimmed(
+            &inner.cue,
+            CueInput {
+                nz_g,
+                stick_pitch_lbf,
+            },
+        );
         CohamResult::CohamOk
     })
 }

@@ -12,7 +12,10 @@ fn pull_pattern(n: usize, dt_s: f64) -> Vec<CueInput> {
             let phase = (t % 20.0) / 20.0;
             let peak = 3.0 + 4.0 * ((t / 20.0) as usize % 2) as f64;
             let s = (phase * core::f64::consts::PI).sin().powi(4);
-            CueInput { nz_g: 1.0 + (peak - 1.0) * s, stick_pitch_lbf: 2.0 + 3.5 * (peak - 1.0) * s }
+            CueInput {
+                nz_g: 1.0 + (peak - 1.0) * s,
+                stick_pitch_lbf: 2.0 + 3.5 * (peak - 1.0) * s,
+            }
         })
         .collect()
 }
@@ -20,7 +23,14 @@ fn pull_pattern(n: usize, dt_s: f64) -> Vec<CueInput> {
 fn bench(c: &mut Criterion) {
     let dt_s = 1e-3;
     for filter in [FilterKind::RocketMan, FilterKind::Coham] {
-        let cue = Cue::try_build(&CueConfig { filter, ..CueConfig::default() }, dt_s).unwrap();
+        let cue = Cue::try_build(
+            &CueConfig {
+                filter,
+                ..CueConfig::default()
+            },
+            dt_s,
+        )
+        .unwrap();
         let inputs = pull_pattern(3_600_000, dt_s);
 
         let mut g = c.benchmark_group(format!("{}_step", filter.name()));

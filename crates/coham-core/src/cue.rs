@@ -40,7 +40,12 @@ impl Default for InputLimits {
     /// `Nz` in [-5, 12] G (beyond any fighter's structural limits), |stick| <= 100 lbf (beyond the
     /// F-16's ~40 lbf full travel), hold 0.5 s. These are our choices, not the paper's.
     fn default() -> Self {
-        InputLimits { nz_min_g: -5.0, nz_max_g: 12.0, stick_pitch_abs_max_lbf: 100.0, fault_hold_s: 0.5 }
+        InputLimits {
+            nz_min_g: -5.0,
+            nz_max_g: 12.0,
+            stick_pitch_abs_max_lbf: 100.0,
+            fault_hold_s: 0.5,
+        }
     }
 }
 
@@ -86,7 +91,10 @@ pub struct CueInput {
 
 impl CueInput {
     /// Level flight, stick free: where the cueing goes when its input fails.
-    pub const SAFE: CueInput = CueInput { nz_g: 1.0, stick_pitch_lbf: 0.0 };
+    pub const SAFE: CueInput = CueInput {
+        nz_g: 1.0,
+        stick_pitch_lbf: 0.0,
+    };
 }
 
 /// One output sample, SI units. Rates and accelerations are backward differences over `dt_s`.
@@ -135,6 +143,12 @@ pub struct CueOutput {
     pub u_coham_rad: f64,
     /// [`crate::flags`] bits.
     pub flags: u32,
+}
+
+/// `flag` if `cond`, else 0 (branch-free).
+#[inline]
+fn bit(cond: bool, flag: u32) -> u32 {
+    (cond as u32) * flag
 }
 
 /// Built cueing: all discretisation done, `step` only multiplies and adds.
@@ -249,10 +263,12 @@ impl Cue {
 
         // Calc Gact and the centrifuge drive.
         let g_demand_g = gscale::g_act_g(&self.g_scale, input.nz_g);
-        let yaw = self.yaw.step(&mut st.yaw, kin::omega_for_g_rad_s(g_demand_g, r));
-        fl |= (yaw.range_limited as u32) * flags::YAW_RATE_LIMIT
-            | (yaw.rate_limited as u32) * flags::YAW_ACC_LIMIT
-            | (yaw.acc_limited as u32) * flags::YAW_JERK_LIMIT;
+        let yaw = self
+            .yaw
+            .step(&mut st.yaw, kin::omega_for_g_rad_s(g_demand_g, r));
+        fl |= bit(yaw.range_limited, flags::YAW_RATE_LIMIT)
+            | bit(yaw.rate_limited, flags::YAW_ACC_LIMIT)
+            | bit(yaw.acc_limited, flags::YAW_JERK_LIMIT);
         let (omega, omega_dot) = (yaw.x, yaw.v);
         let a_r = kin::radial_acc_m_s2(omega, r);
         let a_t = kin::tangential_acc_m_s2(omega_dot, r);
@@ -262,19 +278,31 @@ impl Cue {
         // Calc G-lead and the filter.
         let g_lead_g = stick::g_lead_g(&self.stick_law, &self.g_scale, input.stick_pitch_lbf);
         let (theta_cmd, g_max_unf_g, g_max_filt_g, u) = match self.filter {
-            FilterKind::RocketMan => (crate::filters::rocket_man_rad(theta_true), g_act_g, g_act_g, 0.0),
+            FilterKind::RocketMan => (
+                crate::filters::rocket_man_rad(theta_true),
+                g_act_g,
+                g_act_g,
+                0.0,
+            ),
             FilterKind::Coham => {
-                let c = self.coham.step(&mut st.coham, g_act_g, g_lead_g, theta_true);
-                fl |= (c.saturated as u32) * flags::CAZ_SATURATED;
-                (c.theta_cmd_rad, c.g_max_unf_g, c.g_max_filt_g, c.u_coham_rad)
+                let c = self
+                    .coham
+                    .step(&mut st.coham, g_act_g, g_lead_g, theta_true);
+                fl |= bit(c.saturated, flags::CAZ_SATURATED);
+                (
+                    c.theta_cmd_rad,
+                    c.g_max_unf_g,
+                    c.g_max_filt_g,
+                    c.u_coham_rad,
+                )
             }
         };
 
         // The cabin drive and the measures of what it does.
         let tilt = self.tilt.step(&mut st.tilt, theta_cmd);
-        fl |= (tilt.range_limited as u32) * flags::TILT_RANGE_LIMIT
-            | (tilt.rate_limited as u32) * flags::TILT_RATE_LIMIT
-            | (tilt.acc_limited as u32) * flags::TILT_ACC_LIMIT;
+        fl |= bit(tilt.range_limited, flags::TILT_RANGE_LIMIT)
+            | bit(tilt.rate_limited, flags::TILT_RATE_LIMIT)
+            | bit(tilt.acc_limited, flags::TILT_ACC_LIMIT);
         let [ax, ay, az] = holly::head_angular_acc_rad_s2(tilt.x, tilt.v, tilt.a, omega, omega_dot);
         CueOutput {
             g_demand_g,
@@ -313,7 +341,11 @@ impl CueState {
     /// Equilibrium for a constant `input` (the safe input if `input` is implausible): arm at the
     /// yaw rate for its G-level, COHAM's LP2 settled, cabin at rest on its command.
     pub fn trimmed(cue: &Cue, input: CueInput) -> Self {
-        let input = if cue.is_valid(&input) { input } else { CueInput::SAFE };
+        let input = if cue.is_valid(&input) {
+            input
+        } else {
+            CueInput::SAFE
+        };
         let g_demand_g = gscale::g_act_g(&cue.g_scale, input.nz_g);
         let yaw = LimiterState::at_rest(&cue.yaw, kin::omega_for_g_rad_s(g_demand_g, cue.radius_m));
         let a_r = kin::radial_acc_m_s2(yaw.x, cue.radius_m);

@@ -48,7 +48,12 @@ impl ConfigError {
 
 impl fmt::Display for ConfigError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "config field `{}`: expected {}", self.field(), self.expected())
+        write!(
+            f,
+            "config field `{}`: expected {}",
+            self.field(),
+            self.expected()
+        )
     }
 }
 

@@ -21,7 +21,11 @@ pub fn head_angular_acc_rad_s2(
 ) -> [f64; 3] {
     let (s, c) = (sin(theta_rad), cos(theta_rad));
     let cross = omega_rad_s * theta_dot_rad_s;
-    [theta_ddot_rad_s2, cross * c + omega_dot_rad_s2 * s, -cross * s + omega_dot_rad_s2 * c]
+    [
+        theta_ddot_rad_s2,
+        cross * c + omega_dot_rad_s2 * s,
+        -cross * s + omega_dot_rad_s2 * c,
+    ]
 }
 
 /// The cross-coupled product `Omega theta_dot` [rad/s^2]: the magnitude of the Coriolis terms of
@@ -45,9 +49,9 @@ mod tests {
         let w = |t: f64| [thd(t), om(t) * sin(th(t)), om(t) * cos(th(t))];
         let (t, h) = (1.3, 1e-5);
         let a = head_angular_acc_rad_s2(th(t), thd(t), thdd(t), om(t), 0.2);
-        for i in 0..3 {
+        for (i, ai) in a.iter().enumerate() {
             let num = (w(t + h)[i] - w(t - h)[i]) / (2.0 * h);
-            assert!((a[i] - num).abs() < 1e-8, "axis {i}: {} vs {num}", a[i]);
+            assert!((ai - num).abs() < 1e-8, "axis {i}: {ai} vs {num}");
         }
         let cross = cross_coupling_rad_s2(om(t), thd(t));
         let ay_coriolis = a[1] - 0.2 * sin(th(t));

@@ -94,7 +94,10 @@ mod tests {
             let th = theta_true_rad(radial_acc_m_s2(w, 4.0)) * DEG_PER_RAD;
             assert!((th - theta_deg).abs() < 5e-3, "theta at {g} G: {th}");
             let th_g = theta_true_from_g_rad(g) * DEG_PER_RAD;
-            assert!((th - th_g).abs() < 1e-9, "atan and arccos forms agree at {g} G");
+            assert!(
+                (th - th_g).abs() < 1e-9,
+                "atan and arccos forms agree at {g} G"
+            );
             assert!((radial_g_level_g(w, 4.0) - g).abs() < 1e-12);
         }
         // "yaw rates as high as 150 deg/s" at 3 G.

@@ -68,7 +68,11 @@ impl LimiterState {
     /// At rest on `x` (clamped into the range).
     pub fn at_rest(limiter: &Limiter, x: f64) -> Self {
         let x = limiter.clamp(x);
-        LimiterState { x, v: 0.0, cmd_prev: x }
+        LimiterState {
+            x,
+            v: 0.0,
+            cmd_prev: x,
+        }
     }
 }
 
@@ -92,7 +96,12 @@ impl Limiter {
         }
         positive_or_inf(limits.rate_max, f_rate)?;
         positive_or_inf(limits.acc_max, f_acc)?;
-        Ok(Limiter { limits, dt_s, inv_dt: 1.0 / dt_s, acc_dt: limits.acc_max * dt_s })
+        Ok(Limiter {
+            limits,
+            dt_s,
+            inv_dt: 1.0 / dt_s,
+            acc_dt: limits.acc_max * dt_s,
+        })
     }
 
     /// The limits this follower enforces.
@@ -108,7 +117,9 @@ impl Limiter {
     /// Follow `cmd` for one sample. `cmd` must be finite (the cueing validates its input).
     #[inline]
     pub fn step(&self, st: &mut LimiterState, cmd: f64) -> LimiterOutput {
-        let Limits { rate_max, acc_max, .. } = self.limits;
+        let Limits {
+            rate_max, acc_max, ..
+        } = self.limits;
         let cmd_c = self.clamp(cmd);
         let range_limited = cmd_c != cmd;
         let e = cmd_c - st.x;
@@ -116,10 +127,15 @@ impl Limiter {
         let v_ff_raw = (cmd_c - st.cmd_prev) * self.inv_dt;
         let v_ff = v_ff_raw.max(-rate_max).min(rate_max);
         // Error relative to the command's own motion over this sample; exactly 0 when tracking.
-        let e_rel = if v_ff == v_ff_raw { st.cmd_prev - st.x } else { e - v_ff * self.dt_s };
+        let e_rel = if v_ff == v_ff_raw {
+            st.cmd_prev - st.x
+        } else {
+            e - v_ff * self.dt_s
+        };
         let one_step = e_rel.abs() * self.inv_dt;
         let w = if acc_max.is_finite() {
-            let braking = -self.acc_dt + sqrt(self.acc_dt * self.acc_dt + 2.0 * acc_max * e_rel.abs());
+            let braking =
+                -self.acc_dt + sqrt(self.acc_dt * self.acc_dt + 2.0 * acc_max * e_rel.abs());
             braking.min(one_step)
         } else {
             one_step
@@ -131,7 +147,11 @@ impl Limiter {
         let v_hi = st.v + self.acc_dt;
         let mut v_new = v_rate.max(v_lo).min(v_hi);
         let acc_limited = v_new != v_rate;
-        let mut x_new = if v_new == v_req { cmd_c } else { st.x + v_new * self.dt_s };
+        let mut x_new = if v_new == v_req {
+            cmd_c
+        } else {
+            st.x + v_new * self.dt_s
+        };
         let x_clamped = self.clamp(x_new);
         if x_clamped != x_new {
             // Safety net; the braking law keeps the position on the near side of the command.
@@ -142,7 +162,14 @@ impl Limiter {
         st.x = x_new;
         st.v = v_new;
         st.cmd_prev = cmd_c;
-        LimiterOutput { x: x_new, v: v_new, a, range_limited, rate_limited, acc_limited }
+        LimiterOutput {
+            x: x_new,
+            v: v_new,
+            a,
+            range_limited,
+            rate_limited,
+            acc_limited,
+        }
     }
 }
 
@@ -153,7 +180,17 @@ mod tests {
     const F: [&str; 4] = ["min", "max", "rate", "acc"];
 
     fn lim(rate: f64, acc: f64) -> Limiter {
-        Limiter::try_build(Limits { min: -10.0, max: 10.0, rate_max: rate, acc_max: acc }, 0.01, F).unwrap()
+        Limiter::try_build(
+            Limits {
+                min: -10.0,
+                max: 10.0,
+                rate_max: rate,
+                acc_max: acc,
+            },
+            0.01,
+            F,
+        )
+        .unwrap()
     }
 
     #[test]
@@ -181,7 +218,12 @@ mod tests {
             assert!(out.a.abs() <= 5.0 * (1.0 + 1e-9));
         }
         assert!(max_x <= 3.0, "overshoot to {max_x}");
-        assert!((st.x - 3.0).abs() < 1e-12 && st.v == 0.0, "settled at {} with v {}", st.x, st.v);
+        assert!(
+            (st.x - 3.0).abs() < 1e-12 && st.v == 0.0,
+            "settled at {} with v {}",
+            st.x,
+            st.v
+        );
     }
 
     #[test]
@@ -194,7 +236,15 @@ mod tests {
 
     #[test]
     fn refuses_inverted_range() {
-        let bad = Limits { min: 1.0, max: 0.0, rate_max: 1.0, acc_max: 1.0 };
-        assert_eq!(Limiter::try_build(bad, 0.01, F).unwrap_err(), ConfigError::Inconsistent("max"));
+        let bad = Limits {
+            min: 1.0,
+            max: 0.0,
+            rate_max: 1.0,
+            acc_max: 1.0,
+        };
+        assert_eq!(
+            Limiter::try_build(bad, 0.01, F).unwrap_err(),
+            ConfigError::Inconsistent("max")
+        );
     }
 }

@@ -13,7 +13,14 @@ pub const MIN_WIDTH_G: f64 = 1e-9;
 pub fn deviation_rad(g_act_g: f64, g_low_g: f64, g_max_g: f64, caz_rad: f64) -> (f64, bool) {
     let width = g_max_g - g_low_g;
     if !(width > MIN_WIDTH_G) {
-        return (if g_act_g <= g_low_g { caz_rad } else { -caz_rad }, true);
+        return (
+            if g_act_g <= g_low_g {
+                caz_rad
+            } else {
+                -caz_rad
+            },
+            true,
+        );
     }
     let f = (g_act_g - g_low_g) / width;
     if f <= 0.0 {
@@ -34,7 +41,10 @@ mod tests {
         let caz = 5.0;
         assert_eq!(deviation_rad(1.4, 1.4, 1.8, caz), (5.0, true));
         assert_eq!(deviation_rad(1.0, 1.4, 1.8, caz), (5.0, true));
-        assert!(deviation_rad(1.6, 1.4, 1.8, caz).0.abs() < 1e-12, "midpoint is 0 up to rounding");
+        assert!(
+            deviation_rad(1.6, 1.4, 1.8, caz).0.abs() < 1e-12,
+            "midpoint is 0 up to rounding"
+        );
         assert_eq!(deviation_rad(2.5, 1.4, 1.8, caz), (-5.0, true));
     }
 

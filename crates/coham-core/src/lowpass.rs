@@ -21,7 +21,10 @@ pub struct Lp2Config {
 impl Default for Lp2Config {
     /// The paper's COHAM filter: damping 1, natural frequency 1 rad/s.
     fn default() -> Self {
-        Lp2Config { damping: 1.0, natural_freq_rad_s: 1.0 }
+        Lp2Config {
+            damping: 1.0,
+            natural_freq_rad_s: 1.0,
+        }
     }
 }
 
@@ -83,7 +86,10 @@ impl Lp2 {
         // Bd = A^-1 (Ad - I) B with B = [0, wn^2]; A^-1 = [[-2 zeta wn, -1], [wn^2, 0]] / wn^2.
         let (d0, d1) = (ad[0][1] * wn * wn, (ad[1][1] - 1.0) * wn * wn);
         let inv = [[-2.0 * zeta * wn / (wn * wn), -1.0 / (wn * wn)], [1.0, 0.0]];
-        let bd = [inv[0][0] * d0 + inv[0][1] * d1, inv[1][0] * d0 + inv[1][1] * d1];
+        let bd = [
+            inv[0][0] * d0 + inv[0][1] * d1,
+            inv[1][0] * d0 + inv[1][1] * d1,
+        ];
         Ok(Lp2 { ad, bd })
     }
 
@@ -106,7 +112,14 @@ mod tests {
     #[test]
     fn unit_dc_gain_and_steady_state_is_fixed_point() {
         for zeta in [0.3, 1.0, 1.0 + 1e-9, 2.5] {
-            let f = Lp2::try_build(&Lp2Config { damping: zeta, natural_freq_rad_s: 2.0 }, 0.01).unwrap();
+            let f = Lp2::try_build(
+                &Lp2Config {
+                    damping: zeta,
+                    natural_freq_rad_s: 2.0,
+                },
+                0.01,
+            )
+            .unwrap();
             let mut st = Lp2State::steady(1.8);
             for _ in 0..100 {
                 let y = f.step(&mut st, 1.8);
@@ -130,8 +143,14 @@ mod tests {
 
     #[test]
     fn refuses_bad_parameters() {
-        let bad = Lp2Config { damping: 0.0, natural_freq_rad_s: 1.0 };
-        assert_eq!(Lp2::try_build(&bad, 0.01).unwrap_err(), ConfigError::NonPositive("lp2_damping"));
+        let bad = Lp2Config {
+            damping: 0.0,
+            natural_freq_rad_s: 1.0,
+        };
+        assert_eq!(
+            Lp2::try_build(&bad, 0.01).unwrap_err(),
+            ConfigError::NonPositive("lp2_damping")
+        );
         assert_eq!(
             Lp2::try_build(&Lp2Config::default(), f64::NAN).unwrap_err(),
             ConfigError::NonFinite("dt_s")

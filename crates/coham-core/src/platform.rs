@@ -2,7 +2,7 @@
 
 use crate::error::{positive, ConfigError};
 use crate::limiter::{Limiter, Limits};
-use crate::{RAD_PER_DEG};
+use crate::RAD_PER_DEG;
 
 /// Which cabin axis aligns the pilot with the GIA.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -98,7 +98,12 @@ impl PlatformConfig {
                 acc_max: self.yaw_jerk_max_deg_s3 * RAD_PER_DEG,
             },
             dt_s,
-            ["yaw_rate_min", "yaw_rate_max_deg_s", "yaw_acc_max_deg_s2", "yaw_jerk_max_deg_s3"],
+            [
+                "yaw_rate_min",
+                "yaw_rate_max_deg_s",
+                "yaw_acc_max_deg_s2",
+                "yaw_jerk_max_deg_s3",
+            ],
         )?;
         let tilt = Limiter::try_build(
             Limits {
@@ -108,7 +113,12 @@ impl PlatformConfig {
                 acc_max: self.tilt_acc_max_deg_s2 * RAD_PER_DEG,
             },
             dt_s,
-            ["tilt_min_deg", "tilt_max_deg", "tilt_rate_max_deg_s", "tilt_acc_max_deg_s2"],
+            [
+                "tilt_min_deg",
+                "tilt_max_deg",
+                "tilt_rate_max_deg_s",
+                "tilt_acc_max_deg_s2",
+            ],
         )?;
         Ok((yaw, tilt))
     }

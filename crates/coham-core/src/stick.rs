@@ -53,7 +53,11 @@ mod tests {
         assert_eq!(nz_incremental_g(&s, -9.0), -2.0);
         assert_eq!(nz_incremental_g(&s, -40.0), -4.0, "-4 G incremental limit");
         let g = gscale::default_table();
-        assert_eq!(g_lead_g(&s, &g, 32.0), 3.0, "full aft stick = 9 G = simulator maximum");
+        assert_eq!(
+            g_lead_g(&s, &g, 32.0),
+            3.0,
+            "full aft stick = 9 G = simulator maximum"
+        );
         assert_eq!(g_lead_g(&s, &g, 0.0), 1.4, "stick free = 1 G = baseline");
     }
 }

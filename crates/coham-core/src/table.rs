@@ -22,7 +22,11 @@ impl Table {
         if x.len() != y.len() || x.len() < 2 || x.len() > TABLE_MAX_POINTS {
             return Err(ConfigError::TableLength(field));
         }
-        let mut table = Table { x: [0.0; TABLE_MAX_POINTS], y: [0.0; TABLE_MAX_POINTS], len: x.len() };
+        let mut table = Table {
+            x: [0.0; TABLE_MAX_POINTS],
+            y: [0.0; TABLE_MAX_POINTS],
+            len: x.len(),
+        };
         for i in 0..x.len() {
             table.x[i] = finite(x[i], field)?;
             table.y[i] = finite(y[i], field)?;
@@ -34,7 +38,10 @@ impl Table {
     }
 
     /// Like [`Table::try_new`] for a compile-time-known table; panics on a bad one (for defaults).
-    pub(crate) fn from_points<const N: usize>(points: [(f64, f64); N], field: &'static str) -> Self {
+    pub(crate) fn from_points<const N: usize>(
+        points: [(f64, f64); N],
+        field: &'static str,
+    ) -> Self {
         let mut x = [0.0; N];
         let mut y = [0.0; N];
         for (i, (px, py)) in points.iter().enumerate() {
@@ -93,7 +100,10 @@ mod tests {
 
     #[test]
     fn refuses_bad_tables_naming_the_field() {
-        assert_eq!(Table::try_new(&[0.0], &[0.0], "g").unwrap_err(), ConfigError::TableLength("g"));
+        assert_eq!(
+            Table::try_new(&[0.0], &[0.0], "g").unwrap_err(),
+            ConfigError::TableLength("g")
+        );
         assert_eq!(
             Table::try_new(&[0.0, 0.0], &[0.0, 1.0], "g").unwrap_err(),
             ConfigError::TableNotIncreasing("g")

@@ -7,7 +7,9 @@ use coham_core::holly::head_angular_acc_rad_s2;
 use coham_core::kinematics as kin;
 use coham_core::lookup::deviation_rad;
 use coham_core::lowpass::{Lp2, Lp2Config, Lp2State};
-use coham_core::{gscale, stick, Cue, CueConfig, CueInput, CueState, PlatformConfig, DEG_PER_RAD, RAD_PER_DEG};
+use coham_core::{
+    gscale, stick, Cue, CueConfig, CueInput, CueState, PlatformConfig, DEG_PER_RAD, RAD_PER_DEG,
+};
 use common::{assert_close, toml_numbers, Csv};
 
 #[test]
@@ -16,9 +18,15 @@ fn omega_for_g_and_theta_true() {
     for i in 0..c.rows {
         let (g, r) = (c.col("g_level_g")[i], c.col("radius_m")[i]);
         let w = kin::omega_for_g_rad_s(g, r);
-        assert!((w - c.col("omega_rad_s")[i]).abs() < 1e-12, "row {i}: omega");
+        assert!(
+            (w - c.col("omega_rad_s")[i]).abs() < 1e-12,
+            "row {i}: omega"
+        );
         let th = kin::theta_true_rad(kin::radial_acc_m_s2(w, r)) * DEG_PER_RAD;
-        assert!((th - c.col("theta_true_deg")[i]).abs() < 1e-10, "row {i}: theta");
+        assert!(
+            (th - c.col("theta_true_deg")[i]).abs() < 1e-10,
+            "row {i}: theta"
+        );
     }
 }
 
@@ -29,13 +37,24 @@ fn kinematics_grid_with_tangential_acceleration() {
         let r = c.col("radius_m")[i];
         let a_r = kin::radial_acc_m_s2(c.col("omega_rad_s")[i], r);
         let a_t = kin::tangential_acc_m_s2(c.col("omega_dot_rad_s2")[i], r);
-        assert!((kin::g_level_g(a_t, a_r) - c.col("g_level_g")[i]).abs() < 1e-12, "row {i}: G");
-        assert!((kin::theta_true_rad(a_r) * DEG_PER_RAD - c.col("theta_true_deg")[i]).abs() < 1e-10);
+        assert!(
+            (kin::g_level_g(a_t, a_r) - c.col("g_level_g")[i]).abs() < 1e-12,
+            "row {i}: G"
+        );
+        assert!(
+            (kin::theta_true_rad(a_r) * DEG_PER_RAD - c.col("theta_true_deg")[i]).abs() < 1e-10
+        );
         let mis = kin::a_t_misalignment_rad(a_t, a_r) * DEG_PER_RAD;
-        assert!((mis - c.col("a_t_misalignment_deg")[i]).abs() < 1e-10, "row {i}: a_t misalignment");
+        assert!(
+            (mis - c.col("a_t_misalignment_deg")[i]).abs() < 1e-10,
+            "row {i}: a_t misalignment"
+        );
         // arccos near 1 loses digits: 1e-6 deg is the conditioning of acos at GIA ~ g.
         let tilt = kin::gia_tilt_rad(a_t, a_r) * DEG_PER_RAD;
-        assert!((tilt - c.col("gia_tilt_deg")[i]).abs() < 1e-6, "row {i}: GIA tilt");
+        assert!(
+            (tilt - c.col("gia_tilt_deg")[i]).abs() < 1e-6,
+            "row {i}: GIA tilt"
+        );
     }
 }
 
@@ -45,14 +64,24 @@ fn lp2_matches_scipy_cont2discrete_and_dlsim() {
     let cfg = toml_numbers("lp2_step.toml");
     for tag in ["0p5", "1", "2"] {
         let lp = Lp2::try_build(
-            &Lp2Config { damping: cfg[&format!("zeta_{tag}.damping")], natural_freq_rad_s: 1.0 },
+            &Lp2Config {
+                damping: cfg[&format!("zeta_{tag}.damping")],
+                natural_freq_rad_s: 1.0,
+            },
             cfg["dt_s"],
         )
         .unwrap();
         let mut st = Lp2State::steady(0.0);
         let y: Vec<f64> = c.col("u").iter().map(|&u| lp.step(&mut st, u)).collect();
         // Same ZOH maths by two routes (closed-form 2x2 expm vs scipy's expm): 1e-12 of a unit step.
-        assert_close("lp2", &format!("y_zeta_{tag}"), c.col("t_s"), &y, c.col(&format!("y_zeta_{tag}")), 1e-12);
+        assert_close(
+            "lp2",
+            &format!("y_zeta_{tag}"),
+            c.col("t_s"),
+            &y,
+            c.col(&format!("y_zeta_{tag}")),
+            1e-12,
+        );
     }
 }
 
@@ -60,8 +89,16 @@ fn lp2_matches_scipy_cont2discrete_and_dlsim() {
 fn dynamic_lookup_and_stick_law() {
     let c = Csv::read("lookup.csv");
     for i in 0..c.rows {
-        let (u, _) = deviation_rad(c.col("g_act_g")[i], 1.4, c.col("g_max_g")[i], 5.0 * RAD_PER_DEG);
-        assert!((u * DEG_PER_RAD - c.col("u_coham_deg")[i]).abs() < 1e-12, "lookup row {i}");
+        let (u, _) = deviation_rad(
+            c.col("g_act_g")[i],
+            1.4,
+            c.col("g_max_g")[i],
+            5.0 * RAD_PER_DEG,
+        );
+        assert!(
+            (u * DEG_PER_RAD - c.col("u_coham_deg")[i]).abs() < 1e-12,
+            "lookup row {i}"
+        );
     }
     let s = Csv::read("stick_law.csv");
     let (law, scale) = (stick::default_table(), gscale::default_table());
@@ -83,8 +120,14 @@ fn holly_terms() {
             c.col("omega_rad_s")[i],
             c.col("omega_dot_rad_s2")[i],
         );
-        for (k, name) in ["alpha_x_deg_s2", "alpha_y_deg_s2", "alpha_z_deg_s2"].iter().enumerate() {
-            assert!((a[k] * DEG_PER_RAD - c.col(name)[i]).abs() < 1e-10, "row {i}: {name}");
+        for (k, name) in ["alpha_x_deg_s2", "alpha_y_deg_s2", "alpha_z_deg_s2"]
+            .iter()
+            .enumerate()
+        {
+            assert!(
+                (a[k] * DEG_PER_RAD - c.col(name)[i]).abs() < 1e-10,
+                "row {i}: {name}"
+            );
         }
     }
 }
@@ -92,10 +135,17 @@ fn holly_terms() {
 fn run_case(filter: FilterKind) -> (Csv, Vec<coham_core::CueOutput>) {
     let c = Csv::read(&format!("cue_pulls_{}.csv", filter.name()));
     let cfg = toml_numbers("cue_pulls.toml");
-    let config = CueConfig { filter, platform: PlatformConfig::ideal(), ..CueConfig::default() };
+    let config = CueConfig {
+        filter,
+        platform: PlatformConfig::ideal(),
+        ..CueConfig::default()
+    };
     let cue = Cue::try_build(&config, cfg["dt_s"]).unwrap();
     let inputs: Vec<CueInput> = (0..c.rows)
-        .map(|i| CueInput { nz_g: c.col("nz_g")[i], stick_pitch_lbf: c.col("stick_pitch_lbf")[i] })
+        .map(|i| CueInput {
+            nz_g: c.col("nz_g")[i],
+            stick_pitch_lbf: c.col("stick_pitch_lbf")[i],
+        })
         .collect();
     let mut st = CueState::trimmed(&cue, inputs[0]);
     let mut out = vec![coham_core::CueOutput::default(); inputs.len()];
@@ -110,25 +160,136 @@ fn rocket_man_and_coham_match_reference_on_pull_sequence() {
         let (c, out) = run_case(filter);
         let case = filter.name();
         let t = c.col("t_s");
-        let deg = |f: fn(&coham_core::CueOutput) -> f64| out.iter().map(|o| f(o) * DEG_PER_RAD).collect::<Vec<_>>();
+        let deg = |f: fn(&coham_core::CueOutput) -> f64| {
+            out.iter().map(|o| f(o) * DEG_PER_RAD).collect::<Vec<_>>()
+        };
         let raw = |f: fn(&coham_core::CueOutput) -> f64| out.iter().map(f).collect::<Vec<_>>();
-        let (ta, tr, tq) = (tol["tolerance_deg"], tol["tolerance_deg_s"], tol["tolerance_deg_s2"]);
-        assert_close(case, "g_sim_g", t, &raw(|o| o.g_sim_g), c.col("g_sim_g"), 1e-12);
-        assert_close(case, "omega_centrifuge_rad_s", t, &raw(|o| o.omega_centrifuge_rad_s), c.col("omega_centrifuge_rad_s"), 1e-12);
-        assert_close(case, "theta_true_deg", t, &deg(|o| o.theta_true_rad), c.col("theta_true_deg"), ta);
-        assert_close(case, "theta_cabin_deg", t, &deg(|o| o.theta_cabin_rad), c.col("theta_cabin_deg"), ta);
-        assert_close(case, "mismatch_deg", t, &deg(|o| o.mismatch_rad), c.col("mismatch_deg"), ta);
-        assert_close(case, "cabin_rate_deg_s", t, &deg(|o| o.cabin_rate_rad_s), c.col("cabin_rate_deg_s"), tr);
-        assert_close(case, "cabin_acc_deg_s2", t, &deg(|o| o.cabin_acc_rad_s2), c.col("cabin_acc_deg_s2"), tq);
-        assert_close(case, "alpha_x_deg_s2", t, &deg(|o| o.alpha_x_rad_s2), c.col("alpha_x_deg_s2"), tq);
-        assert_close(case, "alpha_y_deg_s2", t, &deg(|o| o.alpha_y_rad_s2), c.col("alpha_y_deg_s2"), tq);
-        assert_close(case, "alpha_z_deg_s2", t, &deg(|o| o.alpha_z_rad_s2), c.col("alpha_z_deg_s2"), tq);
-        assert_close(case, "coriolis_deg_s2", t, &deg(|o| o.coriolis_rad_s2), c.col("coriolis_deg_s2"), tr);
+        let (ta, tr, tq) = (
+            tol["tolerance_deg"],
+            tol["tolerance_deg_s"],
+            tol["tolerance_deg_s2"],
+        );
+        assert_close(
+            case,
+            "g_sim_g",
+            t,
+            &raw(|o| o.g_sim_g),
+            c.col("g_sim_g"),
+            1e-12,
+        );
+        assert_close(
+            case,
+            "omega_centrifuge_rad_s",
+            t,
+            &raw(|o| o.omega_centrifuge_rad_s),
+            c.col("omega_centrifuge_rad_s"),
+            1e-12,
+        );
+        assert_close(
+            case,
+            "theta_true_deg",
+            t,
+            &deg(|o| o.theta_true_rad),
+            c.col("theta_true_deg"),
+            ta,
+        );
+        assert_close(
+            case,
+            "theta_cabin_deg",
+            t,
+            &deg(|o| o.theta_cabin_rad),
+            c.col("theta_cabin_deg"),
+            ta,
+        );
+        assert_close(
+            case,
+            "mismatch_deg",
+            t,
+            &deg(|o| o.mismatch_rad),
+            c.col("mismatch_deg"),
+            ta,
+        );
+        assert_close(
+            case,
+            "cabin_rate_deg_s",
+            t,
+            &deg(|o| o.cabin_rate_rad_s),
+            c.col("cabin_rate_deg_s"),
+            tr,
+        );
+        assert_close(
+            case,
+            "cabin_acc_deg_s2",
+            t,
+            &deg(|o| o.cabin_acc_rad_s2),
+            c.col("cabin_acc_deg_s2"),
+            tq,
+        );
+        assert_close(
+            case,
+            "alpha_x_deg_s2",
+            t,
+            &deg(|o| o.alpha_x_rad_s2),
+            c.col("alpha_x_deg_s2"),
+            tq,
+        );
+        assert_close(
+            case,
+            "alpha_y_deg_s2",
+            t,
+            &deg(|o| o.alpha_y_rad_s2),
+            c.col("alpha_y_deg_s2"),
+            tq,
+        );
+        assert_close(
+            case,
+            "alpha_z_deg_s2",
+            t,
+            &deg(|o| o.alpha_z_rad_s2),
+            c.col("alpha_z_deg_s2"),
+            tq,
+        );
+        assert_close(
+            case,
+            "coriolis_deg_s2",
+            t,
+            &deg(|o| o.coriolis_rad_s2),
+            c.col("coriolis_deg_s2"),
+            tr,
+        );
         if filter == FilterKind::Coham {
-            assert_close(case, "g_lead_g", t, &raw(|o| o.g_lead_g), c.col("g_lead_g"), 1e-12);
-            assert_close(case, "g_max_unf_g", t, &raw(|o| o.g_max_unf_g), c.col("g_max_unf_g"), 1e-12);
-            assert_close(case, "g_max_filt_g", t, &raw(|o| o.g_max_filt_g), c.col("g_max_filt_g"), 1e-12);
-            assert_close(case, "u_coham_deg", t, &deg(|o| o.u_coham_rad), c.col("u_coham_deg"), ta);
+            assert_close(
+                case,
+                "g_lead_g",
+                t,
+                &raw(|o| o.g_lead_g),
+                c.col("g_lead_g"),
+                1e-12,
+            );
+            assert_close(
+                case,
+                "g_max_unf_g",
+                t,
+                &raw(|o| o.g_max_unf_g),
+                c.col("g_max_unf_g"),
+                1e-12,
+            );
+            assert_close(
+                case,
+                "g_max_filt_g",
+                t,
+                &raw(|o| o.g_max_filt_g),
+                c.col("g_max_filt_g"),
+                1e-12,
+            );
+            assert_close(
+                case,
+                "u_coham_deg",
+                t,
+                &deg(|o| o.u_coham_rad),
+                c.col("u_coham_deg"),
+                ta,
+            );
         }
     }
 }

@@ -1,11 +1,21 @@
 //! Physics and property tests of the whole cueing path.
 
 use coham_core::filters::FilterKind;
-use coham_core::{flags, Cue, CueConfig, CueInput, CueState, PlatformConfig, DEG_PER_RAD, RAD_PER_DEG};
+use coham_core::{
+    flags, Cue, CueConfig, CueInput, CueState, PlatformConfig, DEG_PER_RAD, RAD_PER_DEG,
+};
 use proptest::prelude::*;
 
 fn cue(filter: FilterKind, platform: PlatformConfig) -> Cue {
-    Cue::try_build(&CueConfig { filter, platform, ..CueConfig::default() }, 0.01).unwrap()
+    Cue::try_build(
+        &CueConfig {
+            filter,
+            platform,
+            ..CueConfig::default()
+        },
+        0.01,
+    )
+    .unwrap()
 }
 
 #[test]
@@ -16,11 +26,25 @@ fn baseline_rm_44_4_deg_and_coham_49_4_deg_with_zero_rate() {
         let mut st = CueState::baseline(&c);
         for _ in 0..500 {
             let o = c.step(&mut st, CueInput::SAFE);
-            assert!((o.g_sim_g - 1.4).abs() < 1e-12, "level flight reads the 1.4 G baseline");
-            assert!((o.theta_cabin_rad * DEG_PER_RAD - theta).abs() < 1e-3, "{filter:?}: {}", o.theta_cabin_rad * DEG_PER_RAD);
-            assert_eq!(o.cabin_rate_rad_s, 0.0, "level flight gives zero cabin rate");
+            assert!(
+                (o.g_sim_g - 1.4).abs() < 1e-12,
+                "level flight reads the 1.4 G baseline"
+            );
+            assert!(
+                (o.theta_cabin_rad * DEG_PER_RAD - theta).abs() < 1e-3,
+                "{filter:?}: {}",
+                o.theta_cabin_rad * DEG_PER_RAD
+            );
+            assert_eq!(
+                o.cabin_rate_rad_s, 0.0,
+                "level flight gives zero cabin rate"
+            );
             assert_eq!(o.coriolis_rad_s2, 0.0);
-            assert_eq!(o.flags & !flags::CAZ_SATURATED, 0, "no limit or fault flags in level flight");
+            assert_eq!(
+                o.flags & !flags::CAZ_SATURATED,
+                0,
+                "no limit or fault flags in level flight"
+            );
         }
     }
 }
@@ -31,49 +55,100 @@ fn coham_ends_5_deg_short_at_a_sustained_peak() {
     let mut st = CueState::baseline(&c);
     let mut o = c.step(&mut st, CueInput::SAFE);
     for _ in 0..3000 {
-        o = c.step(&mut st, CueInput { nz_g: 5.0, stick_pitch_lbf: 17.0 }); // 5 G hold
+        o = c.step(
+            &mut st,
+            CueInput {
+                nz_g: 5.0,
+                stick_pitch_lbf: 17.0,
+            },
+        ); // 5 G hold
     }
     assert!((o.g_act_g - 2.2).abs() < 1e-9);
-    assert!((o.mismatch_rad * DEG_PER_RAD + 5.0).abs() < 1e-6, "mismatch {}", o.mismatch_rad * DEG_PER_RAD);
+    assert!(
+        (o.mismatch_rad * DEG_PER_RAD + 5.0).abs() < 1e-6,
+        "mismatch {}",
+        o.mismatch_rad * DEG_PER_RAD
+    );
 }
 
 #[test]
 fn faults_are_held_then_ramped_to_the_safe_state() {
     let c = cue(FilterKind::Coham, PlatformConfig::desdemona());
-    let pull = CueInput { nz_g: 5.0, stick_pitch_lbf: 17.0 };
+    let pull = CueInput {
+        nz_g: 5.0,
+        stick_pitch_lbf: 17.0,
+    };
     let mut st = CueState::trimmed(&c, pull);
     let before = c.step(&mut st, pull);
     let mut o = before;
     for k in 0..50 {
-        o = c.step(&mut st, CueInput { nz_g: f64::NAN, stick_pitch_lbf: 17.0 });
+        o = c.step(
+            &mut st,
+            CueInput {
+                nz_g: f64::NAN,
+                stick_pitch_lbf: 17.0,
+            },
+        );
         assert!(o.flags & flags::INPUT_FAULT != 0);
-        assert_eq!(o.flags & flags::SAFE_RAMP, 0, "sample {k}: still holding within fault_hold_s");
+        assert_eq!(
+            o.flags & flags::SAFE_RAMP,
+            0,
+            "sample {k}: still holding within fault_hold_s"
+        );
         // 1e-12 rad: the trimmed LP2 is a fixed point only to rounding.
-        assert!((o.theta_cabin_rad - before.theta_cabin_rad).abs() < 1e-12, "held");
+        assert!(
+            (o.theta_cabin_rad - before.theta_cabin_rad).abs() < 1e-12,
+            "held"
+        );
     }
     let mut last = o;
     for _ in 0..3000 {
-        last = c.step(&mut st, CueInput { nz_g: f64::INFINITY, stick_pitch_lbf: f64::NAN });
+        last = c.step(
+            &mut st,
+            CueInput {
+                nz_g: f64::INFINITY,
+                stick_pitch_lbf: f64::NAN,
+            },
+        );
         assert!(last.flags & flags::SAFE_RAMP != 0);
         assert!(last.cabin_rate_rad_s.abs() <= 90.0 * RAD_PER_DEG * (1.0 + 1e-12));
     }
-    assert!((last.g_sim_g - 1.4).abs() < 1e-9, "ramped to the baseline: {}", last.g_sim_g);
+    assert!(
+        (last.g_sim_g - 1.4).abs() < 1e-9,
+        "ramped to the baseline: {}",
+        last.g_sim_g
+    );
     let resumed = c.step(&mut st, pull);
-    assert_eq!(resumed.flags & (flags::INPUT_FAULT | flags::SAFE_RAMP), 0, "resumes on valid input");
+    assert_eq!(
+        resumed.flags & (flags::INPUT_FAULT | flags::SAFE_RAMP),
+        0,
+        "resumes on valid input"
+    );
 }
 
 #[test]
 fn config_errors_name_the_field() {
     let mut cfg = CueConfig::default();
     cfg.platform.arm_radius_m = -1.0;
-    assert_eq!(Cue::try_build(&cfg, 0.01).unwrap_err().field(), "arm_radius_m");
+    assert_eq!(
+        Cue::try_build(&cfg, 0.01).unwrap_err().field(),
+        "arm_radius_m"
+    );
     let mut cfg = CueConfig::default();
     cfg.coham.g_floor_g = 1.2;
     assert_eq!(Cue::try_build(&cfg, 0.01).unwrap_err().field(), "g_floor_g");
     let mut cfg = CueConfig::default();
     cfg.platform.tilt_rate_max_deg_s = f64::NAN;
-    assert_eq!(Cue::try_build(&cfg, 0.01).unwrap_err().field(), "tilt_rate_max_deg_s");
-    assert_eq!(Cue::try_build(&CueConfig::default(), 0.0).unwrap_err().field(), "dt_s");
+    assert_eq!(
+        Cue::try_build(&cfg, 0.01).unwrap_err().field(),
+        "tilt_rate_max_deg_s"
+    );
+    assert_eq!(
+        Cue::try_build(&CueConfig::default(), 0.0)
+            .unwrap_err()
+            .field(),
+        "dt_s"
+    );
 }
 
 fn any_input() -> impl Strategy<Value = CueInput> {
@@ -83,8 +158,12 @@ fn any_input() -> impl Strategy<Value = CueInput> {
         1 => Just(f64::INFINITY),
         1 => Just(-1e300),
     ];
-    let stick = prop_oneof![8 => -120.0f64..120.0, 1 => Just(f64::NAN), 1 => Just(f64::NEG_INFINITY)];
-    (wild, stick).prop_map(|(nz_g, stick_pitch_lbf)| CueInput { nz_g, stick_pitch_lbf })
+    let stick =
+        prop_oneof![8 => -120.0f64..120.0, 1 => Just(f64::NAN), 1 => Just(f64::NEG_INFINITY)];
+    (wild, stick).prop_map(|(nz_g, stick_pitch_lbf)| CueInput {
+        nz_g,
+        stick_pitch_lbf,
+    })
 }
 
 proptest! {

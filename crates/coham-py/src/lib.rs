@@ -4,8 +4,8 @@
 
 use coham_core::table::Table;
 use coham_core::{
-    flags, kinematics as kin, ConfigError, Cue, CueConfig, CueInput, CueOutput, CueState, FilterKind, PlatformConfig,
-    TiltAxis,
+    flags, kinematics as kin, ConfigError, Cue, CueConfig, CueInput, CueOutput, CueState,
+    FilterKind, PlatformConfig, TiltAxis,
 };
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::exceptions::{PyKeyError, PyTypeError, PyValueError};
@@ -74,14 +74,22 @@ struct Section<'a, 'py> {
 
 impl<'a, 'py> Section<'a, 'py> {
     fn new(name: &'static str, dict: &'a Bound<'py, PyDict>) -> Self {
-        Section { name, dict, seen: Vec::new() }
+        Section {
+            name,
+            dict,
+            seen: Vec::new(),
+        }
     }
 
     fn f64(&mut self, key: &str, target: &mut f64) -> PyResult<()> {
         self.seen.push(key.to_owned());
         if let Some(v) = self.dict.get_item(key)? {
             *target = v.extract::<f64>().map_err(|_| {
-                PyTypeError::new_err(format!("config field `{}.{key}`: expected a number, got {}", self.name, v.repr().map(|r| r.to_string()).unwrap_or_default()))
+                PyTypeError::new_err(format!(
+                    "config field `{}.{key}`: expected a number, got {}",
+                    self.name,
+                    v.repr().map(|r| r.to_string()).unwrap_or_default()
+                ))
             })?;
         }
         Ok(())
@@ -92,7 +100,10 @@ impl<'a, 'py> Section<'a, 'py> {
         match self.dict.get_item(key)? {
             None => Ok(None),
             Some(v) => v.extract::<Vec<f64>>().map(Some).map_err(|_| {
-                PyTypeError::new_err(format!("config field `{}.{key}`: expected a list of numbers", self.name))
+                PyTypeError::new_err(format!(
+                    "config field `{}.{key}`: expected a list of numbers",
+                    self.name
+                ))
             }),
         }
     }
@@ -115,10 +126,9 @@ impl<'a, 'py> Section<'a, 'py> {
 fn sub_dict<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py, PyDict>>> {
     match d.get_item(key)? {
         None => Ok(None),
-        Some(v) => v
-            .cast_into::<PyDict>()
-            .map(Some)
-            .map_err(|_| PyTypeError::new_err(format!("config section `{key}`: expected a table (dict)"))),
+        Some(v) => v.cast_into::<PyDict>().map(Some).map_err(|_| {
+            PyTypeError::new_err(format!("config section `{key}`: expected a table (dict)"))
+        }),
     }
 }
 
@@ -129,7 +139,9 @@ fn table_from(
     yk: &str,
     current: Table,
 ) -> PyResult<Table> {
-    let Some(t) = sub_dict(d, section)? else { return Ok(current) };
+    let Some(t) = sub_dict(d, section)? else {
+        return Ok(current);
+    };
     let mut s = Section::new(section, &t);
     let x = s.vec(xk)?.unwrap_or_else(|| current.xs().to_vec());
     let y = s.vec(yk)?.unwrap_or_else(|| current.ys().to_vec());
@@ -141,17 +153,30 @@ fn table_from(
 /// fields keep the defaults of the named platform; unknown fields are refused.
 fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<CueConfig> {
     let mut cfg = CueConfig::default();
-    let known = ["filter", "platform", "g_scale", "stick_law", "coham", "input_limits"];
+    let known = [
+        "filter",
+        "platform",
+        "g_scale",
+        "stick_law",
+        "coham",
+        "input_limits",
+    ];
     for k in d.keys() {
         let k: String = k.extract()?;
         if !known.contains(&k.as_str()) {
-            return Err(PyKeyError::new_err(format!("config: unknown section `{k}` (expected one of: {})", known.join(", "))));
+            return Err(PyKeyError::new_err(format!(
+                "config: unknown section `{k}` (expected one of: {})",
+                known.join(", ")
+            )));
         }
     }
     if let Some(f) = d.get_item("filter")? {
         let name: String = f.extract()?;
-        cfg.filter = FilterKind::from_name(&name)
-            .ok_or_else(|| PyValueError::new_err(format!("config field `filter`: expected 'coham' or 'rocketman', got '{name}'")))?;
+        cfg.filter = FilterKind::from_name(&name).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "config field `filter`: expected 'coham' or 'rocketman', got '{name}'"
+            ))
+        })?;
     }
     if let Some(p) = sub_dict(d, "platform")? {
         let mut s = Section::new("platform", &p);
@@ -170,13 +195,23 @@ fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<CueConfig> {
             c.tilt_axis = match a.as_str() {
                 "pitch" => TiltAxis::Pitch,
                 "roll" => TiltAxis::Roll,
-                _ => return Err(PyValueError::new_err(format!("config field `platform.tilt_axis`: expected 'pitch' or 'roll', got '{a}'"))),
+                _ => {
+                    return Err(PyValueError::new_err(format!(
+                        "config field `platform.tilt_axis`: expected 'pitch' or 'roll', got '{a}'"
+                    )))
+                }
             };
         }
         s.finish()?;
     }
     cfg.g_scale = table_from(d, "g_scale", "nz_g", "g_sim_g", cfg.g_scale)?;
-    cfg.stick_law = table_from(d, "stick_law", "stick_pitch_lbf", "nz_incremental_g", cfg.stick_law)?;
+    cfg.stick_law = table_from(
+        d,
+        "stick_law",
+        "stick_pitch_lbf",
+        "nz_incremental_g",
+        cfg.stick_law,
+    )?;
     if let Some(p) = sub_dict(d, "coham")? {
         let mut s = Section::new("coham", &p);
         let c = &mut cfg.coham;
@@ -212,7 +247,13 @@ fn config_to_dict<'py>(py: Python<'py>, cfg: &CueConfig) -> PyResult<Bound<'py, 
     p.set_item("tilt_max_deg", c.tilt_max_deg)?;
     p.set_item("tilt_rate_max_deg_s", c.tilt_rate_max_deg_s)?;
     p.set_item("tilt_acc_max_deg_s2", c.tilt_acc_max_deg_s2)?;
-    p.set_item("tilt_axis", match c.tilt_axis { TiltAxis::Pitch => "pitch", TiltAxis::Roll => "roll" })?;
+    p.set_item(
+        "tilt_axis",
+        match c.tilt_axis {
+            TiltAxis::Pitch => "pitch",
+            TiltAxis::Roll => "roll",
+        },
+    )?;
     d.set_item("platform", p)?;
     let g = PyDict::new(py);
     g.set_item("nz_g", PyList::new(py, cfg.g_scale.xs())?)?;
@@ -247,18 +288,39 @@ fn build(config: &Bound<'_, PyDict>, dt_s: f64) -> PyResult<Cue> {
 /// The default configuration for a platform preset and filter, as a nested dict.
 #[pyfunction]
 #[pyo3(signature = (platform = "desdemona", filter = "coham"))]
-fn default_config<'py>(py: Python<'py>, platform: &str, filter: &str) -> PyResult<Bound<'py, PyDict>> {
+fn default_config<'py>(
+    py: Python<'py>,
+    platform: &str,
+    filter: &str,
+) -> PyResult<Bound<'py, PyDict>> {
     let p = PlatformConfig::preset(platform).ok_or_else(|| {
-        PyValueError::new_err(format!("platform: expected one of {:?}, got '{platform}'", PlatformConfig::PRESETS))
+        PyValueError::new_err(format!(
+            "platform: expected one of {:?}, got '{platform}'",
+            PlatformConfig::PRESETS
+        ))
     })?;
-    let f = FilterKind::from_name(filter)
-        .ok_or_else(|| PyValueError::new_err(format!("filter: expected 'coham' or 'rocketman', got '{filter}'")))?;
-    config_to_dict(py, &CueConfig { filter: f, platform: p, ..CueConfig::default() })
+    let f = FilterKind::from_name(filter).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "filter: expected 'coham' or 'rocketman', got '{filter}'"
+        ))
+    })?;
+    config_to_dict(
+        py,
+        &CueConfig {
+            filter: f,
+            platform: p,
+            ..CueConfig::default()
+        },
+    )
 }
 
 /// Validate a config dict for `dt_s`; returns it completed with defaults, raises naming the field.
 #[pyfunction]
-fn validate_config<'py>(py: Python<'py>, config: &Bound<'py, PyDict>, dt_s: f64) -> PyResult<Bound<'py, PyDict>> {
+fn validate_config<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyDict>,
+    dt_s: f64,
+) -> PyResult<Bound<'py, PyDict>> {
     let cfg = config_from_dict(config)?;
     Cue::try_build(&cfg, dt_s).map_err(config_error)?;
     config_to_dict(py, &cfg)
@@ -289,9 +351,21 @@ fn cue_batch<'py>(
         let mut cols: Vec<Vec<f64>> = (0..OUTPUT_FIELDS.len()).map(|_| vec![0.0; n]).collect();
         let mut fl = vec![0u32; n];
         if n > 0 {
-            let mut st = CueState::trimmed(&cue, CueInput { nz_g: nz[0], stick_pitch_lbf: stick[0] });
+            let mut st = CueState::trimmed(
+                &cue,
+                CueInput {
+                    nz_g: nz[0],
+                    stick_pitch_lbf: stick[0],
+                },
+            );
             for i in 0..n {
-                let o = cue.step(&mut st, CueInput { nz_g: nz[i], stick_pitch_lbf: stick[i] });
+                let o = cue.step(
+                    &mut st,
+                    CueInput {
+                        nz_g: nz[i],
+                        stick_pitch_lbf: stick[i],
+                    },
+                );
                 for (c, v) in cols.iter_mut().zip(output_values(&o)) {
                     c[i] = v;
                 }
@@ -319,15 +393,37 @@ struct Cueing {
 impl Cueing {
     #[new]
     #[pyo3(signature = (config, dt_s, nz_g = 1.0, stick_pitch_lbf = 0.0))]
-    fn new(config: &Bound<'_, PyDict>, dt_s: f64, nz_g: f64, stick_pitch_lbf: f64) -> PyResult<Self> {
+    fn new(
+        config: &Bound<'_, PyDict>,
+        dt_s: f64,
+        nz_g: f64,
+        stick_pitch_lbf: f64,
+    ) -> PyResult<Self> {
         let cue = build(config, dt_s)?;
-        let state = CueState::trimmed(&cue, CueInput { nz_g, stick_pitch_lbf });
+        let state = CueState::trimmed(
+            &cue,
+            CueInput {
+                nz_g,
+                stick_pitch_lbf,
+            },
+        );
         Ok(Cueing { cue, state })
     }
 
     /// One sample; returns a dict of output fields (SI) and `flags`.
-    fn step<'py>(&mut self, py: Python<'py>, nz_g: f64, stick_pitch_lbf: f64) -> PyResult<Bound<'py, PyDict>> {
-        let o = self.cue.step(&mut self.state, CueInput { nz_g, stick_pitch_lbf });
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        nz_g: f64,
+        stick_pitch_lbf: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let o = self.cue.step(
+            &mut self.state,
+            CueInput {
+                nz_g,
+                stick_pitch_lbf,
+            },
+        );
         let d = PyDict::new(py);
         for (name, v) in OUTPUT_FIELDS.iter().zip(output_values(&o)) {
             d.set_item(*name, v)?;
@@ -339,7 +435,13 @@ impl Cueing {
     /// Re-trim on a constant input.
     #[pyo3(signature = (nz_g = 1.0, stick_pitch_lbf = 0.0))]
     fn reset(&mut self, nz_g: f64, stick_pitch_lbf: f64) {
-        self.state = CueState::trimmed(&self.cue, CueInput { nz_g, stick_pitch_lbf });
+        self.state = CueState::trimmed(
+            &self.cue,
+            CueInput {
+                nz_g,
+                stick_pitch_lbf,
+            },
+        );
     }
 
     #[getter]

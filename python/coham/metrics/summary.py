@@ -44,8 +44,11 @@ def _metrics(df: pd.DataFrame, dt_s: float, caz_deg: float) -> dict[str, float]:
 
 
 def find_onsets(
-    t_s: np.ndarray, g_sim_g: np.ndarray, onset_threshold_g: float = 1.5,
-    pad_before_s: float = 2.0, pad_after_s: float = 3.0,
+    t_s: np.ndarray,
+    g_sim_g: np.ndarray,
+    onset_threshold_g: float = 1.5,
+    pad_before_s: float = 2.0,
+    pad_after_s: float = 3.0,
 ) -> list[tuple[int, int, int]]:
     """Onset windows as ``(start, stop, peak)`` sample indices (``stop`` exclusive)."""
     above = np.asarray(g_sim_g) > onset_threshold_g
@@ -63,8 +66,11 @@ def find_onsets(
 
 
 def summarize(
-    df: pd.DataFrame, caz_deg: float = 5.0, onset_threshold_g: float = 1.5,
-    pad_before_s: float = 2.0, pad_after_s: float = 3.0,
+    df: pd.DataFrame,
+    caz_deg: float = 5.0,
+    onset_threshold_g: float = 1.5,
+    pad_before_s: float = 2.0,
+    pad_after_s: float = 3.0,
 ) -> dict[str, Any]:
     """Summary of a ``coham cue`` output, for the whole run and for each G onset.
 
@@ -84,8 +90,8 @@ def summarize(
     -------
     dict
         :data:`METRIC_KEYS` for the run, plus ``duration_s``, ``samples``, ``fault_samples``,
-        ``flag_counts`` (samples with each status flag set) and ``onsets``: a list of dicts with the same keys and ``t_start_s``, ``t_end_s``,
-        ``t_peak_s``, ``peak_g_sim_g``.
+        ``flag_counts`` (samples with each status flag set) and ``onsets``: a list of dicts
+        with the same keys and ``t_start_s``, ``t_end_s``, ``t_peak_s``, ``peak_g_sim_g``.
     """
     missing = [c for c in REQUIRED if c not in df.columns]
     if missing:
@@ -107,8 +113,12 @@ def summarize(
     }
     onsets = []
     for lo, hi, pk in find_onsets(t, g, onset_threshold_g, pad_before_s, pad_after_s):
-        o = {"t_start_s": float(t[lo]), "t_end_s": float(t[hi - 1]), "t_peak_s": float(t[pk]),
-             "peak_g_sim_g": float(g[pk])}
+        o = {
+            "t_start_s": float(t[lo]),
+            "t_end_s": float(t[hi - 1]),
+            "t_peak_s": float(t[pk]),
+            "peak_g_sim_g": float(g[pk]),
+        }
         o.update(_metrics(df.iloc[lo:hi], dt_s, caz_deg))
         onsets.append(o)
     out["onsets"] = onsets

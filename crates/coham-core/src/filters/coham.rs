@@ -27,7 +27,13 @@ pub struct CohamConfig {
 
 impl Default for CohamConfig {
     fn default() -> Self {
-        CohamConfig { caz_deg: 5.0, g_floor_g: 1.8, g_low_g: 1.4, lp2_damping: 1.0, lp2_natural_freq_rad_s: 1.0 }
+        CohamConfig {
+            caz_deg: 5.0,
+            g_floor_g: 1.8,
+            g_low_g: 1.4,
+            lp2_damping: 1.0,
+            lp2_natural_freq_rad_s: 1.0,
+        }
     }
 }
 
@@ -75,10 +81,18 @@ impl Coham {
             return Err(ConfigError::Inconsistent("g_floor_g"));
         }
         let lp2 = Lp2::try_build(
-            &Lp2Config { damping: config.lp2_damping, natural_freq_rad_s: config.lp2_natural_freq_rad_s },
+            &Lp2Config {
+                damping: config.lp2_damping,
+                natural_freq_rad_s: config.lp2_natural_freq_rad_s,
+            },
             dt_s,
         )?;
-        Ok(Coham { caz_rad: caz_deg * RAD_PER_DEG, g_floor_g, g_low_g, lp2 })
+        Ok(Coham {
+            caz_rad: caz_deg * RAD_PER_DEG,
+            g_floor_g,
+            g_low_g,
+            lp2,
+        })
     }
 
     /// `G_maxunf` for the given signals.
@@ -89,16 +103,31 @@ impl Coham {
 
     /// Steady state for constant `G_act` and `G_lead`.
     pub fn steady(&self, g_act_g: f64, g_lead_g: f64) -> CohamState {
-        CohamState { lp2: Lp2State::steady(self.g_max_unf_g(g_act_g, g_lead_g)) }
+        CohamState {
+            lp2: Lp2State::steady(self.g_max_unf_g(g_act_g, g_lead_g)),
+        }
     }
 
     /// One sample.
     #[inline]
-    pub fn step(&self, st: &mut CohamState, g_act_g: f64, g_lead_g: f64, theta_true_rad: f64) -> CohamOutput {
+    pub fn step(
+        &self,
+        st: &mut CohamState,
+        g_act_g: f64,
+        g_lead_g: f64,
+        theta_true_rad: f64,
+    ) -> CohamOutput {
         let g_max_unf_g = self.g_max_unf_g(g_act_g, g_lead_g);
         let g_max_filt_g = self.lp2.step(&mut st.lp2, g_max_unf_g);
-        let (u, saturated) = lookup::deviation_rad(g_act_g, self.g_low_g, g_max_filt_g, self.caz_rad);
-        CohamOutput { theta_cmd_rad: theta_true_rad + u, g_max_unf_g, g_max_filt_g, u_coham_rad: u, saturated }
+        let (u, saturated) =
+            lookup::deviation_rad(g_act_g, self.g_low_g, g_max_filt_g, self.caz_rad);
+        CohamOutput {
+            theta_cmd_rad: theta_true_rad + u,
+            g_max_unf_g,
+            g_max_filt_g,
+            u_coham_rad: u,
+            saturated,
+        }
     }
 }
 

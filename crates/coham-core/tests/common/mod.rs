@@ -18,23 +18,36 @@ pub struct Csv {
 impl Csv {
     pub fn read(name: &str) -> Csv {
         let path = golden_dir().join(name);
-        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let mut lines = text.lines();
-        let header: Vec<String> = lines.next().unwrap().split(',').map(str::to_owned).collect();
+        let header: Vec<String> = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(str::to_owned)
+            .collect();
         let mut data: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
         let mut rows = 0;
         for (i, line) in lines.enumerate() {
             for (j, field) in line.split(',').enumerate() {
-                let v = field.parse().unwrap_or_else(|_| panic!("{name} row {}: column {}", i + 2, header[j]));
+                let v = field
+                    .parse()
+                    .unwrap_or_else(|_| panic!("{name} row {}: column {}", i + 2, header[j]));
                 data[j].push(v);
             }
             rows += 1;
         }
-        Csv { cols: header.into_iter().zip(data).collect(), rows }
+        Csv {
+            cols: header.into_iter().zip(data).collect(),
+            rows,
+        }
     }
 
     pub fn col(&self, name: &str) -> &[f64] {
-        self.cols.get(name).unwrap_or_else(|| panic!("no column {name}"))
+        self.cols
+            .get(name)
+            .unwrap_or_else(|| panic!("no column {name}"))
     }
 }
 
