@@ -1,10 +1,12 @@
 """Throughput of ``coham.cue`` against an equivalent numpy/scipy pipeline, in the same run.
 
 Input: 1 kHz x 1 h = 3.6 M samples of a fixed, deterministic pull pattern (no random numbers).
-The numpy/scipy pipeline is ``tools/reference.py`` (vectorised numpy, scipy ``dlsim`` for LP2)
-on the ideal platform, the only platform it can model; ``coham.cue`` runs the same case and,
-for information, Desdemona's limits. Reports wall time (best of ``--repeat``), ns/sample and
-the ratio. Run: ``make bench-py`` (writes nothing; paste the printed row into BENCHMARKS.md).
+The numpy/scipy pipeline is ``tools/reference.py``: vectorised numpy, ``scipy.signal.lfilter``
+for LP2. On the ideal platform it needs no sequential step; with Desdemona's drive limits the
+yaw and tilt followers are sequential, so there it runs them as Python loops (numpy cannot
+vectorise them). Both are compared with ``coham.cue`` on the same case in the same run. Reports
+wall time (best of ``--repeat``; the looped pipeline once), ns/sample and the ratio.
+Run: ``make bench-py`` (writes nothing; paste the printed table into BENCHMARKS.md).
 """
 
 from __future__ import annotations
@@ -20,10 +22,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tools"))
+import coham  # noqa: E402
 import reference  # noqa: E402
 import synthetic  # noqa: E402
-
-import coham  # noqa: E402
 
 
 def pattern(n: int, dt_s: float) -> dict[str, np.ndarray]:
@@ -66,30 +67,36 @@ def main() -> None:
     print(f"{args.samples:,} samples at {1 / dt_s:.0f} Hz; best of {args.repeat}; {cpu_name()}")
 
     rows = []
-    for filt in ("rocketman", "coham"):
-        t_ref, ref = best_of(
-            args.repeat, lambda f=filt: reference.cue_reference(log["nz_g"], log["stick_pitch_lbf"], dt_s, f)
-        )
-        t_core, out = best_of(args.repeat, lambda f=filt: coham.cue(log, filter=f, platform="ideal"))
-        t_des, _ = best_of(args.repeat, lambda f=filt: coham.cue(log, filter=f, platform="desdemona"))
-        agree = float(np.max(np.abs(out["theta_cabin_deg"].to_numpy() - ref["theta_cabin_deg"])))
-        rows.append((filt, t_ref, t_core, t_des, agree))
+    for plat in ("ideal", "desdemona"):
+        platform_dict = None if plat == "ideal" else reference.DESDEMONA
+        repeat_ref = args.repeat if plat == "ideal" else 1
+        for filt in ("rocketman", "coham"):
+            print(f"  {plat} {filt} ...", flush=True)
+            t_ref, ref = best_of(
+                repeat_ref,
+                lambda f=filt, p=platform_dict: reference.cue_reference(
+                    log["nz_g"], log["stick_pitch_lbf"], dt_s, f, platform=p
+                ),
+            )
+            t_core, out = best_of(args.repeat, lambda f=filt, p=plat: coham.cue(log, filter=f, platform=p))
+            agree = float(np.max(np.abs(out["theta_cabin_deg"].to_numpy() - ref["theta_cabin_deg"])))
+            rows.append((plat, filt, t_ref, t_core, agree))
 
     n = args.samples
     print()
     print(
-        "| filter | numpy/scipy [s] | coham.cue ideal [s] | ns/sample | speed-up | coham.cue desdemona [s] "
+        "| platform | filter | numpy/scipy [s] | coham.cue [s] | coham.cue [ns/sample] | speed-up "
         "| max abs theta_cabin diff [deg] |"
     )
     print("|---|---|---|---|---|---|---|")
-    for filt, t_ref, t_core, t_des, agree in rows:
+    for plat, filt, t_ref, t_core, agree in rows:
         print(
-            f"| {filt} | {t_ref:.3f} | {t_core:.3f} | {t_core / n * 1e9:.0f} | {t_ref / t_core:.2f}x "
-            f"| {t_des:.3f} | {agree:.1e} |"
+            f"| {plat} | {filt} | {t_ref:.3f} | {t_core:.3f} | {t_core / n * 1e9:.0f} "
+            f"| {t_ref / t_core:.2f}x | {agree:.1e} |"
         )
     print(
-        f"\nmachine: {cpu_name()}, {platform.system()} {platform.machine()}, Python {platform.python_version()}, "
-        f"numpy {np.__version__}; date {date.today().isoformat()}"
+        f"\nmachine: {cpu_name()}, {platform.system()} {platform.machine()}, "
+        f"Python {platform.python_version()}, numpy {np.__version__}; date {date.today().isoformat()}"
     )
 
 

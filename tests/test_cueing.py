@@ -63,11 +63,11 @@ def test_streaming_holds_and_flags_bad_samples():
     c = coham.Cueing(0.01)
     good = c.step(1.0, 0.0)
     bad = c.step(float("nan"), 0.0)
-    assert "input_fault" in coham.decode_flags(bad["flags"])
+    assert "input_fault" in coham.decode_flags(bad["status_flags"])
     assert bad["theta_cabin_deg"] == pytest.approx(good["theta_cabin_deg"], abs=1e-12)
     for _ in range(100):
         bad = c.step(float("inf"), float("nan"))
-    assert "safe_ramp" in coham.decode_flags(bad["flags"])
+    assert "safe_ramp" in coham.decode_flags(bad["status_flags"])
     assert all(np.isfinite(v) for v in bad.values())
     assert FLAG_NAMES[0] == "input_fault"
 

@@ -17,10 +17,12 @@ def worst(got: np.ndarray, want: np.ndarray, t: np.ndarray) -> tuple[float, floa
     return float(err[i]), float(t[i])
 
 
+@pytest.mark.parametrize("platform", ["ideal", "desdemona"])
 @pytest.mark.parametrize("filter", ["rocketman", "coham"])
-def test_cue_matches_reference(filter, golden_cfg):
-    ref = golden(f"cue_pulls_{filter}.csv")
-    out = coham.cue(ref[["t_s", "nz_g", "stick_pitch_lbf"]], filter=filter, platform="ideal")
+def test_cue_matches_reference(filter, platform, golden_cfg):
+    name = f"cue_pulls_{filter}.csv" if platform == "ideal" else f"cue_pulls_{platform}_{filter}.csv"
+    ref = golden(name)
+    out = coham.cue(ref[["t_s", "nz_g", "stick_pitch_lbf"]], filter=filter, platform=platform)
     tol = {
         "_deg": golden_cfg["tolerance_deg"],
         "_deg_s": golden_cfg["tolerance_deg_s"],
@@ -35,6 +37,9 @@ def test_cue_matches_reference(filter, golden_cfg):
         assert err <= tol[unit], f"{filter}: column {col} off by {err:.3g} at t = {at} s"
         checked += 1
     assert checked == (15 if filter == "coham" else 11)
+    if platform == "desdemona":  # the case must really exercise the drive limits
+        assert (ref.cabin_acc_deg_s2.abs() > 89.999).sum() > 10
+        assert (out.status_flags & (1 << 3)).any(), "yaw acceleration limit reached"
     if filter == "rocketman":
         assert "u_coham_deg" not in out
 

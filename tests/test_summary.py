@@ -20,7 +20,7 @@ def synthetic_output(dt=0.01):
             "cabin_acc_deg_s2": np.gradient(rate, dt),
             "coriolis_deg_s2": 2.0 * rate,
             "mismatch_deg": np.clip(6 * np.sin(2 * np.pi * t / 15), -5, 5),
-            "flags": np.where(t > 29, 1, 0).astype(np.uint32),
+            "status_flags": np.where(t > 29, 1, 0).astype(np.uint32),
         }
     )
 

@@ -144,8 +144,11 @@ def cue_pulls() -> None:
     t, nz, stick = synthetic.pull_sequence([3.0, 7.0, 5.0], dt)
     for name in ("rocketman", "coham"):
         cols = {"t_s": t, "nz_g": nz, "stick_pitch_lbf": stick}
-        cols.update(ref.cue_reference(nz, stick, dt, name, vectorised_lookup=False))
+        cols.update(ref.cue_reference(nz, stick, dt, name, fast=False))
         write_csv(f"cue_pulls_{name}.csv", cols)
+        cols = {"t_s": t, "nz_g": nz, "stick_pitch_lbf": stick}
+        cols.update(ref.cue_reference(nz, stick, dt, name, fast=False, platform=ref.DESDEMONA))
+        write_csv(f"cue_pulls_desdemona_{name}.csv", cols)
     write_toml(
         "cue_pulls.toml",
         f"""# Rocket Man and COHAM on a synthetic 3/7/5 G pull sequence, ideal platform.

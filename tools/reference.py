@@ -10,6 +10,8 @@ are backward differences over ``dt_s``; the run starts trimmed (at rest) on its 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy import signal
 
@@ -44,6 +46,16 @@ def lp2_filter(u, damping, natural_freq_rad_s, dt_s, y0=None):
     return y[:, 0]
 
 
+def lp2_filter_fast(u, damping, natural_freq_rad_s, dt_s, y0=None):
+    """The same LP2 through ``scipy.signal.lfilter`` (a C loop) on the ZOH transfer function:
+    the fastest plain scipy route, used by the throughput benchmark."""
+    wn, z = natural_freq_rad_s, damping
+    num, den, _ = signal.cont2discrete(([wn * wn], [1.0, 2.0 * z * wn, wn * wn]), dt_s, method="zoh")
+    b = np.squeeze(num)
+    y0 = u[0] if y0 is None else y0
+    return signal.lfilter(b, den, u, zi=signal.lfilter_zi(b, den) * y0)[0]
+
+
 def dynamic_lookup_deg(g_act_g, g_low_g, g_max_g, caz_deg):
     """U_COHAM [deg] = interp(G_act; [g_low, G_max] -> [+caz, -caz]), clamped."""
     g_act_g = np.asarray(g_act_g, dtype=float)
@@ -75,14 +87,75 @@ def backward_diff(x, dt_s, first=0.0):
     return d
 
 
-def cue_reference(nz_g, stick_pitch_lbf, dt_s, filter_name, radius_m=4.0, coham=None, vectorised_lookup=True):
-    """Rocket Man or COHAM on an ideal platform; returns a dict of CLI-named columns (deg, G)."""
+DESDEMONA = {
+    "arm_radius_m": 4.0,
+    "yaw_rate_max_deg_s": 155.0,
+    "yaw_acc_max_deg_s2": 45.0,
+    "yaw_jerk_max_deg_s3": math.inf,
+    "tilt_min_deg": -180.0,
+    "tilt_max_deg": 180.0,
+    "tilt_rate_max_deg_s": 90.0,
+    "tilt_acc_max_deg_s2": 90.0,
+}
+
+
+def follow(cmd, dt_s, lo, hi, rate_max, acc_max):
+    """Rate- and acceleration-limited follower, a plain-Python transcription of the law in the
+    README ("Platform limits"): desired velocity = command rate + the discrete braking velocity
+    ``w = -a dt + sqrt((a dt)^2 + 2 a |e_rel|)``, clipped to the rate limit and to ``v +- a dt``.
+    Starts at rest on the first (clipped) command. Returns position, rate, acceleration."""
+    n = len(cmd)
+    xs, vs, acs = np.empty(n), np.empty(n), np.empty(n)
+    x = min(max(float(cmd[0]), lo), hi)
+    v, prev = 0.0, x
+    for k in range(n):
+        c = min(max(float(cmd[k]), lo), hi)
+        v_ff_raw = (c - prev) / dt_s
+        v_ff = min(max(v_ff_raw, -rate_max), rate_max)
+        e_rel = (prev - x) if v_ff == v_ff_raw else (c - x) - v_ff * dt_s
+        w = abs(e_rel) / dt_s
+        if math.isfinite(acc_max):
+            ad = acc_max * dt_s
+            w = min(w, -ad + math.sqrt(ad * ad + 2.0 * acc_max * abs(e_rel)))
+        v_des = v_ff + w if e_rel >= 0 else v_ff - w
+        v_new = min(max(v_des, -rate_max), rate_max)
+        v_new = min(max(v_new, v - acc_max * dt_s), v + acc_max * dt_s)
+        x_new = min(max(x + v_new * dt_s, lo), hi)
+        v_new = (x_new - x) / dt_s
+        xs[k], vs[k], acs[k] = x_new, v_new, (v_new - v) / dt_s
+        x, v, prev = x_new, v_new, c
+    return xs, vs, acs
+
+
+def cue_reference(
+    nz_g, stick_pitch_lbf, dt_s, filter_name, radius_m=4.0, coham=None, fast=True, platform=None
+):
+    """Rocket Man or COHAM on an ideal platform; returns a dict of CLI-named columns (deg, G).
+
+    ``fast=False`` (golden vectors) uses ``dlsim`` and a per-sample ``np.interp`` lookup, the
+    most literal route; ``fast=True`` (benchmark) uses ``lfilter`` and a vectorised lookup.
+    ``platform`` (a dict like :data:`DESDEMONA`) adds the yaw and tilt followers, which are
+    sequential: numpy cannot vectorise them, so they run as Python loops (:func:`follow`).
+    """
     p = dict(COHAM, **(coham or {}))
     nz_g = np.asarray(nz_g, dtype=float)
     stick = np.asarray(stick_pitch_lbf, dtype=float)
     g_demand = np.interp(nz_g, *G_SCALE)
+    if platform is not None:
+        radius_m = platform["arm_radius_m"]
     omega = omega_for_g_rad_s(g_demand, radius_m)
-    omega_dot = backward_diff(omega, dt_s)
+    if platform is None:
+        omega_dot = backward_diff(omega, dt_s)
+    else:
+        r = np.radians
+        omega, omega_dot, _ = follow(
+            omega,
+            dt_s,
+            0.0,
+            r(platform["yaw_rate_max_deg_s"]),
+            r(platform["yaw_acc_max_deg_s2"]),
+            r(platform["yaw_jerk_max_deg_s3"]),
+        )
     a_r = omega**2 * radius_m
     a_t = omega_dot * radius_m
     g_act = np.sqrt(a_r**2 + G0_M_S2**2) / G0_M_S2
@@ -91,8 +164,9 @@ def cue_reference(nz_g, stick_pitch_lbf, dt_s, filter_name, radius_m=4.0, coham=
     out = {}
     if filter_name == "coham":
         g_max_unf = np.maximum(np.maximum(g_act, g_lead), p["g_floor_g"])
-        g_max = lp2_filter(g_max_unf, p["lp2_damping"], p["lp2_natural_freq_rad_s"], dt_s)
-        if vectorised_lookup:
+        lp2 = lp2_filter_fast if fast else lp2_filter
+        g_max = lp2(g_max_unf, p["lp2_damping"], p["lp2_natural_freq_rad_s"], dt_s)
+        if fast:
             width = g_max - p["g_low_g"]
             frac = np.clip((g_act - p["g_low_g"]) / np.where(width > 1e-9, width, 1.0), 0.0, 1.0)
             u_deg = np.where(
@@ -108,8 +182,19 @@ def cue_reference(nz_g, stick_pitch_lbf, dt_s, filter_name, radius_m=4.0, coham=
         theta_cabin = theta_true.copy()
     else:
         raise ValueError(f"filter: expected 'coham' or 'rocketman', got {filter_name!r}")
-    rate = backward_diff(theta_cabin, dt_s)
-    acc = backward_diff(rate, dt_s)
+    if platform is None:
+        rate = backward_diff(theta_cabin, dt_s)
+        acc = backward_diff(rate, dt_s)
+    else:
+        r = np.radians
+        theta_cabin, rate, acc = follow(
+            theta_cabin,
+            dt_s,
+            r(platform["tilt_min_deg"]),
+            r(platform["tilt_max_deg"]),
+            r(platform["tilt_rate_max_deg_s"]),
+            r(platform["tilt_acc_max_deg_s2"]),
+        )
     ax, ay, az = holly_rad_s2(theta_cabin, rate, acc, omega, omega_dot)
     deg = np.degrees
     base = {

@@ -16,13 +16,15 @@ def default_config(platform: str = "desdemona", filter: str = "coham") -> dict[s
 def validate_config(config: dict[str, Any], dt_s: float) -> dict[str, Any]:
     """Validate (raises ValueError/TypeError/KeyError naming the field); returns it completed."""
 
-def cue_batch(
+OUTPUT_COLUMNS: list[str]
+
+def cue_columns(
     config: dict[str, Any],
     dt_s: float,
     nz_g: npt.NDArray[np.float64],
     stick_pitch_lbf: npt.NDArray[np.float64],
 ) -> dict[str, npt.NDArray[Any]]:
-    """Run the cueing over arrays, trimmed on the first sample; SI outputs and ``flags``."""
+    """Run the cueing over arrays, trimmed on the first sample; columns in deg/G and ``status_flags``."""
 
 class Cueing:
     """Streaming cueing (one sample per call)."""
@@ -30,7 +32,8 @@ class Cueing:
     def __init__(
         self, config: dict[str, Any], dt_s: float, nz_g: float = 1.0, stick_pitch_lbf: float = 0.0
     ) -> None: ...
-    def step(self, nz_g: float, stick_pitch_lbf: float) -> dict[str, float]: ...
+    def step(self, nz_g: float, stick_pitch_lbf: float) -> dict[str, float]:
+        """One sample: the columns of ``cue_columns`` as floats, and ``status_flags``."""
     def reset(self, nz_g: float = 1.0, stick_pitch_lbf: float = 0.0) -> None: ...
     @property
     def dt_s(self) -> float: ...

@@ -9,7 +9,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
 from coham import _core
@@ -17,34 +16,11 @@ from coham.config import CueConfig, default_config, validate
 from coham.errors import ConfigError
 from coham.io import as_frame, check_log, resample
 
-_DEG = 180.0 / np.pi
-
-#: (core field, output column, scale), in column order. Angles leave the core in rad.
-COLUMN_MAP: tuple[tuple[str, str, float], ...] = (
-    ("g_demand_g", "g_demand_g", 1.0),
-    ("g_act_g", "g_act_g", 1.0),
-    ("g_sim_g", "g_sim_g", 1.0),
-    ("omega_centrifuge_rad_s", "omega_centrifuge_rad_s", 1.0),
-    ("omega_dot_centrifuge_rad_s2", "omega_dot_centrifuge_rad_s2", 1.0),
-    ("theta_true_rad", "theta_true_deg", _DEG),
-    ("theta_cmd_rad", "theta_cmd_deg", _DEG),
-    ("theta_cabin_rad", "theta_cabin_deg", _DEG),
-    ("mismatch_rad", "mismatch_deg", _DEG),
-    ("cabin_rate_rad_s", "cabin_rate_deg_s", _DEG),
-    ("cabin_acc_rad_s2", "cabin_acc_deg_s2", _DEG),
-    ("a_t_misalignment_rad", "a_t_misalignment_deg", _DEG),
-    ("alpha_x_rad_s2", "alpha_x_deg_s2", _DEG),
-    ("alpha_y_rad_s2", "alpha_y_deg_s2", _DEG),
-    ("alpha_z_rad_s2", "alpha_z_deg_s2", _DEG),
-    ("coriolis_rad_s2", "coriolis_deg_s2", _DEG),
-    ("g_lead_g", "g_lead_g", 1.0),
-    ("g_max_unf_g", "g_max_unf_g", 1.0),
-    ("g_max_filt_g", "g_max_filt_g", 1.0),
-    ("u_coham_rad", "u_coham_deg", _DEG),
-)
+#: Output columns in order (the core converts rad to deg in its loop).
+OUTPUT_COLUMNS: tuple[str, ...] = tuple(_core.OUTPUT_COLUMNS)
 #: Columns only COHAM produces.
 COHAM_COLUMNS: tuple[str, ...] = ("g_lead_g", "g_max_unf_g", "g_max_filt_g", "u_coham_deg")
-#: Flag bit names, bit 0 first (``flags`` column).
+#: Flag bit names, bit 0 first (``status_flags`` column).
 FLAG_NAMES: tuple[str, ...] = tuple(_core.FLAG_NAMES)
 
 
@@ -66,16 +42,6 @@ def resolve_config(
     else:
         raise ConfigError(f"config: expected a CueConfig or dict, got {type(config).__name__}")
     return cfg.with_filter(filter) if filter is not None else cfg
-
-
-def _columns(raw: Mapping[str, Any], filter: str) -> dict[str, Any]:
-    out = {}
-    for field, column, scale in COLUMN_MAP:
-        if filter != "coham" and column in COHAM_COLUMNS:
-            continue
-        out[column] = raw[field] * scale if scale != 1.0 else raw[field]
-    out["flags"] = raw["flags"]
-    return out
 
 
 def cue(
@@ -122,10 +88,11 @@ def cue(
     t, nz, stick, dt_s = check_log(df)
     cfg = resolve_config(filter, platform, config)
     try:
-        raw = _core.cue_batch(cfg.to_dict(), dt_s, nz, stick)
+        cols = _core.cue_columns(cfg.to_dict(), dt_s, nz, stick)
     except (KeyError, TypeError, ValueError) as e:
         raise ConfigError(e.args[0] if e.args else str(e)) from None
-    return pd.DataFrame({"t_s": t, "nz_g": nz, "stick_pitch_lbf": stick, **_columns(raw, cfg.filter)})
+    # copy=False: the columns are fresh arrays from the core; pandas need not copy 100s of MB.
+    return pd.DataFrame({"t_s": t, "nz_g": nz, "stick_pitch_lbf": stick, **cols}, copy=False)
 
 
 class Cueing:
@@ -169,11 +136,11 @@ class Cueing:
         return self._core.dt_s
 
     def step(self, nz_g: float, stick_pitch_lbf: float) -> dict[str, float]:
-        """One sample; returns the output columns of :func:`cue` as floats (and ``flags``).
+        """One sample; returns the output columns of :func:`cue` as floats (and ``status_flags``).
 
-        Bad samples (NaN, implausible) are held and flagged (``flags & 1``), never raised.
+        Bad samples (NaN, implausible) are held and flagged (``status_flags & 1``), never raised.
         """
-        return _columns(self._core.step(float(nz_g), float(stick_pitch_lbf)), self.config.filter)
+        return self._core.step(float(nz_g), float(stick_pitch_lbf))
 
     def reset(self, nz_g: float = 1.0, stick_pitch_lbf: float = 0.0) -> None:
         """Re-trim on a constant input."""
@@ -181,5 +148,5 @@ class Cueing:
 
 
 def decode_flags(flags: int) -> list[str]:
-    """Names of the bits set in a ``flags`` value."""
+    """Names of the bits set in a ``status_flags`` value."""
     return [name for bit, name in enumerate(FLAG_NAMES) if int(flags) >> bit & 1]

@@ -81,7 +81,7 @@ def as_frame(log: pd.DataFrame | Mapping[str, Any]) -> pd.DataFrame:
         return log
     if isinstance(log, Mapping):
         try:
-            return pd.DataFrame({k: np.asarray(v) for k, v in log.items()})
+            return pd.DataFrame({k: np.asarray(v) for k, v in log.items()}, copy=False)
         except ValueError as e:
             raise InputError(f"log: columns must have equal lengths ({e})") from None
     raise InputError(f"log: expected a pandas DataFrame or a dict of arrays, got {type(log).__name__}")
@@ -109,14 +109,20 @@ def check_log(df: pd.DataFrame, source: str = "log") -> tuple[np.ndarray, np.nda
         raise InputError(f"{source}: expected at least 2 samples, got {len(df)}")
     cols = {}
     for c in INPUT_COLUMNS:
-        values = pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=float)
-        bad_type = np.flatnonzero(np.isnan(values) & df[c].notna().to_numpy())
-        if bad_type.size:
-            i = int(bad_type[0])
-            raise InputError(f"{source}: column {c} row {i + 1}: expected a number, got {df[c].iloc[i]!r}")
+        if pd.api.types.is_float_dtype(df[c].dtype):
+            values = df[c].to_numpy(dtype=float)  # fast path: already numbers
+        else:
+            values = pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=float)
+            bad_type = np.flatnonzero(np.isnan(values) & df[c].notna().to_numpy())
+            if bad_type.size:
+                i = int(bad_type[0])
+                got = df[c].iloc[i]
+                raise InputError(f"{source}: column {c} row {i + 1}: expected a number, got {got!r}")
         cols[c] = values
     t = cols["t_s"]
     for c in INPUT_COLUMNS:
+        if np.isfinite(cols[c]).all():
+            continue
         bad = np.flatnonzero(~np.isfinite(cols[c]))
         if bad.size:
             i = int(bad[0])

@@ -39,7 +39,10 @@ fn bench(c: &mut Criterion) {
         let mut k = 0usize;
         g.bench_function("one_sample", |b| {
             b.iter(|| {
-                k = (k + 1) % inputs.len();
+                k += 1;
+                if k == inputs.len() {
+                    k = 0;
+                }
                 black_box(cue.step(&mut st, black_box(inputs[k])))
             })
         });

@@ -145,6 +145,9 @@ pub struct CueOutput {
     pub flags: u32,
 }
 
+/// `1 / g` [s^2/m].
+const INV_G0: f64 = 1.0 / kin::G0_M_S2;
+
 /// `flag` if `cond`, else 0 (branch-free).
 #[inline]
 fn bit(cond: bool, flag: u32) -> u32 {
@@ -157,6 +160,8 @@ pub struct Cue {
     filter: FilterKind,
     tilt_axis: TiltAxis,
     radius_m: f64,
+    /// `g / R` [1/s^2], for the yaw rate of a G-level without a division per sample.
+    g_over_r_s2: f64,
     g_scale: Table,
     stick_law: Table,
     coham: Coham,
@@ -201,6 +206,7 @@ impl Cue {
             filter: config.filter,
             tilt_axis: config.platform.tilt_axis,
             radius_m: config.platform.arm_radius_m,
+            g_over_r_s2: kin::G0_M_S2 / config.platform.arm_radius_m,
             g_scale: config.g_scale,
             stick_law: config.stick_law,
             coham,
@@ -261,19 +267,23 @@ impl Cue {
         let (input, mut fl) = self.screen(st, input);
         let r = self.radius_m;
 
-        // Calc Gact and the centrifuge drive.
+        // Calc Gact and the centrifuge drive. The kinematics are those of `kinematics` (paper
+        // Eqs. GIA, centripetal, thtrue), fused to share one square root and avoid divisions:
+        // Omega = sqrt(g/R sqrt(G^2 - 1)); |(a_R, g)| = hypot; G_act = hypot/g;
+        // G_sim = |(a_t, a_R, g)|/g; theta_true = atan(a_R/g); a_t misalignment = atan(a_t/hypot).
         let g_demand_g = gscale::g_act_g(&self.g_scale, input.nz_g);
-        let yaw = self
-            .yaw
-            .step(&mut st.yaw, kin::omega_for_g_rad_s(g_demand_g, r));
+        let omega_cmd =
+            libm::sqrt(self.g_over_r_s2 * libm::sqrt((g_demand_g * g_demand_g - 1.0).max(0.0)));
+        let yaw = self.yaw.step(&mut st.yaw, omega_cmd);
         fl |= bit(yaw.range_limited, flags::YAW_RATE_LIMIT)
             | bit(yaw.rate_limited, flags::YAW_ACC_LIMIT)
             | bit(yaw.acc_limited, flags::YAW_JERK_LIMIT);
         let (omega, omega_dot) = (yaw.x, yaw.v);
         let a_r = kin::radial_acc_m_s2(omega, r);
         let a_t = kin::tangential_acc_m_s2(omega_dot, r);
-        let g_act_g = kin::g_level_g(0.0, a_r);
-        let theta_true = kin::theta_true_rad(a_r);
+        let hyp_m_s2 = libm::sqrt(a_r * a_r + kin::G0_M_S2 * kin::G0_M_S2);
+        let g_act_g = hyp_m_s2 * INV_G0;
+        let theta_true = libm::atan(a_r * INV_G0);
 
         // Calc G-lead and the filter.
         let g_lead_g = stick::g_lead_g(&self.stick_law, &self.g_scale, input.stick_pitch_lbf);
@@ -304,10 +314,11 @@ impl Cue {
             | bit(tilt.rate_limited, flags::TILT_RATE_LIMIT)
             | bit(tilt.acc_limited, flags::TILT_ACC_LIMIT);
         let [ax, ay, az] = holly::head_angular_acc_rad_s2(tilt.x, tilt.v, tilt.a, omega, omega_dot);
+        let g_sim_g = libm::sqrt(a_t * a_t + hyp_m_s2 * hyp_m_s2) * INV_G0;
         CueOutput {
             g_demand_g,
             g_act_g,
-            g_sim_g: kin::g_level_g(a_t, a_r),
+            g_sim_g,
             omega_centrifuge_rad_s: omega,
             omega_dot_centrifuge_rad_s2: omega_dot,
             theta_true_rad: theta_true,
@@ -316,7 +327,12 @@ impl Cue {
             mismatch_rad: tilt.x - theta_true,
             cabin_rate_rad_s: tilt.v,
             cabin_acc_rad_s2: tilt.a,
-            a_t_misalignment_rad: kin::a_t_misalignment_rad(a_t, a_r),
+            // a_t = 0 whenever the arm is not accelerating: skip the arctangent then.
+            a_t_misalignment_rad: if a_t == 0.0 {
+                0.0
+            } else {
+                libm::atan(a_t / hyp_m_s2)
+            },
             alpha_x_rad_s2: ax,
             alpha_y_rad_s2: ay,
             alpha_z_rad_s2: az,

@@ -5,6 +5,8 @@
 //! rate about the vertical. They are the time derivatives of the head-frame angular velocity
 //! `[theta_dot, Omega sin(theta), Omega cos(theta)]`.
 
+use libm::sincos;
+#[cfg(test)]
 use libm::{cos, sin};
 
 /// `[alpha_x, alpha_y, alpha_z]` [rad/s^2]:
@@ -19,7 +21,7 @@ pub fn head_angular_acc_rad_s2(
     omega_rad_s: f64,
     omega_dot_rad_s2: f64,
 ) -> [f64; 3] {
-    let (s, c) = (sin(theta_rad), cos(theta_rad));
+    let (s, c) = sincos(theta_rad);
     let cross = omega_rad_s * theta_dot_rad_s;
     [
         theta_ddot_rad_s2,

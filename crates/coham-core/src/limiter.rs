@@ -14,6 +14,18 @@
 use crate::error::{positive, positive_or_inf, ConfigError};
 use libm::sqrt;
 
+/// `x` clipped to `[lo, hi]` with plain comparisons (compiles to `maxsd`/`minsd`): the follower
+/// only sees finite values, so IEEE `max`/`min` NaN handling would be wasted work per sample.
+#[inline(always)]
+pub(crate) fn clip(x: f64, lo: f64, hi: f64) -> f64 {
+    let x = if x < lo { lo } else { x };
+    if x > hi {
+        hi
+    } else {
+        x
+    }
+}
+
 /// Limits of one axis, in SI units of its "position" (rad or rad/s).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Limits {
@@ -111,7 +123,7 @@ impl Limiter {
 
     #[inline]
     fn clamp(&self, x: f64) -> f64 {
-        x.max(self.limits.min).min(self.limits.max)
+        clip(x, self.limits.min, self.limits.max)
     }
 
     /// Follow `cmd` for one sample. `cmd` must be finite (the cueing validates its input).
@@ -124,8 +136,26 @@ impl Limiter {
         let range_limited = cmd_c != cmd;
         let e = cmd_c - st.x;
         let v_req = e * self.inv_dt;
+        // Fast path, identical to the general law below when the follower is on track
+        // (x == previous command) and the command's own rate and acceleration are feasible.
+        if st.x == st.cmd_prev && v_req.abs() <= rate_max && (v_req - st.v).abs() <= self.acc_dt {
+            let a = (v_req - st.v) * self.inv_dt;
+            *st = LimiterState {
+                x: cmd_c,
+                v: v_req,
+                cmd_prev: cmd_c,
+            };
+            return LimiterOutput {
+                x: cmd_c,
+                v: v_req,
+                a,
+                range_limited,
+                rate_limited: false,
+                acc_limited: false,
+            };
+        }
         let v_ff_raw = (cmd_c - st.cmd_prev) * self.inv_dt;
-        let v_ff = v_ff_raw.max(-rate_max).min(rate_max);
+        let v_ff = clip(v_ff_raw, -rate_max, rate_max);
         // Error relative to the command's own motion over this sample; exactly 0 when tracking.
         let e_rel = if v_ff == v_ff_raw {
             st.cmd_prev - st.x
@@ -133,7 +163,9 @@ impl Limiter {
             e - v_ff * self.dt_s
         };
         let one_step = e_rel.abs() * self.inv_dt;
-        let w = if acc_max.is_finite() {
+        let w = if e_rel == 0.0 {
+            0.0 // on track: skip the square root
+        } else if acc_max.is_finite() {
             let braking =
                 -self.acc_dt + sqrt(self.acc_dt * self.acc_dt + 2.0 * acc_max * e_rel.abs());
             braking.min(one_step)
@@ -141,11 +173,11 @@ impl Limiter {
             one_step
         };
         let v_des = if e_rel >= 0.0 { v_ff + w } else { v_ff - w };
-        let v_rate = v_des.max(-rate_max).min(rate_max);
+        let v_rate = clip(v_des, -rate_max, rate_max);
         let rate_limited = v_rate != v_des;
         let v_lo = st.v - self.acc_dt;
         let v_hi = st.v + self.acc_dt;
-        let mut v_new = v_rate.max(v_lo).min(v_hi);
+        let mut v_new = clip(v_rate, v_lo, v_hi);
         let acc_limited = v_new != v_rate;
         let mut x_new = if v_new == v_req {
             cmd_c

@@ -12,6 +12,8 @@ pub const TABLE_MAX_POINTS: usize = 16;
 pub struct Table {
     x: [f64; TABLE_MAX_POINTS],
     y: [f64; TABLE_MAX_POINTS],
+    /// Slope of segment `i` (from point `i - 1` to `i`), precomputed so `eval` does not divide.
+    slope: [f64; TABLE_MAX_POINTS],
     len: usize,
 }
 
@@ -25,13 +27,17 @@ impl Table {
         let mut table = Table {
             x: [0.0; TABLE_MAX_POINTS],
             y: [0.0; TABLE_MAX_POINTS],
+            slope: [0.0; TABLE_MAX_POINTS],
             len: x.len(),
         };
         for i in 0..x.len() {
             table.x[i] = finite(x[i], field)?;
             table.y[i] = finite(y[i], field)?;
-            if i > 0 && x[i] <= x[i - 1] {
-                return Err(ConfigError::TableNotIncreasing(field));
+            if i > 0 {
+                if x[i] <= x[i - 1] {
+                    return Err(ConfigError::TableNotIncreasing(field));
+                }
+                table.slope[i] = (y[i] - y[i - 1]) / (x[i] - x[i - 1]);
             }
         }
         Ok(table)
@@ -79,8 +85,7 @@ impl Table {
         while x > self.x[i] {
             i += 1;
         }
-        let (x0, x1, y0, y1) = (self.x[i - 1], self.x[i], self.y[i - 1], self.y[i]);
-        y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+        self.y[i - 1] + self.slope[i] * (x - self.x[i - 1])
     }
 }
 

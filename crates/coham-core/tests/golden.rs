@@ -132,12 +132,16 @@ fn holly_terms() {
     }
 }
 
-fn run_case(filter: FilterKind) -> (Csv, Vec<coham_core::CueOutput>) {
-    let c = Csv::read(&format!("cue_pulls_{}.csv", filter.name()));
+fn run_case(filter: FilterKind, platform: &str) -> (Csv, Vec<coham_core::CueOutput>) {
+    let file = match platform {
+        "ideal" => format!("cue_pulls_{}.csv", filter.name()),
+        p => format!("cue_pulls_{p}_{}.csv", filter.name()),
+    };
+    let c = Csv::read(&file);
     let cfg = toml_numbers("cue_pulls.toml");
     let config = CueConfig {
         filter,
-        platform: PlatformConfig::ideal(),
+        platform: PlatformConfig::preset(platform).unwrap(),
         ..CueConfig::default()
     };
     let cue = Cue::try_build(&config, cfg["dt_s"]).unwrap();
@@ -156,9 +160,14 @@ fn run_case(filter: FilterKind) -> (Csv, Vec<coham_core::CueOutput>) {
 #[test]
 fn rocket_man_and_coham_match_reference_on_pull_sequence() {
     let tol = toml_numbers("cue_pulls.toml");
-    for filter in [FilterKind::RocketMan, FilterKind::Coham] {
-        let (c, out) = run_case(filter);
-        let case = filter.name();
+    for (filter, platform) in [
+        (FilterKind::RocketMan, "ideal"),
+        (FilterKind::Coham, "ideal"),
+        (FilterKind::RocketMan, "desdemona"),
+        (FilterKind::Coham, "desdemona"),
+    ] {
+        let (c, out) = run_case(filter, platform);
+        let case = &format!("{} on {platform}", filter.name());
         let t = c.col("t_s");
         let deg = |f: fn(&coham_core::CueOutput) -> f64| {
             out.iter().map(|o| f(o) * DEG_PER_RAD).collect::<Vec<_>>()

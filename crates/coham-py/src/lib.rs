@@ -326,10 +326,41 @@ fn validate_config<'py>(
     config_to_dict(py, &cfg)
 }
 
-/// Run the cueing over whole arrays (trimmed on the first sample). Returns one array per output
-/// field (SI units, names as in `CueOutput`) plus `flags` (uint32).
+/// Degrees per radian, for the output columns.
+const DEG: f64 = coham_core::DEG_PER_RAD;
+
+/// Output columns in final units (the CLI's names): (core field index, column, scale). The
+/// conversion happens in the loop, so Python allocates nothing per column.
+const COLUMNS: [(usize, &str, f64); 20] = [
+    (0, "g_demand_g", 1.0),
+    (1, "g_act_g", 1.0),
+    (2, "g_sim_g", 1.0),
+    (3, "omega_centrifuge_rad_s", 1.0),
+    (4, "omega_dot_centrifuge_rad_s2", 1.0),
+    (5, "theta_true_deg", DEG),
+    (6, "theta_cmd_deg", DEG),
+    (7, "theta_cabin_deg", DEG),
+    (8, "mismatch_deg", DEG),
+    (9, "cabin_rate_deg_s", DEG),
+    (10, "cabin_acc_deg_s2", DEG),
+    (11, "a_t_misalignment_deg", DEG),
+    (12, "alpha_x_deg_s2", DEG),
+    (13, "alpha_y_deg_s2", DEG),
+    (14, "alpha_z_deg_s2", DEG),
+    (15, "coriolis_deg_s2", DEG),
+    (16, "g_lead_g", 1.0),
+    (17, "g_max_unf_g", 1.0),
+    (18, "g_max_filt_g", 1.0),
+    (19, "u_coham_deg", DEG),
+];
+
+/// Columns only COHAM produces (the last four of `COLUMNS`).
+const N_COMMON: usize = 16;
+
+/// Run the cueing over whole arrays (trimmed on the first sample). Returns the output columns
+/// in the CLI's units and names (deg, G), COHAM's own columns only for COHAM, and `status_flags`.
 #[pyfunction]
-fn cue_batch<'py>(
+fn cue_columns<'py>(
     py: Python<'py>,
     config: &Bound<'py, PyDict>,
     dt_s: f64,
@@ -347,9 +378,10 @@ fn cue_batch<'py>(
         )));
     }
     let n = nz.len();
+    let ncols = n_columns(cue.filter());
     let (cols, fl) = py.detach(|| {
-        let mut cols: Vec<Vec<f64>> = (0..OUTPUT_FIELDS.len()).map(|_| vec![0.0; n]).collect();
-        let mut fl = vec![0u32; n];
+        let mut cols: Vec<Vec<f64>> = (0..ncols).map(|_| Vec::with_capacity(n)).collect();
+        let mut fl = Vec::with_capacity(n);
         if n > 0 {
             let mut st = CueState::trimmed(
                 &cue,
@@ -358,27 +390,28 @@ fn cue_batch<'py>(
                     stick_pitch_lbf: stick[0],
                 },
             );
-            for i in 0..n {
+            for (&nz_g, &stick_pitch_lbf) in nz.iter().zip(stick) {
                 let o = cue.step(
                     &mut st,
                     CueInput {
-                        nz_g: nz[i],
-                        stick_pitch_lbf: stick[i],
+                        nz_g,
+                        stick_pitch_lbf,
                     },
                 );
-                for (c, v) in cols.iter_mut().zip(output_values(&o)) {
-                    c[i] = v;
+                let v = output_values(&o);
+                for (c, &(i, _, scale)) in cols.iter_mut().zip(COLUMNS.iter()) {
+                    c.push(v[i] * scale);
                 }
-                fl[i] = o.flags;
+                fl.push(o.flags);
             }
         }
         (cols, fl)
     });
     let d = PyDict::new(py);
-    for (name, c) in OUTPUT_FIELDS.iter().zip(cols) {
-        d.set_item(*name, c.into_pyarray(py))?;
+    for (c, &(_, name, _)) in cols.into_iter().zip(COLUMNS.iter()) {
+        d.set_item(name, c.into_pyarray(py))?;
     }
-    d.set_item("flags", fl.into_pyarray(py))?;
+    d.set_item("status_flags", fl.into_pyarray(py))?;
     Ok(d)
 }
 
@@ -387,6 +420,21 @@ fn cue_batch<'py>(
 struct Cueing {
     cue: Cue,
     state: CueState,
+}
+
+impl Cueing {
+    fn ncols(&self) -> usize {
+        n_columns(self.cue.filter())
+    }
+}
+
+/// How many of `COLUMNS` a filter produces.
+fn n_columns(filter: FilterKind) -> usize {
+    if filter == FilterKind::Coham {
+        COLUMNS.len()
+    } else {
+        N_COMMON
+    }
 }
 
 #[pymethods]
@@ -410,7 +458,7 @@ impl Cueing {
         Ok(Cueing { cue, state })
     }
 
-    /// One sample; returns a dict of output fields (SI) and `flags`.
+    /// One sample; returns the output columns of `cue_columns` as floats, and `status_flags`.
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -424,11 +472,12 @@ impl Cueing {
                 stick_pitch_lbf,
             },
         );
+        let v = output_values(&o);
         let d = PyDict::new(py);
-        for (name, v) in OUTPUT_FIELDS.iter().zip(output_values(&o)) {
-            d.set_item(*name, v)?;
+        for &(i, name, scale) in &COLUMNS[..self.ncols()] {
+            d.set_item(name, v[i] * scale)?;
         }
-        d.set_item("flags", o.flags)?;
+        d.set_item("status_flags", o.flags)?;
         Ok(d)
     }
 
@@ -469,11 +518,15 @@ fn theta_true_from_g_rad(g_level_g: f64) -> f64 {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(validate_config, m)?)?;
-    m.add_function(wrap_pyfunction!(cue_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(cue_columns, m)?)?;
     m.add_function(wrap_pyfunction!(omega_for_g_rad_s, m)?)?;
     m.add_function(wrap_pyfunction!(theta_true_from_g_rad, m)?)?;
     m.add_class::<Cueing>()?;
     m.add("OUTPUT_FIELDS", OUTPUT_FIELDS.to_vec())?;
+    m.add(
+        "OUTPUT_COLUMNS",
+        COLUMNS.iter().map(|c| c.1).collect::<Vec<_>>(),
+    )?;
     m.add("FLAG_NAMES", flags::NAMES.to_vec())?;
     m.add("PLATFORMS", PlatformConfig::PRESETS.to_vec())?;
     m.add("G0_M_S2", kin::G0_M_S2)?;

@@ -106,7 +106,10 @@ def summarize(
     out: dict[str, Any] = _metrics(df, dt_s, caz_deg)
     out["duration_s"] = float(t[-1] - t[0] + dt_s)
     out["samples"] = int(t.size)
-    flags = df["flags"].to_numpy().astype(np.uint32) if "flags" in df else np.zeros(t.size, np.uint32)
+    if "status_flags" in df:
+        flags = df["status_flags"].to_numpy().astype(np.uint32)
+    else:
+        flags = np.zeros(t.size, np.uint32)
     out["fault_samples"] = int(np.count_nonzero(flags & 1))
     out["flag_counts"] = {
         name: int(np.count_nonzero(flags >> bit & 1)) for bit, name in enumerate(FLAG_NAMES)

@@ -98,7 +98,16 @@ impl Coham {
     /// `G_maxunf` for the given signals.
     #[inline]
     pub fn g_max_unf_g(&self, g_act_g: f64, g_lead_g: f64) -> f64 {
-        g_act_g.max(g_lead_g).max(self.g_floor_g)
+        let g = if g_lead_g > g_act_g {
+            g_lead_g
+        } else {
+            g_act_g
+        };
+        if self.g_floor_g > g {
+            self.g_floor_g
+        } else {
+            g
+        }
     }
 
     /// Steady state for constant `G_act` and `G_lead`.
