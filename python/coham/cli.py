@@ -9,6 +9,7 @@ from typing import Annotated, Any
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from coham import __version__
@@ -101,7 +102,7 @@ def _summary_table(title: str, s: dict[str, Any]) -> Table:
     table.add_column("measure")
     table.add_column("value", justify="right")
     for k in METRIC_KEYS:
-        table.add_row(LABELS[k], f"{s[k]:.2f}")
+        table.add_row(escape(LABELS[k]), f"{s[k]:.2f}")
     return table
 
 
@@ -115,7 +116,7 @@ def _onset_table(onsets: list[dict[str, Any]]) -> Table:
         "peak |Ω·θ̇| [deg/s²]",
         "max |mismatch| [deg]",
     ):
-        table.add_column(col, justify="right")
+        table.add_column(escape(col), justify="right")
     for o in onsets:
         table.add_row(
             *(
@@ -164,12 +165,12 @@ def _comparison(runs: dict[str, tuple[dict[str, Any], dict[str, Any]]]) -> Table
     table.add_column("measure")
     for label in runs:
         for col in ("RM", "COHAM", "ratio"):
-            table.add_column(f"{label}\n{col}" if col == "RM" else col, justify="right")
+            table.add_column(escape(f"{label}\n{col}" if col == "RM" else col), justify="right")
     for k in METRIC_KEYS:
         cells = []
         for rm, co in runs.values():
             cells += [f"{rm[k]:.2f}", f"{co[k]:.2f}", _ratio(rm[k], co[k])]
-        table.add_row(LABELS[k], *cells)
+        table.add_row(escape(LABELS[k]), *cells)
     for name in ("tilt_acc_limit", "tilt_rate_limit", "yaw_acc_limit"):
         cells = []
         for rm, co in runs.values():
@@ -181,11 +182,11 @@ def _comparison(runs: dict[str, tuple[dict[str, Any], dict[str, Any]]]) -> Table
 def _onset_comparison(runs: dict[str, tuple[dict[str, Any], dict[str, Any]]]) -> Table:
     """Per-onset peak cabin rate, RM against COHAM, for each label (platform)."""
     table = Table(title="per G onset: peak cabin rate [deg/s]", title_justify="left")
-    table.add_column("t peak [s]", justify="right")
+    table.add_column(escape("t peak [s]"), justify="right")
     table.add_column("peak G", justify="right")
     for label in runs:
         for col in ("RM", "COHAM", "ratio"):
-            table.add_column(f"{label}\n{col}" if col == "RM" else col, justify="right")
+            table.add_column(escape(f"{label}\n{col}" if col == "RM" else col), justify="right")
     first_rm = next(iter(runs.values()))[0]
     for i, o in enumerate(first_rm["onsets"]):
         cells = [f"{o['t_peak_s']:.1f}", f"{o['peak_g_sim_g']:.2f}"]
@@ -262,3 +263,8 @@ def demo_cmd(
 def main() -> None:
     """Console entry point."""
     app()
+
+
+from coham.experiment.cli import app as _experiment_app  # noqa: E402
+
+app.add_typer(_experiment_app, name="experiment")

@@ -1,0 +1,91 @@
+"""The database schema as versioned migrations (``PRAGMA user_version`` holds the version).
+
+Plain SQL with CHECK, UNIQUE and FOREIGN KEY constraints; nothing SQLite-specific beyond the
+version pragma, so the same statements suit another SQL server behind the storage layer.
+"""
+
+from __future__ import annotations
+
+MIGRATIONS: tuple[tuple[int, str], ...] = (
+    (
+        1,
+        """
+        CREATE TABLE subject (
+            id          INTEGER PRIMARY KEY,
+            code        TEXT NOT NULL UNIQUE CHECK (length(code) BETWEEN 1 AND 32),
+            notes       TEXT NOT NULL DEFAULT ''
+        );
+        CREATE TABLE session (
+            id          INTEGER PRIMARY KEY,
+            subject_id  INTEGER NOT NULL REFERENCES subject(id),
+            day         TEXT NOT NULL CHECK (length(day) BETWEEN 1 AND 16),
+            simulator   TEXT NOT NULL CHECK (simulator IN ('dome', 'centrifuge')),
+            aborted     INTEGER NOT NULL DEFAULT 0 CHECK (aborted IN (0, 1)),
+            aborted_after_round INTEGER,
+            UNIQUE (subject_id, day, simulator)
+        );
+        CREATE TABLE round (
+            id          INTEGER PRIMARY KEY,
+            session_id  INTEGER NOT NULL REFERENCES session(id),
+            number      INTEGER NOT NULL CHECK (number >= 1),
+            condition   TEXT NOT NULL CHECK (condition IN ('rm', 'coham', 'dome')),
+            comparison  TEXT CHECK (comparison IN ('R1', 'R2')),
+            flown       INTEGER NOT NULL DEFAULT 1 CHECK (flown IN (0, 1)),
+            run_path    TEXT,
+            UNIQUE (session_id, number)
+        );
+        CREATE TABLE misc (
+            round_id    INTEGER NOT NULL REFERENCES round(id),
+            point       TEXT NOT NULL CHECK (point IN ('A', 'B')),
+            score       INTEGER NOT NULL CHECK (score BETWEEN 0 AND 10),
+            PRIMARY KEY (round_id, point)
+        );
+        CREATE TABLE aws (
+            session_id  INTEGER NOT NULL REFERENCES session(id),
+            comparison  TEXT NOT NULL CHECK (comparison IN ('R1', 'R2')),
+            condition   TEXT NOT NULL CHECK (condition IN ('rm', 'coham')),
+            metric      TEXT NOT NULL CHECK (metric IN ('sickness', 'dizziness', 'bearability')),
+            score       INTEGER NOT NULL CHECK (score BETWEEN 0 AND 5),
+            PRIMARY KEY (session_id, comparison, condition, metric)
+        );
+        CREATE TABLE pbws (
+            session_id  INTEGER NOT NULL REFERENCES session(id),
+            comparison  TEXT NOT NULL CHECK (comparison IN ('R1', 'R2')),
+            category    TEXT NOT NULL CHECK (category IN ('sickness', 'dizziness', 'bearability', 'comfort')),
+            choice      TEXT NOT NULL CHECK (choice IN ('first', 'second', 'neither')),
+            PRIMARY KEY (session_id, comparison, category)
+        );
+        CREATE TABLE alac (
+            session_id  INTEGER NOT NULL REFERENCES session(id),
+            comparison  TEXT NOT NULL CHECK (comparison IN ('R1', 'R2')),
+            condition   TEXT NOT NULL CHECK (condition IN ('rm', 'coham')),
+            score       INTEGER NOT NULL CHECK (score BETWEEN 0 AND 5),
+            PRIMARY KEY (session_id, comparison, condition)
+        );
+        CREATE TABLE ams (
+            session_id  INTEGER NOT NULL REFERENCES session(id),
+            comparison  TEXT NOT NULL CHECK (comparison IN ('R1', 'R2')),
+            experienced TEXT NOT NULL CHECK (experienced IN ('none', 'first', 'second', 'both')),
+            forward     TEXT NOT NULL CHECK (forward IN ('none', '0-5', '5-10', '>10')),
+            backward    TEXT NOT NULL CHECK (backward IN ('none', '0-5', '5-10', '>10')),
+            "left"      TEXT NOT NULL CHECK ("left" IN ('none', '0-5', '5-10', '>10')),
+            "right"     TEXT NOT NULL CHECK ("right" IN ('none', '0-5', '5-10', '>10')),
+            PRIMARY KEY (session_id, comparison)
+        );
+        CREATE TABLE preference (
+            session_id  INTEGER NOT NULL REFERENCES session(id),
+            comparison  TEXT NOT NULL CHECK (comparison IN ('R1', 'R2')),
+            choice      TEXT NOT NULL CHECK (choice IN ('first', 'second', 'none')),
+            PRIMARY KEY (session_id, comparison)
+        );
+        CREATE TABLE comment (
+            id          INTEGER PRIMARY KEY,
+            session_id  INTEGER NOT NULL REFERENCES session(id),
+            comparison  TEXT CHECK (comparison IN ('R1', 'R2')),
+            text        TEXT NOT NULL
+        );
+        """,
+    ),
+)
+
+SCHEMA_VERSION = MIGRATIONS[-1][0]
