@@ -9,7 +9,7 @@ RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml C
 CC ?= cc
 SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
 
-.PHONY: all install demo test rust-test c-example py-test lint fmt bench bench-rust bench-py golden header clean
+.PHONY: all install demo test rust-test c-example py-test lint fmt bench bench-rust bench-py bench-sim golden header clean
 
 all: test
 
@@ -53,10 +53,13 @@ fmt: install
 	$(BIN)/ruff format python tests tools benchmarks
 	$(BIN)/ruff check --fix python tests tools benchmarks
 
-bench: bench-rust bench-py
+bench: bench-rust bench-py bench-sim
 
 bench-rust:
 	cargo bench -p coham-core --bench step
+
+bench-sim: install
+	$(BIN)/python benchmarks/bench_sim.py
 
 bench-py: install
 	$(BIN)/python benchmarks/bench_cue.py

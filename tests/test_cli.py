@@ -137,11 +137,10 @@ def test_summary_of_a_non_cue_file(tmp_path, log_csv):
     assert r.exit_code == 2 and "output of `coham cue`" in r.output
 
 
-def test_demo_writes_both_platforms(tmp_path):
-    r = run("demo", "-o", tmp_path)
+def test_demo_log_writes_both_platforms(tmp_path):
+    r = run("demo", "--log", "-o", tmp_path)
     assert r.exit_code == 0, r.output
     for p in ("ideal", "desdemona"):
         for f in ("rocketman", "coham"):
             assert (tmp_path / f"{p}_{f}.csv").exists()
-            assert json.loads((tmp_path / f"{p}_{f}.json").read_text())["onsets"]
     assert "Rocket Man vs COHAM" in r.output

@@ -44,11 +44,12 @@ def test_two_onsets_with_their_peaks():
     assert s["onsets"][0]["t_start_s"] < 10 - 2
 
 
-def test_close_onsets_merge():
+def test_close_onsets_are_split_at_the_midpoint():
     t = np.arange(0, 20, 0.1)
     g = np.where((t > 5) & (t < 6), 2.0, 1.4) + np.where((t > 8) & (t < 9), 2.0, 0.0)
-    assert len(find_onsets(t, g)) == 1
-    assert len(find_onsets(t, g, pad_before_s=0.5, pad_after_s=0.5)) == 2
+    (a0, b0, _), (a1, b1, _) = find_onsets(t, g)
+    assert b0 == a1 and t[a1] == pytest.approx(7.0, abs=0.11), "split midway between the pulls"
+    assert t[a0] == pytest.approx(3.1, abs=0.11) and t[b1 - 1] == pytest.approx(11.9, abs=0.11)
 
 
 def test_compare_ratios():

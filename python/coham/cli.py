@@ -223,41 +223,125 @@ def example_log_path() -> Path:
     return Path(str(resources.files("coham") / "data" / "example_pulls.csv"))
 
 
+def _progress_runner(label: str):
+    """A rich progress bar and the callback that drives it."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    bar = Progress(
+        TextColumn(label),
+        BarColumn(),
+        TextColumn("{task.percentage:>3.0f}%"),
+        TimeRemainingColumn(),
+        console=console,
+        transient=True,
+    )
+    task = bar.add_task(label, total=1)
+
+    def update(done: int, total: int) -> None:
+        bar.update(task, completed=done, total=total)
+
+    return bar, update
+
+
+@app.command("simulate")
+def simulate_cmd(
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="Run file (.parquet or .csv); run.json beside it.")
+    ],
+    scenario: Annotated[
+        str, typer.Option("--scenario", help="canyon, pulls, onset or a .toml file.")
+    ] = "canyon",
+    rounds: Annotated[int, typer.Option("--rounds", help="Rounds of the scenario.")] = 1,
+    seed: Annotated[
+        int | None, typer.Option("--seed", help="Seed for human variability (none: nominal).")
+    ] = None,
+    platform: Annotated[
+        str, typer.Option("--platform", help=f"Platform preset: {', '.join(PLATFORMS)}.")
+    ] = "desdemona",
+    config: Annotated[
+        Path | None, typer.Option("--config", help="TOML overriding the preset's fields.")
+    ] = None,
+) -> None:
+    """Fly a scenario with the JSBSim F-16 and a pilot model; cue it with RM and COHAM."""
+    from coham.sim import load_scenario, simulate
+
+    try:
+        sc = load_scenario(scenario)
+        cfg = _config(None, platform, config)
+        bar, update = _progress_runner(f"flying {sc.name} x{rounds}")
+        with bar:
+            df, summary = simulate(
+                sc, rounds=rounds, seed=seed, platform=platform, config=cfg, progress=update
+            )
+        write_table(df, output)
+        json_path = output.with_suffix(".json")
+        write_text(json.dumps(summary, indent=2), json_path)
+    except CohamError as e:
+        raise _fail(e) from None
+    console.print(
+        f"wrote {output} ({len(df):,} samples, {df.t_s.iloc[-1]:.0f} s flown, "
+        f"{summary['realtime_factor']:.0f}x real time) and {json_path}"
+    )
+    console.print(f"aircraft G peaks above 2 G: {', '.join(f'{g:.1f}' for g in summary['g_peaks_g'])}")
+    console.print(_comparison({platform: (summary["rm"], summary["coham"])}))
+
+
+def _cue_flight_summaries(df, platform: str) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Cue a simulated flight again on another platform (the flight does not depend on it)."""
+    log = {"t_s": df["t_s"], "nz_g": df["nz_pilot_g"], "stick_pitch_lbf": df["stick_pitch_lbf"]}
+    return (
+        summarize(cue(log, filter="rocketman", platform=platform)),
+        summarize(cue(log, filter="coham", platform=platform)),
+    )
+
+
 @app.command("demo")
 def demo_cmd(
     out_dir: Annotated[Path, typer.Option("-o", "--out-dir", help="Where to write the demo's files.")] = Path(
         "out/demo"
     ),
-    platform: Annotated[
-        list[str] | None, typer.Option("--platform", help=f"Platform preset(s): {', '.join(PLATFORMS)}.")
-    ] = None,
+    log: Annotated[
+        bool, typer.Option("--log", help="Cue the shipped example log instead of simulating.")
+    ] = False,
 ) -> None:
-    """Cue the shipped example log with Rocket Man and COHAM and compare them: on the ideal
-    platform (the paper's algorithms as written) and on Desdemona's drive limits."""
-    platforms = platform or ["ideal", "desdemona"]
+    """One canyon round flown by the pilot model in the JSBSim F-16, cued with Rocket Man and
+    COHAM: on Desdemona's drive limits and, for the same flight, on the ideal platform (the
+    paper's algorithms as written). ``--log`` cues the shipped example log instead."""
     runs: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {}
     try:
-        log = read_table(example_log_path())
-        console.print(
-            f"example log: {example_log_path().name} (synthetic), {len(log):,} samples, "
-            f"{log.t_s.iloc[-1] - log.t_s.iloc[0]:.0f} s, peak Nz {log.nz_g.max():.1f} G"
-        )
-        for p in platforms:
-            pair = []
-            for name in ("rocketman", "coham"):
-                with console.status(f"cueing on {p} with {name}"):
-                    out = cue(log, filter=name, platform=p)
-                    path = write_table(out, out_dir / f"{p}_{name}.csv")
-                    s = summarize(out)
-                    write_text(json.dumps(s, indent=2), out_dir / f"{p}_{name}.json")
-                pair.append(s)
-                console.print(f"wrote {path}")
-            runs[p] = (pair[0], pair[1])
+        if log:
+            data = read_table(example_log_path())
+            console.print(
+                f"example log: {example_log_path().name} (synthetic), {len(data):,} samples, "
+                f"{data.t_s.iloc[-1] - data.t_s.iloc[0]:.0f} s, peak Nz {data.nz_g.max():.1f} G"
+            )
+            for p in ("ideal", "desdemona"):
+                pair = []
+                for name in ("rocketman", "coham"):
+                    out = cue(data, filter=name, platform=p)
+                    write_table(out, out_dir / f"{p}_{name}.csv")
+                    pair.append(summarize(out))
+                runs[p] = (pair[0], pair[1])
+        else:
+            from coham.sim import load_scenario, simulate
+
+            sc = load_scenario("canyon")
+            bar, update = _progress_runner("flying one canyon round")
+            with bar:
+                df, summary = simulate(sc, platform="desdemona", progress=update)
+            path = write_table(df, out_dir / "canyon.parquet")
+            write_text(json.dumps(summary, indent=2), out_dir / "canyon.json")
+            console.print(
+                f"flew {sc.name}: {df.t_s.iloc[-1]:.0f} s at {summary['realtime_factor']:.0f}x real time; "
+                f"aircraft G peaks {', '.join(f'{g:.1f}' for g in summary['g_peaks_g'])}"
+            )
+            console.print(f"wrote {path} and {out_dir / 'canyon.json'}")
+            runs["ideal"] = _cue_flight_summaries(df, "ideal")
+            runs["desdemona"] = (summary["rm"], summary["coham"])
     except CohamError as e:
         raise _fail(e) from None
     console.print(_comparison(runs))
     console.print(_onset_comparison(runs))
-    console.print(f"next: coham summary {out_dir / (platforms[-1] + '_coham.csv')}")
 
 
 def main() -> None:

@@ -330,7 +330,8 @@ fn guard(f: impl FnOnce() -> CohamResult) -> CohamResult {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or(CohamResult::CohamPanic)
 }
 
-/// Fill `*out` with the defaults of a platform preset (`"desdemona"` or `"ideal"`) and filter.
+/// Fill `*out` with the defaults of a platform preset (`"desdemona"`, `"nastar"`, `"envihab"`,
+/// `"dlr_longarm"` or `"ideal"`) and filter.
 ///
 /// # Safety
 /// `platform` must be NULL or a NUL-terminated string; `out` NULL or valid for writes.

@@ -74,17 +74,75 @@ impl PlatformConfig {
         }
     }
 
-    /// Preset by name: `"desdemona"` or `"ideal"`.
+    /// NASTAR Phoenix STS-400 (Southampton, PA). Published: 7.6 m arm, 2-axis gimbal gondola,
+    /// ~6 G training maximum (DOMAIN.md §2). **Derived**: yaw-rate limit 160 deg/s, just above
+    /// the 158 deg/s that 6 G needs at 7.6 m. **Assumed**: yaw acceleration 30 deg/s^2, gimbal
+    /// rate 60 deg/s and acceleration 60 deg/s^2.
+    pub const fn nastar() -> Self {
+        PlatformConfig {
+            arm_radius_m: 7.6,
+            yaw_rate_max_deg_s: 160.0,
+            yaw_acc_max_deg_s2: 30.0,
+            yaw_jerk_max_deg_s3: f64::INFINITY,
+            tilt_min_deg: -180.0,
+            tilt_max_deg: 180.0,
+            tilt_rate_max_deg_s: 60.0,
+            tilt_acc_max_deg_s2: 60.0,
+            tilt_axis: TiltAxis::Pitch,
+        }
+    }
+
+    /// DLR :envihab short-arm centrifuge (Cologne). Published: 7.4 m arm, up to 6 G.
+    /// **Derived**: yaw-rate limit 165 deg/s (6 G at 7.4 m needs 160). **Assumed**: yaw
+    /// acceleration 30 deg/s^2; its gondolas swing passively, modelled as a tilt rate of
+    /// 60 deg/s and acceleration of 60 deg/s^2.
+    pub const fn envihab() -> Self {
+        PlatformConfig {
+            arm_radius_m: 7.4,
+            yaw_rate_max_deg_s: 165.0,
+            yaw_acc_max_deg_s2: 30.0,
+            yaw_jerk_max_deg_s3: f64::INFINITY,
+            tilt_min_deg: -180.0,
+            tilt_max_deg: 180.0,
+            tilt_rate_max_deg_s: 60.0,
+            tilt_acc_max_deg_s2: 60.0,
+            tilt_axis: TiltAxis::Pitch,
+        }
+    }
+
+    /// DLR long-arm human centrifuge (Cologne). Published: 5 m arm, ~10 G, onset up to
+    /// 0.4 G/s. **Derived**: yaw-rate limit 255 deg/s (10 G at 5 m needs 252). **Assumed**: yaw
+    /// acceleration 20 deg/s^2 (consistent with its slow onset), tilt rate 45 deg/s and
+    /// acceleration 45 deg/s^2.
+    pub const fn dlr_longarm() -> Self {
+        PlatformConfig {
+            arm_radius_m: 5.0,
+            yaw_rate_max_deg_s: 255.0,
+            yaw_acc_max_deg_s2: 20.0,
+            yaw_jerk_max_deg_s3: f64::INFINITY,
+            tilt_min_deg: -180.0,
+            tilt_max_deg: 180.0,
+            tilt_rate_max_deg_s: 45.0,
+            tilt_acc_max_deg_s2: 45.0,
+            tilt_axis: TiltAxis::Pitch,
+        }
+    }
+
+    /// Preset by name: one of [`PlatformConfig::PRESETS`].
     pub fn preset(name: &str) -> Option<Self> {
         match name {
             "desdemona" => Some(Self::desdemona()),
+            "nastar" => Some(Self::nastar()),
+            "envihab" => Some(Self::envihab()),
+            "dlr_longarm" => Some(Self::dlr_longarm()),
             "ideal" => Some(Self::ideal()),
             _ => None,
         }
     }
 
     /// Names accepted by [`PlatformConfig::preset`].
-    pub const PRESETS: [&'static str; 2] = ["desdemona", "ideal"];
+    pub const PRESETS: [&'static str; 5] =
+        ["desdemona", "nastar", "envihab", "dlr_longarm", "ideal"];
 
     /// Build the yaw-rate follower (position `Omega` [rad/s]) and the cabin-tilt follower
     /// (position `theta` [rad]) for `dt_s`.
@@ -127,5 +185,32 @@ impl PlatformConfig {
 impl Default for PlatformConfig {
     fn default() -> Self {
         Self::desdemona()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::omega_for_g_rad_s;
+    use crate::DEG_PER_RAD;
+
+    #[test]
+    fn presets_reach_their_published_g() {
+        // (preset, published maximum G): the yaw-rate limit must allow it at the arm radius.
+        for (p, g) in [
+            ("desdemona", 3.0),
+            ("nastar", 6.0),
+            ("envihab", 6.0),
+            ("dlr_longarm", 10.0),
+        ] {
+            let c = PlatformConfig::preset(p).unwrap();
+            let needed = omega_for_g_rad_s(g, c.arm_radius_m) * DEG_PER_RAD;
+            assert!(
+                needed <= c.yaw_rate_max_deg_s,
+                "{p}: {g} G needs {needed:.1} deg/s"
+            );
+            assert!(c.try_build(0.01).is_ok());
+        }
+        assert!(PlatformConfig::preset("hexapod").is_none());
     }
 }

@@ -3,7 +3,7 @@ cross-coupled product ``Omega*theta_dot`` (paper Eq. holly) and the G-vector mis
 
 A G onset is a stretch where ``g_sim_g`` rises above ``onset_threshold_g``; its window starts
 ``pad_before_s`` earlier and ends ``pad_after_s`` later, so COHAM's lead before and lag after
-the peak are counted. Overlapping windows are merged.
+the peak are counted, but stops at the midpoint to a neighbouring onset.
 """
 
 from __future__ import annotations
@@ -50,19 +50,24 @@ def find_onsets(
     pad_before_s: float = 2.0,
     pad_after_s: float = 3.0,
 ) -> list[tuple[int, int, int]]:
-    """Onset windows as ``(start, stop, peak)`` sample indices (``stop`` exclusive)."""
+    """Onset windows as ``(start, stop, peak)`` sample indices (``stop`` exclusive).
+
+    Each excursion above the threshold is padded, but never past the midpoint to the next or
+    previous excursion, so close pulls stay separate onsets.
+    """
     above = np.asarray(g_sim_g) > onset_threshold_g
     edges = np.flatnonzero(np.diff(np.concatenate(([0], above.astype(np.int8), [0]))))
     spans = list(zip(edges[::2], edges[1::2], strict=True))
-    windows: list[list[int]] = []
-    for a, b in spans:
+    out = []
+    for i, (a, b) in enumerate(spans):
         lo = int(np.searchsorted(t_s, t_s[a] - pad_before_s))
         hi = int(np.searchsorted(t_s, t_s[b - 1] + pad_after_s, side="right"))
-        if windows and lo <= windows[-1][1]:
-            windows[-1][1] = max(windows[-1][1], hi)
-        else:
-            windows.append([lo, hi])
-    return [(lo, hi, lo + int(np.argmax(g_sim_g[lo:hi]))) for lo, hi in windows]
+        if i > 0:
+            lo = max(lo, (spans[i - 1][1] + a) // 2)
+        if i + 1 < len(spans):
+            hi = min(hi, (b + spans[i + 1][0]) // 2)
+        out.append((lo, hi, lo + int(np.argmax(g_sim_g[lo:hi]))))
+    return out
 
 
 def summarize(

@@ -1,0 +1,108 @@
+"""A pilot model that flies a target G profile in level turns at constant speed.
+
+Pitch: feed-forward (the stick force that commands the target G, inverting the stick table)
+plus PI on the Nz error, through a first-order neuromuscular lag. Roll: to the level-turn bank
+for the current G, ``acos(cos(theta)/Nz)``, corrected for altitude error, alternating the turn
+direction each pull. Speed: an autothrottle. Optional seeded human variability: onset-rate and
+peak scatter, timing jitter and stick tremor, so repeated rounds differ like real ones.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from coham.aircraft.fcs import roll_stick_for_rate_lbf
+from coham.config import CueConfig
+
+
+@dataclass(frozen=True)
+class PilotGains:
+    # The law tracks the command; the pilot mostly feeds forward and trims slowly (a stronger
+    # PI here puts two integrators in series and the Nz response rings).
+    kp_lbf_per_g: float = 0.5
+    ki_lbf_per_g_s: float = 0.5
+    neuromuscular_tau_s: float = 0.08
+    k_bank_deg_s_per_deg: float = 2.5  # roll-rate command per degree of bank error
+    k_alt_per_ft: float = 0.0015  # extra vertical load factor [G] per ft of altitude error
+    k_alt_rate_per_ft_s: float = 0.01  # ... per ft/s of climb rate
+    k_thr_per_kt: float = 0.03
+    ki_thr_per_kt_s: float = 0.01
+    tremor_lbf: float = 0.0  # RMS stick tremor when variability is on
+
+
+class Pilot:
+    """Turns a target G (aircraft Nz) into pitch and roll stick forces and a throttle."""
+
+    def __init__(
+        self,
+        config: CueConfig,
+        dt_s: float,
+        airspeed_kt: float,
+        altitude_ft: float,
+        trim_throttle: float,
+        gains: PilotGains | None = None,
+        seed: int | None = None,
+    ) -> None:
+        self.g = gains or PilotGains()
+        self.dt_s = dt_s
+        sx = np.asarray(config.stick_law.stick_pitch_lbf)
+        sy = np.asarray(config.stick_law.nz_incremental_g)
+        aft = sy > 0
+        self._inv_aft = (
+            np.concatenate(([0.0], sy[aft])),
+            np.concatenate(([sx[np.argmax(sy >= 0) + 1]], sx[aft])),
+        )
+        fwd = sy < 0
+        self._inv_fwd = (
+            np.concatenate((sy[fwd], [0.0])),
+            np.concatenate((sx[fwd], [sx[np.argmax(sy >= 0)]])),
+        )
+        self.v_ref = airspeed_kt
+        self.h_ref = altitude_ft
+        self.trim_throttle = trim_throttle
+        self.rng = np.random.default_rng(seed) if seed is not None else None
+        self._a_nm = math.exp(-dt_s / self.g.neuromuscular_tau_s)
+        self.stick = 0.0
+        self.i_nz = 0.0
+        self.i_v = 0.0
+        self._tremor = 0.0
+
+    def feedforward_lbf(self, nz_g: float) -> float:
+        """The stick force that commands ``nz_g`` in the stick table."""
+        inc = nz_g - 1.0
+        if inc > 0:
+            return float(np.interp(inc, *self._inv_aft))
+        if inc < 0:
+            return float(np.interp(inc, *self._inv_fwd))
+        return 0.0
+
+    def step(self, nz_target_g: float, turn_sign: float, s: dict[str, float]) -> tuple[float, float, float]:
+        """Returns (stick_pitch_lbf, stick_roll_lbf, throttle_norm)."""
+        g = self.g
+        theta = math.radians(s["pitch_deg"])
+        # Vertical load needed to hold altitude, then the Nz to fly: level turn or wings level.
+        vert = (
+            math.cos(theta)
+            + g.k_alt_per_ft * (self.h_ref - s["altitude_ft"])
+            - g.k_alt_rate_per_ft_s * s["climb_rate_ft_s"]
+        )
+        nz_goal = max(nz_target_g, vert)
+        bank = math.degrees(math.acos(min(max(vert / nz_goal, -1.0), 1.0))) * turn_sign
+        err = nz_goal - s["nz_cg_g"]
+        self.i_nz += err * self.dt_s
+        demand = self.feedforward_lbf(nz_goal) + g.kp_lbf_per_g * err + g.ki_lbf_per_g_s * self.i_nz
+        if self.rng is not None and g.tremor_lbf > 0:
+            self._tremor = (
+                0.95 * self._tremor + g.tremor_lbf * math.sqrt(1 - 0.95**2) * self.rng.standard_normal()
+            )
+            demand += self._tremor
+        self.stick = self._a_nm * self.stick + (1.0 - self._a_nm) * demand
+        roll_rate = g.k_bank_deg_s_per_deg * (bank - s["bank_deg"])
+        roll_rate = min(max(roll_rate, -180.0), 180.0)
+        dv = self.v_ref - s["airspeed_true_kt"]
+        self.i_v = min(max(self.i_v + dv * self.dt_s, -100.0), 100.0)
+        throttle = self.trim_throttle + g.k_thr_per_kt * dv + g.ki_thr_per_kt_s * self.i_v
+        return self.stick, roll_stick_for_rate_lbf(roll_rate), min(max(throttle, 0.0), 1.0)

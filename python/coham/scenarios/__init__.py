@@ -1,0 +1,1 @@
+"""Shipped scenarios (TOML). See :mod:`coham.sim.scenario` for the format."""

@@ -1,0 +1,156 @@
+"""The closed loop, one step per 1/120 s:
+
+``scenario G profile -> pilot (stick) -> Nz law (elevator, aileron) -> JSBSim F-16 -> Nz at the
+pilot -> cueing (Rocket Man and COHAM, each through the centrifuge's limits)``.
+
+Both filters are cued from the same flight (the cueing does not act back on the aircraft), so
+the comparison is fair. Cueing uses the Nz at the pilot's head (``nz_pilot_g``, ~12 ft ahead of
+the CG: what the pilot feels); the CG value is logged beside it.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from coham import _core
+from coham.adapters.jsbsim_f16 import F16, AircraftError
+from coham.aircraft.fcs import NzLaw
+from coham.aircraft.pilot import Pilot, PilotGains
+from coham.config import CueConfig, default_config
+from coham.metrics import summarize
+from coham.sim.scenario import Scenario
+
+FLIGHT_COLUMNS = (
+    "t_s",
+    "nz_cg_g",
+    "nz_pilot_g",
+    "nz_target_g",
+    "nz_command_g",
+    "stick_pitch_lbf",
+    "stick_roll_lbf",
+    "throttle_norm",
+    "elevator_norm",
+    "aileron_norm",
+    "airspeed_true_kt",
+    "altitude_ft",
+    "bank_deg",
+    "pitch_deg",
+    "alpha_deg",
+    "lat_deg",
+    "lon_deg",
+)
+#: Cueing columns kept per filter (those of ``coham cue`` without its input columns).
+CUE_COLUMNS = tuple(_core.OUTPUT_COLUMNS) + ("status_flags",)
+ENVELOPE = {"altitude_ft": (300.0, 40000.0), "airspeed_true_kt": (150.0, 700.0)}
+
+
+def g_peaks(nz_g: np.ndarray, threshold_g: float = 2.0) -> list[float]:
+    """The peak of each excursion of ``nz_g`` above ``threshold_g``, in order."""
+    above = np.concatenate(([False], nz_g > threshold_g, [False]))
+    edges = np.flatnonzero(np.diff(above.astype(np.int8)))
+    return [float(nz_g[a:b].max()) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def simulate(
+    scenario: Scenario,
+    rounds: int = 1,
+    seed: int | None = None,
+    platform: str = "desdemona",
+    config: CueConfig | None = None,
+    dt_s: float = 1 / 120,
+    progress: Callable[[int, int], None] | None = None,
+) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """Fly ``scenario`` and cue it with both filters. Returns the run and its summary.
+
+    The summary holds ``rm`` and ``coham`` (the ``coham summary`` keys), ``g_peaks_g`` (the
+    aircraft's Nz peaks above 2 G, in order) and ``realtime_factor``. The same seed gives the
+    same run, sample for sample.
+    """
+    if rounds < 1:
+        raise AircraftError(f"rounds: expected at least 1, got {rounds}")
+    cfg = config or default_config(platform)
+    t, nz_target, turn, phase = scenario.profile(dt_s, rounds, seed)
+    n = t.size
+    wall0 = time.perf_counter()
+    ac = F16(dt_s)
+    s = ac.trim(scenario.airspeed_kt, scenario.altitude_ft)
+    law = NzLaw(cfg, dt_s)
+    gains = PilotGains(tremor_lbf=0.3) if seed is not None else PilotGains()
+    pilot = Pilot(cfg, dt_s, scenario.airspeed_kt, scenario.altitude_ft, ac.trim_throttle_norm, gains, seed)
+    cues = {
+        name: _core.Cueing(cfg.with_filter(flt).to_dict(), dt_s, s["nz_pilot_g"], 0.0)
+        for name, flt in (("rm", "rocketman"), ("coham", "coham"))
+    }
+    flight = {c: np.empty(n) for c in FLIGHT_COLUMNS}
+    cued = {
+        f"{name}_{c}": np.empty(n)
+        for name in cues
+        for c in CUE_COLUMNS
+        if not (name == "rm" and c in ("g_lead_g", "g_max_unf_g", "g_max_filt_g", "u_coham_deg"))
+    }
+    report_every = max(1, n // 200)
+    for k in range(n):
+        sp, sr, thr = pilot.step(float(nz_target[k]), float(turn[k]), s)
+        el, ail, nz_cmd = law.step(sp, sr, s)
+        ac.command(el, ail, thr)
+        ac.step()
+        s = ac.read()
+        for key, (lo, hi) in ENVELOPE.items():
+            if not lo <= s[key] <= hi:
+                raise AircraftError(
+                    f"{scenario.name}: at t = {t[k]:.2f} s the aircraft left its envelope: "
+                    f"{key} = {s[key]:.0f} (expected {lo:.0f}-{hi:.0f})"
+                )
+        row = flight
+        row["t_s"][k] = t[k]
+        row["nz_target_g"][k] = nz_target[k]
+        row["nz_command_g"][k] = nz_cmd
+        row["stick_pitch_lbf"][k] = sp
+        row["stick_roll_lbf"][k] = sr
+        row["throttle_norm"][k] = thr
+        row["elevator_norm"][k] = el
+        row["aileron_norm"][k] = ail
+        for c in (
+            "nz_cg_g",
+            "nz_pilot_g",
+            "airspeed_true_kt",
+            "altitude_ft",
+            "bank_deg",
+            "pitch_deg",
+            "alpha_deg",
+            "lat_deg",
+            "lon_deg",
+        ):
+            row[c][k] = s[c]
+        for name, cue in cues.items():
+            out = cue.step(s["nz_pilot_g"], sp)
+            for c, v in out.items():
+                col = cued.get(f"{name}_{c}")
+                if col is not None:
+                    col[k] = v
+        if progress is not None and k % report_every == 0:
+            progress(k, n)
+    wall = time.perf_counter() - wall0
+    if progress is not None:
+        progress(n, n)
+    df = pd.DataFrame({**flight, "phase": phase.astype(str), **cued}, copy=False)
+    df["rm_status_flags"] = df["rm_status_flags"].astype(np.uint32)
+    df["coham_status_flags"] = df["coham_status_flags"].astype(np.uint32)
+    summary: dict[str, Any] = {}
+    for name in cues:
+        view = df[["t_s"]].assign(
+            **{c[len(name) + 1 :]: df[c] for c in df.columns if c.startswith(f"{name}_")}
+        )
+        summary[name] = summarize(view)
+    summary["g_peaks_g"] = g_peaks(df["nz_cg_g"].to_numpy())
+    summary["realtime_factor"] = float(t[-1] / wall) if wall > 0 else float("inf")
+    summary["scenario"] = scenario.name
+    summary["rounds"] = rounds
+    summary["seed"] = seed
+    summary["platform"] = platform
+    return df, summary
