@@ -9,7 +9,7 @@ RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml C
 CC ?= cc
 SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
 
-.PHONY: all install demo test rust-test c-example py-test lint fmt bench bench-rust bench-py bench-sim golden header clean
+.PHONY: all install browser demo test rust-test c-example py-test lint fmt bench bench-rust bench-py bench-sim golden header clean
 
 all: test
 
@@ -27,7 +27,14 @@ install: $(STAMP)
 demo: install
 	$(BIN)/coham demo
 
-test: install rust-test c-example py-test
+test: install browser rust-test c-example py-test
+
+# The report test loads the HTML in headless Chromium (Debian's package); installed here as root.
+browser:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ]; then echo "installing chromium (Debian package) for the report test"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	  else echo "the report test needs headless Chromium: sudo apt-get install chromium"; exit 1; fi; }
 
 rust-test:
 	cargo test --workspace --exclude coham-py

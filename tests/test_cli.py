@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pandas as pd
@@ -57,6 +58,14 @@ def test_cue_csv_and_summary_json(tmp_path, log_csv):
     assert len(s["onsets"]) == 1
     assert s["max_abs_mismatch_deg"] == pytest.approx(df.mismatch_deg.abs().max(), rel=1e-12)
     assert s["samples"] == len(df)
+
+
+def test_outputs_get_normal_file_modes(tmp_path, log_csv):
+    out = tmp_path / "o.csv"
+    assert run("cue", log_csv, "-o", out).exit_code == 0
+    mask = os.umask(0)
+    os.umask(mask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~mask, "not the 0600 of a temporary file"
 
 
 def test_cue_parquet_rocketman_and_compare(tmp_path, log_csv):

@@ -68,3 +68,7 @@ def test_bad_dict_override_names_the_field(pull_log):
         coham.cue(pull_log, config={"coham": {"lp2_damping": 0.0}})
     with pytest.raises(ConfigError, match="filter"):
         coham.cue(pull_log, filter="washout")
+    with pytest.raises(ConfigError, match="unknown section 'platfrom'"):
+        coham.cue(pull_log, config={"platfrom": {"arm_radius_m": 4.0}})
+    with pytest.raises(ConfigError, match="caz_dg"):
+        coham.cue(pull_log, config={"coham": {"caz_dg": 4.0}})

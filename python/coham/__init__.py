@@ -11,6 +11,27 @@ from coham.cueing import Cueing, cue, decode_flags
 from coham.errors import CohamError, ConfigError, InputError
 from coham.metrics import compare, summarize
 
+
+def figures(run, out_dir, progress=None):
+    """Write the paper's figures of a ``coham simulate`` run as PNG and SVG into ``out_dir``.
+
+    See :mod:`coham.viz.figures`; matplotlib is imported on first use.
+    """
+    from coham.viz.figures import figures as _figures
+
+    return _figures(run, out_dir, progress)
+
+
+def report(run, output, title=None):
+    """Write the self-contained interactive HTML report of a ``coham simulate`` run.
+
+    See :mod:`coham.viz.html`; plotly is imported on first use.
+    """
+    from coham.viz.html import report as _report
+
+    return _report(run, output, title)
+
+
 try:
     __version__ = version("coham")
 except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
@@ -26,6 +47,8 @@ __all__ = [
     "cue",
     "decode_flags",
     "default_config",
+    "figures",
     "load_config",
+    "report",
     "summarize",
 ]

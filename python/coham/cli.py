@@ -286,6 +286,39 @@ def simulate_cmd(
     console.print(_comparison({platform: (summary["rm"], summary["coham"])}))
 
 
+@app.command("figures")
+def figures_cmd(
+    run: Annotated[Path, typer.Argument(help="A `coham simulate` run (.parquet or .csv).")],
+    out_dir: Annotated[Path, typer.Option("-o", "--out-dir", help="Folder for the PNG and SVG files.")],
+) -> None:
+    """The paper's figures from a run: CAZ, onset lead/lag, traces, G coordination, rates, Holly, boxplots."""
+    from coham.viz.figures import FIGURES, figures
+
+    try:
+        bar, update = _progress_runner(f"drawing {len(FIGURES)} figures")
+        with bar:
+            paths = figures(run, out_dir, progress=update)
+    except CohamError as e:
+        raise _fail(e) from None
+    console.print(f"wrote {len(paths)} files to {out_dir}: " + ", ".join(sorted({p.stem for p in paths})))
+
+
+@app.command("report")
+def report_cmd(
+    run: Annotated[Path, typer.Argument(help="A `coham simulate` run (.parquet or .csv).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="The HTML file to write.")],
+) -> None:
+    """One self-contained, offline HTML report: summary, linked time series, onsets, animation."""
+    from coham.viz.html import report
+
+    try:
+        with console.status("writing the report"):
+            path = report(run, output)
+    except CohamError as e:
+        raise _fail(e) from None
+    console.print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, works offline)")
+
+
 def _cue_flight_summaries(df, platform: str) -> tuple[dict[str, Any], dict[str, Any]]:
     """Cue a simulated flight again on another platform (the flight does not depend on it)."""
     log = {"t_s": df["t_s"], "nz_g": df["nz_pilot_g"], "stick_pitch_lbf": df["stick_pitch_lbf"]}
@@ -342,6 +375,12 @@ def demo_cmd(
         raise _fail(e) from None
     console.print(_comparison(runs))
     console.print(_onset_comparison(runs))
+    if not log:
+        from coham.viz.html import report
+
+        with console.status("writing the report"):
+            html_path = report(path, out_dir / "report.html")
+        console.print(f"report: {html_path.resolve()}")
 
 
 def main() -> None:

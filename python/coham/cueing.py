@@ -37,6 +37,9 @@ def resolve_config(
     elif isinstance(config, Mapping):
         base = default_config(platform, filter or "coham").to_dict()
         for section, values in config.items():
+            if section not in base:
+                known = ", ".join(k for k in base if k != "filter")
+                raise ConfigError(f"config: unknown section {section!r} (expected one of: {known})")
             base[section] = {**base[section], **values} if isinstance(values, Mapping) else values
         cfg = validate(base)
     else:

@@ -40,6 +40,19 @@ def read_table(path: str | Path) -> pd.DataFrame:
         raise InputError(f"{path}: could not be read as {suffix[1:]}: {e}") from None
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def replace_into(tmp: str | Path, path: Path) -> None:
+    """Give ``tmp`` the mode a newly created file would have (mkstemp makes it 0600), then
+    rename it over ``path``: atomic on one file system."""
+    os.chmod(tmp, 0o666 & ~_umask())
+    os.replace(tmp, path)
+
+
 def write_table(df: pd.DataFrame, path: str | Path) -> Path:
     """Write CSV or Parquet (by extension) to a temporary file beside ``path``, then rename it
     over ``path``: a failure leaves any earlier file untouched and no partial file behind."""
@@ -53,7 +66,7 @@ def write_table(df: pd.DataFrame, path: str | Path) -> Path:
             df.to_csv(tmp, index=False, float_format="%.10g")
         else:
             df.to_parquet(tmp, index=False)
-        os.replace(tmp, path)
+        replace_into(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -68,7 +81,7 @@ def write_text(text: str, path: str | Path) -> Path:
     try:
         with os.fdopen(fd, "w") as f:
             f.write(text)
-        os.replace(tmp, path)
+        replace_into(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
