@@ -5,7 +5,6 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-OUTPUT_FIELDS: list[str]
 FLAG_NAMES: list[str]
 PLATFORMS: list[str]
 G0_M_S2: float

@@ -22,7 +22,9 @@ pub fn deviation_rad(g_act_g: f64, g_low_g: f64, g_max_g: f64, caz_rad: f64) -> 
             true,
         );
     }
-    let f = (g_act_g - g_low_g) / width;
+    // The reciprocal does not depend on G_act (LP2 output is known at the start of the sample),
+    // so it leaves the critical path: a multiply instead of a divide after G_act.
+    let f = (g_act_g - g_low_g) * (1.0 / width);
     if f <= 0.0 {
         (caz_rad, true)
     } else if f >= 1.0 {

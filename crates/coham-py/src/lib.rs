@@ -12,30 +12,7 @@ use pyo3::exceptions::{PyKeyError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-/// Output fields in order: the names of `CueOutput`'s f64 fields.
-const OUTPUT_FIELDS: [&str; 20] = [
-    "g_demand_g",
-    "g_act_g",
-    "g_sim_g",
-    "omega_centrifuge_rad_s",
-    "omega_dot_centrifuge_rad_s2",
-    "theta_true_rad",
-    "theta_cmd_rad",
-    "theta_cabin_rad",
-    "mismatch_rad",
-    "cabin_rate_rad_s",
-    "cabin_acc_rad_s2",
-    "a_t_misalignment_rad",
-    "alpha_x_rad_s2",
-    "alpha_y_rad_s2",
-    "alpha_z_rad_s2",
-    "coriolis_rad_s2",
-    "g_lead_g",
-    "g_max_unf_g",
-    "g_max_filt_g",
-    "u_coham_rad",
-];
-
+/// `CueOutput`'s f64 fields, in the order of `COLUMNS`.
 fn output_values(o: &CueOutput) -> [f64; 20] {
     [
         o.g_demand_g,
@@ -329,29 +306,29 @@ fn validate_config<'py>(
 /// Degrees per radian, for the output columns.
 const DEG: f64 = coham_core::DEG_PER_RAD;
 
-/// Output columns in final units (the CLI's names): (core field index, column, scale). The
-/// conversion happens in the loop, so Python allocates nothing per column.
-const COLUMNS: [(usize, &str, f64); 20] = [
-    (0, "g_demand_g", 1.0),
-    (1, "g_act_g", 1.0),
-    (2, "g_sim_g", 1.0),
-    (3, "omega_centrifuge_rad_s", 1.0),
-    (4, "omega_dot_centrifuge_rad_s2", 1.0),
-    (5, "theta_true_deg", DEG),
-    (6, "theta_cmd_deg", DEG),
-    (7, "theta_cabin_deg", DEG),
-    (8, "mismatch_deg", DEG),
-    (9, "cabin_rate_deg_s", DEG),
-    (10, "cabin_acc_deg_s2", DEG),
-    (11, "a_t_misalignment_deg", DEG),
-    (12, "alpha_x_deg_s2", DEG),
-    (13, "alpha_y_deg_s2", DEG),
-    (14, "alpha_z_deg_s2", DEG),
-    (15, "coriolis_deg_s2", DEG),
-    (16, "g_lead_g", 1.0),
-    (17, "g_max_unf_g", 1.0),
-    (18, "g_max_filt_g", 1.0),
-    (19, "u_coham_deg", DEG),
+/// Output columns in final units (the CLI's names), in the order of `output_values`: (column,
+/// scale). The conversion happens in the loop, so Python allocates nothing per column.
+const COLUMNS: [(&str, f64); 20] = [
+    ("g_demand_g", 1.0),
+    ("g_act_g", 1.0),
+    ("g_sim_g", 1.0),
+    ("omega_centrifuge_rad_s", 1.0),
+    ("omega_dot_centrifuge_rad_s2", 1.0),
+    ("theta_true_deg", DEG),
+    ("theta_cmd_deg", DEG),
+    ("theta_cabin_deg", DEG),
+    ("mismatch_deg", DEG),
+    ("cabin_rate_deg_s", DEG),
+    ("cabin_acc_deg_s2", DEG),
+    ("a_t_misalignment_deg", DEG),
+    ("alpha_x_deg_s2", DEG),
+    ("alpha_y_deg_s2", DEG),
+    ("alpha_z_deg_s2", DEG),
+    ("coriolis_deg_s2", DEG),
+    ("g_lead_g", 1.0),
+    ("g_max_unf_g", 1.0),
+    ("g_max_filt_g", 1.0),
+    ("u_coham_deg", DEG),
 ];
 
 /// Columns only COHAM produces (the last four of `COLUMNS`).
@@ -398,9 +375,10 @@ fn cue_columns<'py>(
                         stick_pitch_lbf,
                     },
                 );
-                let v = output_values(&o);
-                for (c, &(i, _, scale)) in cols.iter_mut().zip(COLUMNS.iter()) {
-                    c.push(v[i] * scale);
+                for ((c, v), &(_, scale)) in
+                    cols.iter_mut().zip(output_values(&o)).zip(COLUMNS.iter())
+                {
+                    c.push(v * scale);
                 }
                 fl.push(o.flags);
             }
@@ -408,7 +386,7 @@ fn cue_columns<'py>(
         (cols, fl)
     });
     let d = PyDict::new(py);
-    for (c, &(_, name, _)) in cols.into_iter().zip(COLUMNS.iter()) {
+    for (c, &(name, _)) in cols.into_iter().zip(COLUMNS.iter()) {
         d.set_item(name, c.into_pyarray(py))?;
     }
     d.set_item("status_flags", fl.into_pyarray(py))?;
@@ -472,10 +450,9 @@ impl Cueing {
                 stick_pitch_lbf,
             },
         );
-        let v = output_values(&o);
         let d = PyDict::new(py);
-        for &(i, name, scale) in &COLUMNS[..self.ncols()] {
-            d.set_item(name, v[i] * scale)?;
+        for (v, &(name, scale)) in output_values(&o).into_iter().zip(&COLUMNS[..self.ncols()]) {
+            d.set_item(name, v * scale)?;
         }
         d.set_item("status_flags", o.flags)?;
         Ok(d)
@@ -522,10 +499,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(omega_for_g_rad_s, m)?)?;
     m.add_function(wrap_pyfunction!(theta_true_from_g_rad, m)?)?;
     m.add_class::<Cueing>()?;
-    m.add("OUTPUT_FIELDS", OUTPUT_FIELDS.to_vec())?;
     m.add(
         "OUTPUT_COLUMNS",
-        COLUMNS.iter().map(|c| c.1).collect::<Vec<_>>(),
+        COLUMNS.iter().map(|c| c.0).collect::<Vec<_>>(),
     )?;
     m.add("FLAG_NAMES", flags::NAMES.to_vec())?;
     m.add("PLATFORMS", PlatformConfig::PRESETS.to_vec())?;

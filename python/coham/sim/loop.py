@@ -93,6 +93,10 @@ def simulate(
         for c in CUE_COLUMNS
         if not (name == "rm" and c in ("g_lead_g", "g_max_unf_g", "g_max_filt_g", "u_coham_deg"))
     }
+    # Set-up, not per step: each filter's (output column, destination array) pairs.
+    targets = {
+        name: [(c, cued[f"{name}_{c}"]) for c in CUE_COLUMNS if f"{name}_{c}" in cued] for name in cues
+    }
     report_every = max(1, n // 200)
     for k in range(n):
         sp, sr, thr = pilot.step(float(nz_target[k]), float(turn[k]), s)
@@ -129,10 +133,8 @@ def simulate(
             row[c][k] = s[c]
         for name, cue in cues.items():
             out = cue.step(s["nz_pilot_g"], sp)
-            for c, v in out.items():
-                col = cued.get(f"{name}_{c}")
-                if col is not None:
-                    col[k] = v
+            for c, column in targets[name]:
+                column[k] = out[c]
         if progress is not None and k % report_every == 0:
             progress(k, n)
     wall = time.perf_counter() - wall0
