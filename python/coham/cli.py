@@ -8,16 +8,17 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
 from coham import __version__
+from coham.cli_common import console
+from coham.cli_common import fail as _fail
 from coham.config import FILTERS, PLATFORMS, CueConfig, default_config, load_config
 from coham.cueing import cue
 from coham.errors import CohamError
 from coham.io import read_table, write_table, write_text
-from coham.metrics import METRIC_KEYS, compare, summarize
+from coham.metrics import METRIC_KEYS, METRIC_LABELS, compare, summarize
 
 app = typer.Typer(
     help="Motion cueing for centrifuge flight simulators: Rocket Man and COHAM.",
@@ -25,22 +26,6 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-console = Console()
-err_console = Console(stderr=True)
-
-LABELS = {
-    "peak_cabin_rate_deg_s": "peak cabin rate [deg/s]",
-    "rms_cabin_rate_deg_s": "RMS cabin rate [deg/s]",
-    "peak_cabin_acc_deg_s2": "peak cabin acceleration [deg/s²]",
-    "peak_coriolis_deg_s2": "peak |Ω·θ̇| [deg/s²]",
-    "max_abs_mismatch_deg": "max |mismatch| [deg]",
-    "time_at_caz_limit_s": "time at CAZ limit [s]",
-}
-
-
-def _fail(e: Exception) -> typer.Exit:
-    err_console.print(f"[bold red]error:[/] {e}", highlight=False, soft_wrap=True)
-    return typer.Exit(code=2)
 
 
 def _config(filter: str | None, platform: str, config: Path | None) -> CueConfig:
@@ -102,7 +87,7 @@ def _summary_table(title: str, s: dict[str, Any]) -> Table:
     table.add_column("measure")
     table.add_column("value", justify="right")
     for k in METRIC_KEYS:
-        table.add_row(escape(LABELS[k]), f"{s[k]:.2f}")
+        table.add_row(escape(METRIC_LABELS[k]), f"{s[k]:.2f}")
     return table
 
 
@@ -170,7 +155,7 @@ def _comparison(runs: dict[str, tuple[dict[str, Any], dict[str, Any]]]) -> Table
         cells = []
         for rm, co in runs.values():
             cells += [f"{rm[k]:.2f}", f"{co[k]:.2f}", _ratio(rm[k], co[k])]
-        table.add_row(escape(LABELS[k]), *cells)
+        table.add_row(escape(METRIC_LABELS[k]), *cells)
     for name in ("tilt_acc_limit", "tilt_rate_limit", "yaw_acc_limit"):
         cells = []
         for rm, co in runs.values():

@@ -8,9 +8,11 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 from rich.markup import escape
 
+from coham.cli_common import console
+from coham.cli_common import err_console as err
+from coham.cli_common import fail as _fail
 from coham.errors import CohamError
 from coham.experiment import scales
 from coham.experiment.csvio import export_dir, import_files
@@ -21,15 +23,8 @@ from coham.experiment.tables import RENDERERS, compute_tables, to_rich
 from coham.io import write_text
 
 app = typer.Typer(help="Experiment ratings: MISC, AWS, PBWS, ALAC, AMS, preference.", no_args_is_help=True)
-console = Console()
-err = Console(stderr=True)
 
 DbArg = Annotated[Path, typer.Argument(help="Experiment database (SQLite file).")]
-
-
-def _fail(e: Exception) -> typer.Exit:
-    err.print(f"[bold red]error:[/] {e}", highlight=False, soft_wrap=True)
-    return typer.Exit(code=2)
 
 
 def paper_dataset() -> Path:

@@ -25,6 +25,15 @@ METRIC_KEYS: tuple[str, ...] = (
     "max_abs_mismatch_deg",
     "time_at_caz_limit_s",
 )
+#: Human labels with units, for tables and reports.
+METRIC_LABELS: dict[str, str] = {
+    "peak_cabin_rate_deg_s": "peak cabin rate [deg/s]",
+    "rms_cabin_rate_deg_s": "RMS cabin rate [deg/s]",
+    "peak_cabin_acc_deg_s2": "peak cabin acceleration [deg/s²]",
+    "peak_coriolis_deg_s2": "peak |Ω·θ̇| [deg/s²]",
+    "max_abs_mismatch_deg": "max |mismatch| [deg]",
+    "time_at_caz_limit_s": "time at CAZ limit [s]",
+}
 REQUIRED = ("t_s", "g_sim_g", "cabin_rate_deg_s", "cabin_acc_deg_s2", "coriolis_deg_s2", "mismatch_deg")
 #: A sample is "at the CAZ limit" when |mismatch| >= caz - this [deg] (rounding of the clamp).
 CAZ_LIMIT_TOL_DEG = 0.01

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from coham import _core
-from coham.adapters.jsbsim_f16 import F16, AircraftError
+from coham.adapters.jsbsim_f16 import F16, PROPERTIES, AircraftError
 from coham.aircraft.fcs import NzLaw
 from coham.aircraft.pilot import Pilot, PilotGains
 from coham.config import CueConfig, default_config
@@ -46,6 +46,7 @@ FLIGHT_COLUMNS = (
 )
 #: Cueing columns kept per filter (those of ``coham cue`` without its input columns).
 CUE_COLUMNS = tuple(_core.OUTPUT_COLUMNS) + ("status_flags",)
+ADAPTER_FIELDS = frozenset(f for f, _, _ in PROPERTIES)
 ENVELOPE = {"altitude_ft": (300.0, 40000.0), "airspeed_true_kt": (150.0, 700.0)}
 
 
@@ -93,7 +94,9 @@ def simulate(
         for c in CUE_COLUMNS
         if not (name == "rm" and c in ("g_lead_g", "g_max_unf_g", "g_max_filt_g", "u_coham_deg"))
     }
-    # Set-up, not per step: each filter's (output column, destination array) pairs.
+    # Set-up, not per step: the adapter's fields to log, and each filter's (output column,
+    # destination array) pairs.
+    state_columns = [(c, flight[c]) for c in FLIGHT_COLUMNS if c in ADAPTER_FIELDS]
     targets = {
         name: [(c, cued[f"{name}_{c}"]) for c in CUE_COLUMNS if f"{name}_{c}" in cued] for name in cues
     }
@@ -110,27 +113,16 @@ def simulate(
                     f"{scenario.name}: at t = {t[k]:.2f} s the aircraft left its envelope: "
                     f"{key} = {s[key]:.0f} (expected {lo:.0f}-{hi:.0f})"
                 )
-        row = flight
-        row["t_s"][k] = t[k]
-        row["nz_target_g"][k] = nz_target[k]
-        row["nz_command_g"][k] = nz_cmd
-        row["stick_pitch_lbf"][k] = sp
-        row["stick_roll_lbf"][k] = sr
-        row["throttle_norm"][k] = thr
-        row["elevator_norm"][k] = el
-        row["aileron_norm"][k] = ail
-        for c in (
-            "nz_cg_g",
-            "nz_pilot_g",
-            "airspeed_true_kt",
-            "altitude_ft",
-            "bank_deg",
-            "pitch_deg",
-            "alpha_deg",
-            "lat_deg",
-            "lon_deg",
-        ):
-            row[c][k] = s[c]
+        flight["t_s"][k] = t[k]
+        flight["nz_target_g"][k] = nz_target[k]
+        flight["nz_command_g"][k] = nz_cmd
+        flight["stick_pitch_lbf"][k] = sp
+        flight["stick_roll_lbf"][k] = sr
+        flight["throttle_norm"][k] = thr
+        flight["elevator_norm"][k] = el
+        flight["aileron_norm"][k] = ail
+        for c, column in state_columns:
+            column[k] = s[c]
         for name, cue in cues.items():
             out = cue.step(s["nz_pilot_g"], sp)
             for c, column in targets[name]:

@@ -21,18 +21,10 @@ from plotly.offline import get_plotlyjs
 from plotly.subplots import make_subplots
 
 from coham.io import write_text
-from coham.metrics import METRIC_KEYS, compare, summarize
+from coham.metrics import METRIC_KEYS, METRIC_LABELS, compare, summarize
 from coham.sim.loop import g_peaks
 from coham.viz.runs import COLOR, FILTERS, LABEL, load_run, view
 
-UNITS = {
-    "peak_cabin_rate_deg_s": "peak cabin rate [deg/s]",
-    "rms_cabin_rate_deg_s": "RMS cabin rate [deg/s]",
-    "peak_cabin_acc_deg_s2": "peak cabin acceleration [deg/s²]",
-    "peak_coriolis_deg_s2": "peak |Ω·θ̇| [deg/s²]",
-    "max_abs_mismatch_deg": "max |mismatch| [deg]",
-    "time_at_caz_limit_s": "time at CAZ limit [s]",
-}
 MAX_POINTS = 6000  # per trace in the time series: keeps the file small, zoom stays useful
 ANIMATION_FRAMES = 240
 
@@ -44,7 +36,7 @@ def _stride(n: int, most: int) -> int:
 def _summary_table(s: dict[str, dict[str, Any]]) -> str:
     ratio = compare(s["rm"], s["coham"])
     rows = "".join(
-        f"<tr><td>{html.escape(UNITS[k])}</td><td>{s['rm'][k]:.2f}</td><td>{s['coham'][k]:.2f}</td>"
+        f"<tr><td>{html.escape(METRIC_LABELS[k])}</td><td>{s['rm'][k]:.2f}</td><td>{s['coham'][k]:.2f}</td>"
         f"<td>{'–' if math.isnan(ratio[k]) else f'{ratio[k]:.2f}'}</td></tr>"
         for k in METRIC_KEYS
     )
