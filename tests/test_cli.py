@@ -47,7 +47,7 @@ def test_cue_csv_and_summary_json(tmp_path, log_csv):
         "g_lead_g",
         "g_max_unf_g",
         "g_max_filt_g",
-        "u_coham_deg",
+        "u_cmd_deg",
     ):
         assert col in df.columns, col
     r = run("summary", out, "--json")
@@ -73,7 +73,7 @@ def test_cue_parquet_rocketman_and_compare(tmp_path, log_csv):
     assert run("cue", log_csv, "-o", rm, "--filter", "rocketman").exit_code == 0
     assert run("cue", log_csv, "-o", co).exit_code == 0
     df = pd.read_parquet(rm)
-    assert "u_coham_deg" not in df and "theta_cabin_deg" in df
+    assert "g_max_filt_g" not in df and "theta_cabin_deg" in df
     r = run("compare", rm, co, "--json")
     assert r.exit_code == 0, r.output
     ratio = json.loads(r.output)["ratio"]
@@ -82,7 +82,7 @@ def test_cue_parquet_rocketman_and_compare(tmp_path, log_csv):
 
 def test_cue_with_config_file(tmp_path, log_csv):
     cfg = tmp_path / "c.toml"
-    cfg.write_text("[coham]\ncaz_deg = 3.0\n")
+    cfg.write_text("[caz]\nhalf_width_deg = [3.0, 3.0]\n")
     out = tmp_path / "o.csv"
     assert run("cue", log_csv, "-o", out, "--platform", "ideal", "--config", cfg).exit_code == 0
     assert pd.read_csv(out).mismatch_deg.abs().max() == pytest.approx(3.0, abs=1e-6)

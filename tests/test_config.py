@@ -13,7 +13,8 @@ from coham.errors import ConfigError
 def test_defaults_are_the_papers():
     cfg = default_config()
     assert cfg.filter == "coham"
-    assert (cfg.coham.caz_deg, cfg.coham.g_floor_g, cfg.coham.g_low_g) == (5.0, 1.8, 1.4)
+    assert cfg.caz.half_width_deg == (5.0, 5.0)
+    assert (cfg.coham.g_floor_g, cfg.coham.g_low_g) == (1.8, 1.4)
     assert (cfg.coham.lp2_damping, cfg.coham.lp2_natural_freq_rad_s) == (1.0, 1.0)
     assert cfg.g_scale.nz_g == (1.0, 9.0) and cfg.g_scale.g_sim_g == (1.4, 3.0)
     assert cfg.stick_law.stick_pitch_lbf == (-17.0, -1.0, 2.0, 32.0)
@@ -29,11 +30,11 @@ def test_round_trip_through_the_core():
 def test_toml_overrides(tmp_path):
     p = tmp_path / "c.toml"
     p.write_text(
-        'preset = "ideal"\nfilter = "rocketman"\n[coham]\ncaz_deg = 3.5\n'
+        'preset = "ideal"\nfilter = "rocketman"\n[caz]\nhalf_width_deg = [3.5, 3.5]\n'
         "[g_scale]\nnz_g = [1.0, 5.0, 9.0]\ng_sim_g = [1.4, 2.5, 3.0]\n"
     )
     cfg = load_config(p)
-    assert cfg.filter == "rocketman" and cfg.coham.caz_deg == 3.5
+    assert cfg.filter == "rocketman" and cfg.caz.half_width_deg == (3.5, 3.5)
     assert cfg.g_scale.nz_g == (1.0, 5.0, 9.0)
     assert math.isinf(cfg.platform.yaw_acc_max_deg_s2)
     assert load_config(p, filter="coham", platform="desdemona").platform.yaw_acc_max_deg_s2 == 45.0
@@ -42,8 +43,10 @@ def test_toml_overrides(tmp_path):
 @pytest.mark.parametrize(
     "body,needle",
     [
-        ("[coham]\ncaz_deg = -1.0\n", "caz_deg"),
+        ("[caz]\nhalf_width_deg = [-1.0, 5.0]\n", "caz.half_width_deg"),
+        ("[caz]\nhalf_width_deg = [5.0, 5.0, 5.0]\n", "caz"),
         ("[coham]\ncaz_dg = 4.0\n", "caz_dg"),
+        ("[coham_smooth]\nsoft_clamp_width_norm = 2.0\n", "coham_smooth.soft_clamp_width_norm"),
         ("[platfrom]\narm_radius_m = 4.0\n", "platfrom"),
         ('[platform]\narm_radius_m = "four"\n', "platform.arm_radius_m"),
         ('[platform]\ntilt_axis = "yaw"\n', "tilt_axis"),
@@ -51,6 +54,7 @@ def test_toml_overrides(tmp_path):
         ("[coham]\ng_floor_g = 1.0\n", "g_floor_g"),
         ('preset = "hexapod"\n', "platform"),
         ("caz_deg = 4\n", "caz_deg"),
+        ('filter = "washout"\n', "filter"),
         ("[coham\n", "not valid TOML"),
     ],
 )
@@ -68,7 +72,7 @@ def test_bad_dict_override_names_the_field(pull_log):
         coham.cue(pull_log, config={"coham": {"lp2_damping": 0.0}})
     with pytest.raises(ConfigError, match="filter"):
         coham.cue(pull_log, filter="washout")
-    with pytest.raises(ConfigError, match="unknown section 'platfrom'"):
+    with pytest.raises(ConfigError, match=r"unknown section \[platfrom\]"):
         coham.cue(pull_log, config={"platfrom": {"arm_radius_m": 4.0}})
     with pytest.raises(ConfigError, match="caz_dg"):
         coham.cue(pull_log, config={"coham": {"caz_dg": 4.0}})

@@ -54,7 +54,7 @@ def test_desdemona_limits_hold(pull_log):
 
 def test_config_overrides_change_the_result(pull_log):
     base = coham.cue(pull_log, platform="ideal")
-    narrow = coham.cue(pull_log, platform="ideal", config={"coham": {"caz_deg": 2.0}})
+    narrow = coham.cue(pull_log, platform="ideal", config={"caz": {"half_width_deg": [2.0, 2.0]}})
     assert narrow.mismatch_deg.abs().max() == pytest.approx(2.0, abs=1e-9)
     assert base.mismatch_deg.abs().max() == pytest.approx(5.0, abs=1e-9)
 
@@ -88,7 +88,7 @@ def test_any_sample_stream_gives_finite_in_limit_commands(samples):
         assert all(np.isfinite(v) for v in o.values())
         assert abs(o["cabin_rate_deg_s"]) <= p.tilt_rate_max_deg_s * (1 + 1e-9)
         assert abs(o["cabin_acc_deg_s2"]) <= p.tilt_acc_max_deg_s2 * (1 + 1e-9)
-        assert abs(o["u_coham_deg"]) <= 5.0 + 1e-12
+        assert abs(o["u_cmd_deg"]) <= 5.0 + 1e-12
 
 
 @settings(max_examples=25, deadline=None)

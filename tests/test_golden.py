@@ -37,11 +37,12 @@ def test_cue_matches_reference(filter, platform, golden_cfg):
         assert err <= tol[unit], f"{filter}: column {col} off by {err:.3g} at t = {at} s"
         checked += 1
     assert checked == (15 if filter == "coham" else 11)
+    assert "g_max_filt_g" in out if filter == "coham" else "g_max_filt_g" not in out
     if platform == "desdemona":  # the case must really exercise the drive limits
         assert (ref.cabin_acc_deg_s2.abs() > 89.999).sum() > 10
         assert (out.status_flags & (1 << 3)).any(), "yaw acceleration limit reached"
     if filter == "rocketman":
-        assert "u_coham_deg" not in out
+        assert (out.u_cmd_deg == 0.0).all()
 
 
 def test_streaming_equals_batch_exactly(pull_log):

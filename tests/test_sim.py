@@ -144,7 +144,7 @@ def test_cli_simulate(tmp_path):
         "lon_deg",
         "rm_theta_cabin_deg",
         "coham_theta_cabin_deg",
-        "coham_u_coham_deg",
+        "coham_u_cmd_deg",
         "coham_mismatch_deg",
     ):
         assert col in df.columns, col

@@ -161,8 +161,11 @@ tolerance_deg = 1e-9
 tolerance_deg_s = 1e-7
 tolerance_deg_s2 = 1e-4
 
+[caz]
+g_sim_g = [1.0, 3.0]
+half_width_deg = [5.0, 5.0]
+
 [coham]
-caz_deg = 5.0
 g_floor_g = 1.8
 g_low_g = 1.4
 lp2_damping = 1.0

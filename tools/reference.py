@@ -177,7 +177,7 @@ def cue_reference(
         else:
             u_deg = dynamic_lookup_deg(g_act, p["g_low_g"], g_max, p["caz_deg"])
         theta_cabin = theta_true + np.radians(u_deg)
-        out.update(g_lead_g=g_lead, g_max_unf_g=g_max_unf, g_max_filt_g=g_max, u_coham_deg=u_deg)
+        out.update(g_lead_g=g_lead, g_max_unf_g=g_max_unf, g_max_filt_g=g_max, u_cmd_deg=u_deg)
     elif filter_name == "rocketman":
         theta_cabin = theta_true.copy()
     else:

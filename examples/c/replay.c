@@ -71,9 +71,9 @@ static void check(int ok, const char *what) {
 }
 
 /* Replay one golden case; tolerances as in testdata/golden/cue_pulls.toml. */
-static void replay(const char *dir, const char *filter_name, uint32_t filter) {
+static void replay(const char *dir, const char *file, const char *filter, const char *platform) {
     char path[1024];
-    snprintf(path, sizeof path, "%s/cue_pulls_%s.csv", dir, filter_name);
+    snprintf(path, sizeof path, "%s/%s", dir, file);
     Csv csv;
     if (csv_read(path, &csv) != 0) {
         failures++;
@@ -84,12 +84,12 @@ static void replay(const char *dir, const char *filter_name, uint32_t filter) {
     int c_rt = csv_col(&csv, "cabin_rate_deg_s"), c_co = csv_col(&csv, "coriolis_deg_s2");
     int c_om = csv_col(&csv, "omega_centrifuge_rad_s");
 
-    CohamConfig cfg;
-    check(coham_config_default("ideal", filter, &cfg) == COHAM_OK, "config default");
+    static CohamConfig cfg; /* static: the opaque storage is a few kB */
+    check(coham_config_default(&cfg, sizeof cfg, platform, filter) == COHAM_OK, "config default");
     double dt = csv.data[1 * csv.ncols + 0] - csv.data[0];
-    CohamCue cue;
+    static CohamCue cue;
     char err[256] = "";
-    CohamResult r = coham_cue_init(&cue, &cfg, dt, csv.data[c_nz], csv.data[c_st], err, sizeof err);
+    CohamResult r = coham_cue_init(&cue, sizeof cue, &cfg, dt, csv.data[c_nz], csv.data[c_st], err, sizeof err);
     check(r == COHAM_OK, "init");
     double worst_th = 0, worst_mm = 0, worst_rt = 0, worst_co = 0, worst_om = 0;
     for (int i = 0; i < csv.nrows; i++) {
@@ -105,9 +105,9 @@ static void replay(const char *dir, const char *filter_name, uint32_t filter) {
         worst_co = fmax(worst_co, fabs(o.coriolis_rad_s2 * RAD2DEG - row[c_co]));
         worst_om = fmax(worst_om, fabs(o.omega_centrifuge_rad_s - row[c_om]));
     }
-    printf("replay %-9s %5d samples: max |error| theta %.1e deg, mismatch %.1e deg, rate %.1e deg/s, "
-           "coriolis %.1e deg/s^2, omega %.1e rad/s\n",
-           filter_name, csv.nrows, worst_th, worst_mm, worst_rt, worst_co, worst_om);
+    printf("replay %-12s on %-9s %5d samples: max |error| theta %.1e deg, mismatch %.1e deg, "
+           "rate %.1e deg/s, coriolis %.1e deg/s^2, omega %.1e rad/s\n",
+           filter, platform, csv.nrows, worst_th, worst_mm, worst_rt, worst_co, worst_om);
     check(worst_th <= 1e-9 && worst_mm <= 1e-9, "angles within 1e-9 deg of the reference");
     check(worst_rt <= 1e-7 && worst_co <= 1e-7, "rates within 1e-7 deg/s of the reference");
     check(worst_om <= 1e-12, "omega within 1e-12 rad/s of the reference");
@@ -115,13 +115,23 @@ static void replay(const char *dir, const char *filter_name, uint32_t filter) {
 }
 
 static void error_paths(void) {
-    CohamConfig cfg;
-    CohamCue cue;
+    static CohamConfig cfg;
+    static CohamCue cue;
     CohamOutput o;
     char err[256] = "";
-    check(coham_config_default(NULL, COHAM_FILTER_COHAM, &cfg) == COHAM_NULL_POINTER, "NULL platform");
-    check(coham_config_default("nope", COHAM_FILTER_COHAM, &cfg) == COHAM_INVALID_ARGUMENT, "unknown preset");
-    check(coham_config_default("desdemona", COHAM_FILTER_COHAM, &cfg) == COHAM_OK, "desdemona preset");
+    double value = 0.0;
+    check(coham_config_default(&cfg, sizeof cfg, NULL, "coham") == COHAM_NULL_POINTER, "NULL platform");
+    check(coham_config_default(&cfg, sizeof cfg, "nope", "coham") == COHAM_INVALID_ARGUMENT, "unknown preset");
+    check(coham_config_default(&cfg, sizeof cfg, "desdemona", "washout") == COHAM_INVALID_ARGUMENT,
+          "unknown filter");
+    check(coham_config_default(&cfg, 16, "desdemona", "coham") == COHAM_INVALID_ARGUMENT, "config too small");
+    check(coham_config_default(&cfg, sizeof cfg, "desdemona", "coham") == COHAM_OK, "desdemona preset");
+    check(coham_config_get(&cfg, "platform.tilt_acc_max_deg_s2", &value) == COHAM_OK && value == 90.0,
+          "read a field by name");
+    check(coham_config_set(&cfg, "platform.tilt_acc_maxx_deg_s2", 1.0) == COHAM_INVALID_ARGUMENT,
+          "unknown field refused");
+    check(coham_config_set_choice(&cfg, "filter", "coham-smooth") == COHAM_OK, "choose a filter by name");
+    check(coham_config_set_choice(&cfg, "platform.tilt_axis", "yaw") == COHAM_INVALID_ARGUMENT, "bad option");
 
     memset(&cue, 0, sizeof cue);
     memset(&o, 0x5a, sizeof o);
@@ -129,29 +139,38 @@ static void error_paths(void) {
     check(coham_cue_step(&cue, 1.0, 0.0, &o) == COHAM_NOT_INITIALISED, "step before init");
     check(memcmp(&o, &untouched, sizeof o) == 0, "output untouched on failure");
     check(coham_cue_step(NULL, 1.0, 0.0, &o) == COHAM_NULL_POINTER, "NULL cue");
+    check(coham_cue_init(&cue, 64, &cfg, 0.01, 1.0, 0.0, err, sizeof err) == COHAM_INVALID_ARGUMENT,
+          "cue storage too small");
 
-    cfg.arm_radius_m = -4.0;
-    check(coham_cue_init(&cue, &cfg, 0.01, 1.0, 0.0, err, sizeof err) == COHAM_INVALID_CONFIG, "bad radius");
-    check(strstr(err, "arm_radius_m") != NULL, "error names the field");
+    check(coham_config_set(&cfg, "platform.arm_radius_m", -4.0) == COHAM_OK, "set a field by name");
+    check(coham_cue_init(&cue, sizeof cue, &cfg, 0.01, 1.0, 0.0, err, sizeof err) == COHAM_INVALID_CONFIG,
+          "bad radius");
+    check(strstr(err, "platform.arm_radius_m") != NULL, "error names the field");
     printf("invalid config message: %s\n", err);
-    cfg.arm_radius_m = 4.0;
-    cfg.g_scale_len = 1;
-    check(coham_cue_init(&cue, &cfg, 0.01, 1.0, 0.0, err, sizeof err) == COHAM_INVALID_CONFIG, "bad table");
-    check(strstr(err, "g_scale") != NULL, "table error names the field");
-    cfg.g_scale_len = 2;
+    check(coham_config_set(&cfg, "platform.arm_radius_m", 4.0) == COHAM_OK, "radius back");
+    const double x[2] = {1.0, 3.0}, y_bad[2] = {5.0, -1.0}, y[2] = {4.0, 5.0};
+    check(coham_config_set_table(&cfg, "caz", x, y_bad, 2) == COHAM_OK, "set a table");
+    check(coham_cue_init(&cue, sizeof cue, &cfg, 0.01, 1.0, 0.0, err, sizeof err) == COHAM_INVALID_CONFIG,
+          "bad CAZ table");
+    check(strstr(err, "caz") != NULL, "table error names the field");
+    check(coham_config_set_table(&cfg, "caz", x, x, 1) == COHAM_INVALID_ARGUMENT, "one-point table refused");
+    check(coham_config_set_table(&cfg, "caz", x, y, 2) == COHAM_OK, "G-dependent CAZ");
 
-    check(coham_cue_init(&cue, &cfg, 0.01, 1.0, 0.0, NULL, 0) == COHAM_OK, "init desdemona");
+    check(coham_cue_init(&cue, sizeof cue, &cfg, 0.01, 1.0, 0.0, NULL, 0) == COHAM_OK, "init desdemona");
     check(coham_cue_step(&cue, NAN, 0.0, &o) == COHAM_OK, "NaN sample is not an error");
     check((o.flags & 1u) != 0, "NaN sample flagged as input fault");
     check(isfinite(o.theta_cabin_rad) && isfinite(o.omega_centrifuge_rad_s), "finite output on NaN");
     check(coham_cue_reset(&cue, 1.0, 0.0) == COHAM_OK, "reset");
+    check(strcmp(coham_result_str(99u), "unknown result code") == 0, "unknown result code has a string");
     printf("coham %s, %s\n", coham_version(), coham_result_str(COHAM_NOT_INITIALISED));
 }
 
 int main(int argc, char **argv) {
     const char *dir = argc > 1 ? argv[1] : "testdata/golden";
-    replay(dir, "rocketman", COHAM_FILTER_ROCKETMAN);
-    replay(dir, "coham", COHAM_FILTER_COHAM);
+    replay(dir, "cue_pulls_rocketman.csv", "rocketman", "ideal");
+    replay(dir, "cue_pulls_coham.csv", "coham", "ideal");
+    replay(dir, "cue_pulls_desdemona_rocketman.csv", "rocketman", "desdemona");
+    replay(dir, "cue_pulls_desdemona_coham.csv", "coham", "desdemona");
     error_paths();
     if (failures) {
         fprintf(stderr, "%d check(s) failed\n", failures);

@@ -1,16 +1,24 @@
-"""Cueing configuration: frozen dataclasses with the same field names as the Rust core and the
-TOML files. Defaults come from the core (one source of truth): use :func:`default_config`.
+"""Cueing configuration: frozen dataclasses **derived from the Rust core's schema** (one source of
+truth: ``coham._core.config_schema()``), with the same field names as the core, the TOML files and
+the C ABI. Defaults come from the core too: use :func:`default_config`.
 
 TOML layout (every section and key optional; unknown keys are refused)::
 
-    preset = "desdemona"        # base platform preset ("desdemona" or "ideal")
-    filter = "coham"            # "coham" or "rocketman"
+    preset = "desdemona"        # base platform preset (see PLATFORMS)
+    filter = "coham"            # "rocketman" (or "rm"), "coham", "coham-smooth", "predictive"
 
     [platform]                  # PlatformConfig fields, e.g.
     tilt_rate_max_deg_s = 60.0
 
-    [coham]                     # CohamConfig fields
-    caz_deg = 4.0
+    [caz]                       # CAZ half-width [deg] against simulator G [G] (all filters)
+    g_sim_g = [1.0, 3.0]
+    half_width_deg = [5.0, 5.0]
+
+    [coham]                     # COHAM (and coham-smooth) parameters
+    g_floor_g = 1.8
+
+    [coham_smooth]              # coham-smooth only
+    [predictive]                # predictive only
 
     [g_scale]                   # Calc Gact table: aircraft Nz [G] -> simulator G [G]
     nz_g = [1.0, 9.0]
@@ -22,13 +30,15 @@ TOML layout (every section and key optional; unknown keys are refused)::
 
     [input_limits]
     fault_hold_s = 0.5
+
+Every field with its unit and meaning: :func:`schema_table` (and the README's configuration
+section, generated from it).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import tomllib
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -36,109 +46,105 @@ from coham import _core
 from coham.errors import ConfigError
 
 PLATFORMS: tuple[str, ...] = tuple(_core.PLATFORMS)
-FILTERS: tuple[str, ...] = ("coham", "rocketman")
+FILTERS: tuple[str, ...] = tuple(_core.FILTERS)
+#: The core's schema: one dict per field (``section``, ``name``, ``kind``, ``unit``, ``doc``...).
+SCHEMA: tuple[dict[str, Any], ...] = tuple(_core.config_schema())
+
+_CLASS_NAMES = {"g_scale": "GScaleTable", "stick_law": "StickLawTable", "input_limits": "InputLimits"}
 
 
-@dataclass(frozen=True)
-class PlatformConfig:
-    """Centrifuge geometry and drive limits; ``inf`` means no limit.
-
-    Parameters
-    ----------
-    arm_radius_m : float
-        Distance from the central axis to the pilot's head [m].
-    yaw_rate_max_deg_s, yaw_acc_max_deg_s2, yaw_jerk_max_deg_s3 : float
-        Central yaw rate [deg/s], acceleration [deg/s^2] and jerk [deg/s^3] limits.
-    tilt_min_deg, tilt_max_deg : float
-        Cabin tilt range [deg].
-    tilt_rate_max_deg_s, tilt_acc_max_deg_s2 : float
-        Cabin tilt rate [deg/s] and acceleration [deg/s^2] limits.
-    tilt_axis : str
-        ``"pitch"`` (Rocket Man) or ``"roll"`` (conventional).
-    """
-
-    arm_radius_m: float
-    yaw_rate_max_deg_s: float
-    yaw_acc_max_deg_s2: float
-    yaw_jerk_max_deg_s3: float
-    tilt_min_deg: float
-    tilt_max_deg: float
-    tilt_rate_max_deg_s: float
-    tilt_acc_max_deg_s2: float
-    tilt_axis: str
+def _class_name(section: str, is_table: bool) -> str:
+    if section in _CLASS_NAMES:
+        return _CLASS_NAMES[section]
+    return "".join(w.capitalize() for w in section.split("_")) + ("Table" if is_table else "Config")
 
 
-@dataclass(frozen=True)
-class GScaleTable:
-    """Calc Gact: aircraft ``nz_g`` [G] -> ``g_sim_g`` [G], clamped piecewise-linear."""
-
-    nz_g: tuple[float, ...]
-    g_sim_g: tuple[float, ...]
-
-
-@dataclass(frozen=True)
-class StickLawTable:
-    """Calc G-lead: pitch stick ``stick_pitch_lbf`` [lbf, + aft] -> ``nz_incremental_g`` [G]."""
-
-    stick_pitch_lbf: tuple[float, ...]
-    nz_incremental_g: tuple[float, ...]
-
-
-@dataclass(frozen=True)
-class CohamConfig:
-    """COHAM parameters (paper defaults: CAZ 5 deg, floor 1.8 G, low end 1.4 G, LP2 1 / 1 rad/s)."""
-
-    caz_deg: float
-    g_floor_g: float
-    g_low_g: float
-    lp2_damping: float
-    lp2_natural_freq_rad_s: float
-
-
-@dataclass(frozen=True)
-class InputLimits:
-    """Plausible input ranges and the fault bridging time [s] before ramping to the safe state."""
-
-    nz_min_g: float
-    nz_max_g: float
-    stick_pitch_abs_max_lbf: float
-    fault_hold_s: float
+def _section_classes() -> dict[str, type]:
+    """One frozen dataclass per schema section, fields in schema order, documented from it."""
+    sections: dict[str, list[dict[str, Any]]] = {}
+    for f in SCHEMA:
+        if f["section"]:
+            sections.setdefault(f["section"], []).append(f)
+    out = {}
+    for section, fields in sections.items():
+        is_table = fields[0]["kind"] == "table"
+        spec: list[tuple[str, type]] = []
+        doc = []
+        for f in fields:
+            if f["kind"] == "table":
+                spec += [(f["x_name"], tuple), (f["y_name"], tuple)]
+                doc.append(f"{f['x_name']}, {f['y_name']} : tuple of float\n    {f['doc']}")
+            elif f["kind"] == "choice":
+                spec.append((f["name"], str))
+                doc.append(f"{f['name']} : {{{', '.join(map(repr, f['options']))}}}\n    {f['doc']}")
+            else:
+                spec.append((f["name"], float))
+                doc.append(f"{f['name']} : float\n    [{f['unit']}] {f['doc']}")
+        cls = dataclasses.make_dataclass(_class_name(section, is_table), spec, frozen=True)
+        cls.__module__ = __name__
+        cls.__doc__ = (
+            f"Section ``[{section}]`` (from the core's schema).\n\nParameters\n----------\n" + "\n".join(doc)
+        )
+        out[section] = cls
+    return out
 
 
-@dataclass(frozen=True)
-class CueConfig:
-    """Everything the cueing needs. Build with :func:`default_config` or :func:`load_config`."""
+SECTIONS: dict[str, type] = _section_classes()
+PlatformConfig = SECTIONS["platform"]
+GScaleTable = SECTIONS["g_scale"]
+StickLawTable = SECTIONS["stick_law"]
+CazTable = SECTIONS["caz"]
+CohamConfig = SECTIONS["coham"]
+CohamSmoothConfig = SECTIONS["coham_smooth"]
+PredictiveConfig = SECTIONS["predictive"]
+InputLimits = SECTIONS["input_limits"]
 
-    filter: str
-    platform: PlatformConfig
-    g_scale: GScaleTable
-    stick_law: StickLawTable
-    coham: CohamConfig
-    input_limits: InputLimits
+
+class _CueConfigMethods:
+    """Methods of :class:`CueConfig` (its fields come from the schema)."""
 
     def to_dict(self) -> dict[str, Any]:
-        """Nested dict with the core's field names (what ``coham._core`` accepts)."""
-        d = dataclasses.asdict(self)
-        for section in ("g_scale", "stick_law"):
-            d[section] = {k: list(v) for k, v in d[section].items()}
+        """Nested dict with the core's field names (what ``coham._core`` and TOML accept)."""
+        d: dict[str, Any] = {"filter": self.filter}
+        for name in SECTIONS:
+            values = dataclasses.asdict(getattr(self, name))
+            d[name] = {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
         return d
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> CueConfig:
         """From a complete nested dict (as :meth:`to_dict` or ``_core.default_config`` give)."""
-        return cls(
-            filter=d["filter"],
-            platform=PlatformConfig(**d["platform"]),
-            g_scale=GScaleTable(**{k: tuple(v) for k, v in d["g_scale"].items()}),
-            stick_law=StickLawTable(**{k: tuple(v) for k, v in d["stick_law"].items()}),
-            coham=CohamConfig(**d["coham"]),
-            input_limits=InputLimits(**d["input_limits"]),
-        )
+        sections = {}
+        for name, sc in SECTIONS.items():
+            values = {k: tuple(v) if isinstance(v, list) else v for k, v in d[name].items()}
+            sections[name] = sc(**values)
+        return cls(filter=d["filter"], **sections)
 
     def with_filter(self, filter: str) -> CueConfig:
-        """The same configuration running another filter."""
+        """The same configuration running another filter (``"rm"`` means ``"rocketman"``)."""
+        filter = "rocketman" if filter == "rm" else filter
         _check_choice("filter", filter, FILTERS)
         return dataclasses.replace(self, filter=filter)
+
+    def replace(self, **sections: dict[str, Any]) -> CueConfig:
+        """A copy with some fields changed, validated: ``cfg.replace(coham={"g_floor_g": 2.0})``."""
+        return merge(self, sections)
+
+
+#: Everything the cueing needs: ``filter`` (a name) and one attribute per section dataclass
+#: (:data:`SECTIONS`), e.g. ``cfg.platform.tilt_acc_max_deg_s2`` or ``cfg.caz.half_width_deg``.
+#: Build with :func:`default_config` or :func:`load_config`.
+CueConfig = dataclasses.make_dataclass(
+    "CueConfig",
+    [("filter", str)] + [(name, cls) for name, cls in SECTIONS.items()],
+    bases=(_CueConfigMethods,),
+    frozen=True,
+)
+CueConfig.__module__ = __name__
+CueConfig.__doc__ = """Everything the cueing needs. Build with :func:`default_config` or :func:`load_config`.
+
+``filter`` names the filter; every other attribute is a section dataclass (:data:`SECTIONS`),
+e.g. ``cfg.platform.tilt_acc_max_deg_s2`` or ``cfg.caz.half_width_deg``."""
 
 
 def _check_choice(field: str, value: str, choices: tuple[str, ...]) -> None:
@@ -152,9 +158,10 @@ def default_config(platform: str = "desdemona", filter: str = "coham") -> CueCon
     Examples
     --------
     >>> cfg = default_config("desdemona")
-    >>> cfg.coham.caz_deg, cfg.platform.arm_radius_m
-    (5.0, 4.0)
+    >>> cfg.caz.half_width_deg, cfg.coham.g_floor_g, cfg.platform.arm_radius_m
+    ((5.0, 5.0), 1.8, 4.0)
     """
+    filter = "rocketman" if filter == "rm" else filter
     _check_choice("platform", platform, PLATFORMS)
     _check_choice("filter", filter, FILTERS)
     return CueConfig.from_dict(_core.default_config(platform, filter))
@@ -168,6 +175,25 @@ def validate(config: CueConfig | dict[str, Any], dt_s: float = 0.01) -> CueConfi
     except (KeyError, TypeError, ValueError) as e:
         msg = e.args[0] if e.args else str(e)
         raise ConfigError(msg) from None
+
+
+def merge(base: CueConfig, overrides: dict[str, Any], source: str = "config") -> CueConfig:
+    """``base`` with the sections of a nested dict (e.g. parsed TOML) laid over it, validated."""
+    d = base.to_dict()
+    for section, values in overrides.items():
+        if section == "filter":
+            d["filter"] = values
+            continue
+        if section not in d:
+            known = ", ".join(SECTIONS)
+            raise ConfigError(f"{source}: unknown section [{section}] (expected one of: {known})")
+        if not isinstance(values, dict):
+            raise ConfigError(f"{source}: `{section}` must be a [table] of fields, got {values!r}")
+        d[section] = {**d[section], **values}
+    try:
+        return validate(d)
+    except ConfigError as e:
+        raise ConfigError(f"{source}: {e}") from None
 
 
 def load_config(path: str | Path, platform: str | None = None, filter: str | None = None) -> CueConfig:
@@ -188,17 +214,21 @@ def load_config(path: str | Path, platform: str | None = None, filter: str | Non
     flt = filter or doc.pop("filter", "coham")
     doc.pop("filter", None)
     try:
-        base = default_config(preset, flt).to_dict()
+        base = default_config(preset, flt)
     except ConfigError as e:
         raise ConfigError(f"{path}: {e}") from None
-    for section, values in doc.items():
-        if not isinstance(values, dict):
-            raise ConfigError(f"{path}: `{section}` must be a [table] of fields, got {values!r}")
-        if section not in base:
-            known = ", ".join(k for k in base if k != "filter")
-            raise ConfigError(f"{path}: unknown section [{section}] (expected one of: {known})")
-        base[section] = {**base[section], **values}
-    try:
-        return validate(base)
-    except ConfigError as e:
-        raise ConfigError(f"{path}: {e}") from None
+    return merge(base, doc, str(path))
+
+
+def schema_table() -> list[tuple[str, str, str]]:
+    """``(dotted field, unit, meaning)`` for every field, in TOML order (for docs and help)."""
+    rows = []
+    for f in SCHEMA:
+        if f["kind"] == "table":
+            rows.append((f"{f['section']}.{f['x_name']}, .{f['y_name']}", "", f["doc"]))
+        elif f["kind"] == "choice":
+            name = f"{f['section']}.{f['name']}" if f["section"] else f["name"]
+            rows.append((name, "", f"{f['doc']} One of: {', '.join(f['options'])}."))
+        else:
+            rows.append((f"{f['section']}.{f['name']}", f["unit"], f["doc"]))
+    return rows

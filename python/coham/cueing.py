@@ -12,16 +12,23 @@ from typing import Any
 import pandas as pd
 
 from coham import _core
-from coham.config import CueConfig, default_config, validate
+from coham.config import CueConfig, default_config, merge
 from coham.errors import ConfigError
 from coham.io import as_frame, check_log, resample
 
-#: Output columns in order (the core converts rad to deg in its loop).
+#: Every output column in order (the core's column table; each filter produces a subset:
+#: :func:`output_columns`). The core converts rad to deg in its loop.
 OUTPUT_COLUMNS: tuple[str, ...] = tuple(_core.OUTPUT_COLUMNS)
-#: Columns only COHAM produces.
-COHAM_COLUMNS: tuple[str, ...] = ("g_lead_g", "g_max_unf_g", "g_max_filt_g", "u_coham_deg")
 #: Flag bit names, bit 0 first (``status_flags`` column).
 FLAG_NAMES: tuple[str, ...] = tuple(_core.FLAG_NAMES)
+
+
+def output_columns(filter: str) -> tuple[str, ...]:
+    """The output columns ``filter`` produces, in file order (without inputs and ``status_flags``)."""
+    try:
+        return tuple(_core.output_columns(filter))
+    except ValueError as e:
+        raise ConfigError(str(e)) from None
 
 
 def resolve_config(
@@ -35,13 +42,7 @@ def resolve_config(
     elif isinstance(config, CueConfig):
         cfg = config
     elif isinstance(config, Mapping):
-        base = default_config(platform, filter or "coham").to_dict()
-        for section, values in config.items():
-            if section not in base:
-                known = ", ".join(k for k in base if k != "filter")
-                raise ConfigError(f"config: unknown section {section!r} (expected one of: {known})")
-            base[section] = {**base[section], **values} if isinstance(values, Mapping) else values
-        cfg = validate(base)
+        cfg = merge(default_config(platform, filter or "coham"), dict(config))
     else:
         raise ConfigError(f"config: expected a CueConfig or dict, got {type(config).__name__}")
     return cfg.with_filter(filter) if filter is not None else cfg
@@ -61,10 +62,11 @@ def cue(
     log : DataFrame or dict of arrays
         Columns ``t_s`` [s] (uniform), ``nz_g`` [G, +1 in level flight] and
         ``stick_pitch_lbf`` [lbf, positive = aft/pull].
-    filter : {"coham", "rocketman"}, optional
-        The cueing filter; default: the filter of ``config``, else ``"coham"``.
+    filter : {"rocketman", "coham", "coham-smooth", "predictive"}, optional
+        The cueing filter (``"rm"`` for Rocket Man); default: the filter of ``config``, else
+        ``"coham"``.
     platform : str
-        Platform preset (``"desdemona"`` or ``"ideal"``), used when ``config`` is not a
+        Platform preset (see :data:`coham.config.PLATFORMS`), used when ``config`` is not a
         :class:`~coham.config.CueConfig`.
     config : CueConfig or dict, optional
         Full configuration, or a nested dict of fields overriding the platform's defaults.
@@ -74,8 +76,8 @@ def cue(
     Returns
     -------
     DataFrame
-        The input columns, then the output columns with units in their names (README,
-        "Output columns"); COHAM adds ``g_lead_g, g_max_unf_g, g_max_filt_g, u_coham_deg``.
+        The input columns, then the filter's output columns with units in their names
+        (:func:`output_columns`; README, "Output columns"), then ``status_flags``.
 
     Examples
     --------

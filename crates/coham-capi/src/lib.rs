@@ -1,6 +1,11 @@
 //! C ABI of `coham-core` for simulator hosts. Conventions (after rustls-ffi):
 //!
-//! - The host allocates a `CohamCue` (fixed size, no heap) and calls `coham_cue_init` on it.
+//! - The host allocates a `CohamConfig` and a `CohamCue` (opaque, fixed size, no heap) and
+//!   passes their size, so a host built against another version of the header is refused
+//!   instead of read past the end.
+//! - Config fields are set **by name**, exactly as in the TOML files and the Python API
+//!   (`"platform.tilt_acc_max_deg_s2"`, `"caz"` for a table, `"filter"` for a choice): the names
+//!   come from the core's schema, so this ABI never lists fields by hand and cannot drift.
 //! - Every function returns a `CohamResult`; outputs are written **only** on `COHAM_OK`.
 //! - NULL pointers are refused with `COHAM_NULL_POINTER`; panics never cross the boundary.
 //! - Bad samples (NaN, implausible) do not fail `coham_cue_step`: the core holds the last valid
@@ -10,26 +15,21 @@ use core::ffi::{c_char, CStr};
 use core::mem::{align_of, size_of};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+use coham_core::schema::{ChoiceField, NumberField, TableField, Visitor};
 use coham_core::table::{Table, TABLE_MAX_POINTS};
-use coham_core::{
-    CohamConfig as CoreCohamConfig, Cue, CueConfig, CueInput, CueOutput, CueState, FilterKind,
-    InputLimits, PlatformConfig, TiltAxis,
-};
+use coham_core::{Cue, CueConfig, CueInput, CueState, FilterKind};
 
-/// 64-bit words of opaque storage in a `CohamCue` .
-pub const COHAM_CUE_WORDS: usize = 256;
-/// Points a G-scaling or stick-law table can hold.
+pub use coham_core::CueOutput;
+
+/// 64-bit words of opaque storage in a `CohamCue`.
+pub const COHAM_CUE_WORDS: usize = 4096;
+/// 64-bit words of opaque storage in a `CohamConfig`.
+pub const COHAM_CONFIG_WORDS: usize = 512;
+/// Most points a table field (`"g_scale"`, `"stick_law"`, `"caz"`) can hold.
 pub const COHAM_TABLE_MAX_POINTS: usize = 16;
-/// Filter id: conventional Rocket Man cueing.
-pub const COHAM_FILTER_ROCKETMAN: u32 = 0;
-/// Filter id: COHAM.
-pub const COHAM_FILTER_COHAM: u32 = 1;
-/// Tilt axis id: pitch (Rocket Man orientation).
-pub const COHAM_TILT_PITCH: u32 = 0;
-/// Tilt axis id: roll (conventional orientation).
-pub const COHAM_TILT_ROLL: u32 = 1;
 
-const MAGIC: u64 = 0x434F_4841_4D5F_5631; // "COHAM_V1"
+const CUE_MAGIC: u64 = 0x434F_4841_4D43_5532; // "COHAMCU2"
+const CONFIG_MAGIC: u64 = 0x434F_4841_4D43_4632; // "COHAMCF2"
 const _: () = assert!(COHAM_TABLE_MAX_POINTS == TABLE_MAX_POINTS);
 
 /// Result of every call.
@@ -42,276 +42,50 @@ pub enum CohamResult {
     CohamNullPointer = 1,
     /// The configuration was refused; the error buffer names the field.
     CohamInvalidConfig = 2,
-    /// An argument other than the config was invalid (unknown preset or filter id).
+    /// An argument was invalid: unknown preset, filter, field or option, a size too small, or a
+    /// table with too many points.
     CohamInvalidArgument = 3,
-    /// `coham_cue_step`/`reset` on a `CohamCue` that `coham_cue_init` did not set up.
+    /// A `CohamCue` or `CohamConfig` used before its init call set it up.
     CohamNotInitialised = 4,
     /// An internal panic was caught (a bug: please report it).
     CohamPanic = 5,
 }
 
-/// Cueing configuration, in the units people write (deg, G, m, s); `INFINITY` means "no limit".
-/// Fill it with `coham_config_default`, then change fields.
+/// Host-allocated configuration: opaque, fixed size, 8-byte aligned. Fill it with
+/// `coham_config_default`, then change fields by name.
 #[repr(C)]
-#[derive(Clone, Copy, Debug)]
 pub struct CohamConfig {
-    /// `COHAM_FILTER_ROCKETMAN` or `COHAM_FILTER_COHAM`.
-    pub filter: u32,
-    /// Arm radius to the pilot's head [m].
-    pub arm_radius_m: f64,
-    /// Largest yaw rate [deg/s].
-    pub yaw_rate_max_deg_s: f64,
-    /// Largest yaw acceleration [deg/s^2].
-    pub yaw_acc_max_deg_s2: f64,
-    /// Largest yaw jerk [deg/s^3].
-    pub yaw_jerk_max_deg_s3: f64,
-    /// Lowest cabin tilt [deg].
-    pub tilt_min_deg: f64,
-    /// Highest cabin tilt [deg].
-    pub tilt_max_deg: f64,
-    /// Largest cabin tilt rate [deg/s].
-    pub tilt_rate_max_deg_s: f64,
-    /// Largest cabin tilt acceleration [deg/s^2].
-    pub tilt_acc_max_deg_s2: f64,
-    /// `COHAM_TILT_PITCH` or `COHAM_TILT_ROLL`.
-    pub tilt_axis: u32,
-    /// Points used in the Calc Gact table.
-    pub g_scale_len: u32,
-    /// Calc Gact x: aircraft Nz [G].
-    pub g_scale_nz_g: [f64; COHAM_TABLE_MAX_POINTS],
-    /// Calc Gact y: simulator G [G].
-    pub g_scale_g_sim_g: [f64; COHAM_TABLE_MAX_POINTS],
-    /// Points used in the stick-law table.
-    pub stick_law_len: u32,
-    /// Stick law x: pitch stick force [lbf], positive aft.
-    pub stick_law_stick_pitch_lbf: [f64; COHAM_TABLE_MAX_POINTS],
-    /// Stick law y: incremental Nz [G].
-    pub stick_law_nz_incremental_g: [f64; COHAM_TABLE_MAX_POINTS],
-    /// CAZ half-width [deg].
-    pub caz_deg: f64,
-    /// Floor of G_maxunf [G].
-    pub g_floor_g: f64,
-    /// Low end of the lookup [G].
-    pub g_low_g: f64,
-    /// LP2 damping [-].
-    pub lp2_damping: f64,
-    /// LP2 natural frequency [rad/s].
-    pub lp2_natural_freq_rad_s: f64,
-    /// Lowest plausible Nz [G].
-    pub nz_min_g: f64,
-    /// Highest plausible Nz [G].
-    pub nz_max_g: f64,
-    /// Largest plausible |stick| [lbf].
-    pub stick_pitch_abs_max_lbf: f64,
-    /// Fault bridging time before ramping to the safe state [s].
-    pub fault_hold_s: f64,
+    /// Private storage: never read or write it.
+    pub opaque: [u64; COHAM_CONFIG_WORDS],
 }
 
-/// One output sample, SI units (see `coham_core::CueOutput`).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default)]
-pub struct CohamOutput {
-    /// Simulator G asked for by Calc Gact [G].
-    pub g_demand_g: f64,
-    /// Radial G the arm achieves (the paper's G_act) [G].
-    pub g_act_g: f64,
-    /// Total G with tangential acceleration [G].
-    pub g_sim_g: f64,
-    /// Centrifuge yaw rate [rad/s].
-    pub omega_centrifuge_rad_s: f64,
-    /// Centrifuge yaw acceleration [rad/s^2].
-    pub omega_dot_centrifuge_rad_s2: f64,
-    /// True alignment angle [rad].
-    pub theta_true_rad: f64,
-    /// Filter command before the tilt limits [rad].
-    pub theta_cmd_rad: f64,
-    /// Cabin tilt command to send [rad].
-    pub theta_cabin_rad: f64,
-    /// Cabin minus true angle [rad].
-    pub mismatch_rad: f64,
-    /// Cabin tilt rate [rad/s].
-    pub cabin_rate_rad_s: f64,
-    /// Cabin tilt acceleration [rad/s^2].
-    pub cabin_acc_rad_s2: f64,
-    /// Misalignment from tangential acceleration [rad].
-    pub a_t_misalignment_rad: f64,
-    /// Holly head angular acceleration x [rad/s^2].
-    pub alpha_x_rad_s2: f64,
-    /// Holly head angular acceleration y [rad/s^2].
-    pub alpha_y_rad_s2: f64,
-    /// Holly head angular acceleration z [rad/s^2].
-    pub alpha_z_rad_s2: f64,
-    /// Omega * theta_dot [rad/s^2].
-    pub coriolis_rad_s2: f64,
-    /// G_lead [G].
-    pub g_lead_g: f64,
-    /// G_maxunf [G].
-    pub g_max_unf_g: f64,
-    /// G_max after LP2 [G].
-    pub g_max_filt_g: f64,
-    /// U_COHAM [rad].
-    pub u_coham_rad: f64,
-    /// Status bits (`coham_core::flags`).
-    pub flags: u32,
-}
-
-/// Host-allocated cueing instance: opaque, fixed size, 8-byte aligned. Zero it or pass it to
-/// `coham_cue_init` before any other call.
+/// Host-allocated cueing instance: opaque, fixed size, 8-byte aligned.
 #[repr(C)]
 pub struct CohamCue {
     /// Private storage: never read or write it.
     pub opaque: [u64; COHAM_CUE_WORDS],
 }
 
-#[repr(C)] // `magic` must sit at offset 0: `inner()` reads it through a raw `u64` pointer.
-struct Inner {
-    #[allow(dead_code)] // read through the raw pointer, never by name
+/// One output sample, SI units: the core's `CueOutput` itself (its fields are documented there
+/// and in the README's column table; `flags` holds the status bits).
+pub type CohamOutput = CueOutput;
+
+#[repr(C)] // `magic` at offset 0: `inner_*` read it through a raw `u64` pointer.
+struct CueInner {
     magic: u64,
     cue: Cue,
     state: CueState,
 }
 
-const _: () = assert!(size_of::<Inner>() <= COHAM_CUE_WORDS * 8 && align_of::<Inner>() <= 8);
-
-fn to_c(o: &CueOutput) -> CohamOutput {
-    CohamOutput {
-        g_demand_g: o.g_demand_g,
-        g_act_g: o.g_act_g,
-        g_sim_g: o.g_sim_g,
-        omega_centrifuge_rad_s: o.omega_centrifuge_rad_s,
-        omega_dot_centrifuge_rad_s2: o.omega_dot_centrifuge_rad_s2,
-        theta_true_rad: o.theta_true_rad,
-        theta_cmd_rad: o.theta_cmd_rad,
-        theta_cabin_rad: o.theta_cabin_rad,
-        mismatch_rad: o.mismatch_rad,
-        cabin_rate_rad_s: o.cabin_rate_rad_s,
-        cabin_acc_rad_s2: o.cabin_acc_rad_s2,
-        a_t_misalignment_rad: o.a_t_misalignment_rad,
-        alpha_x_rad_s2: o.alpha_x_rad_s2,
-        alpha_y_rad_s2: o.alpha_y_rad_s2,
-        alpha_z_rad_s2: o.alpha_z_rad_s2,
-        coriolis_rad_s2: o.coriolis_rad_s2,
-        g_lead_g: o.g_lead_g,
-        g_max_unf_g: o.g_max_unf_g,
-        g_max_filt_g: o.g_max_filt_g,
-        u_coham_rad: o.u_coham_rad,
-        flags: o.flags,
-    }
+#[repr(C)]
+struct ConfigInner {
+    magic: u64,
+    config: CueConfig,
 }
 
-fn fill_table(
-    t: &Table,
-    len: &mut u32,
-    x: &mut [f64; COHAM_TABLE_MAX_POINTS],
-    y: &mut [f64; COHAM_TABLE_MAX_POINTS],
-) {
-    *len = t.xs().len() as u32;
-    x.fill(0.0);
-    y.fill(0.0);
-    x[..t.xs().len()].copy_from_slice(t.xs());
-    y[..t.ys().len()].copy_from_slice(t.ys());
-}
-
-fn from_core(c: &CueConfig) -> CohamConfig {
-    let p = &c.platform;
-    let mut out = CohamConfig {
-        filter: c.filter as u32,
-        arm_radius_m: p.arm_radius_m,
-        yaw_rate_max_deg_s: p.yaw_rate_max_deg_s,
-        yaw_acc_max_deg_s2: p.yaw_acc_max_deg_s2,
-        yaw_jerk_max_deg_s3: p.yaw_jerk_max_deg_s3,
-        tilt_min_deg: p.tilt_min_deg,
-        tilt_max_deg: p.tilt_max_deg,
-        tilt_rate_max_deg_s: p.tilt_rate_max_deg_s,
-        tilt_acc_max_deg_s2: p.tilt_acc_max_deg_s2,
-        tilt_axis: p.tilt_axis as u32,
-        g_scale_len: 0,
-        g_scale_nz_g: [0.0; COHAM_TABLE_MAX_POINTS],
-        g_scale_g_sim_g: [0.0; COHAM_TABLE_MAX_POINTS],
-        stick_law_len: 0,
-        stick_law_stick_pitch_lbf: [0.0; COHAM_TABLE_MAX_POINTS],
-        stick_law_nz_incremental_g: [0.0; COHAM_TABLE_MAX_POINTS],
-        caz_deg: c.coham.caz_deg,
-        g_floor_g: c.coham.g_floor_g,
-        g_low_g: c.coham.g_low_g,
-        lp2_damping: c.coham.lp2_damping,
-        lp2_natural_freq_rad_s: c.coham.lp2_natural_freq_rad_s,
-        nz_min_g: c.input_limits.nz_min_g,
-        nz_max_g: c.input_limits.nz_max_g,
-        stick_pitch_abs_max_lbf: c.input_limits.stick_pitch_abs_max_lbf,
-        fault_hold_s: c.input_limits.fault_hold_s,
-    };
-    fill_table(
-        &c.g_scale,
-        &mut out.g_scale_len,
-        &mut out.g_scale_nz_g,
-        &mut out.g_scale_g_sim_g,
-    );
-    fill_table(
-        &c.stick_law,
-        &mut out.stick_law_len,
-        &mut out.stick_law_stick_pitch_lbf,
-        &mut out.stick_law_nz_incremental_g,
-    );
-    out
-}
-
-/// Convert a C config; `Err` carries the message naming the field.
-fn to_core(c: &CohamConfig) -> Result<CueConfig, &'static str> {
-    let filter = match c.filter {
-        COHAM_FILTER_ROCKETMAN => FilterKind::RocketMan,
-        COHAM_FILTER_COHAM => FilterKind::Coham,
-        _ => return Err(
-            "config field `filter`: expected COHAM_FILTER_ROCKETMAN (0) or COHAM_FILTER_COHAM (1)",
-        ),
-    };
-    let tilt_axis =
-        match c.tilt_axis {
-            COHAM_TILT_PITCH => TiltAxis::Pitch,
-            COHAM_TILT_ROLL => TiltAxis::Roll,
-            _ => return Err(
-                "config field `tilt_axis`: expected COHAM_TILT_PITCH (0) or COHAM_TILT_ROLL (1)",
-            ),
-        };
-    let table = |len: u32, x: &[f64; 16], y: &[f64; 16], field: &'static str, msg: &'static str| {
-        let n = len as usize;
-        if n > COHAM_TABLE_MAX_POINTS {
-            return Err(msg);
-        }
-        Table::try_new(&x[..n], &y[..n], field).map_err(|_| msg)
-    };
-    Ok(CueConfig {
-        filter,
-        platform: PlatformConfig {
-            arm_radius_m: c.arm_radius_m,
-            yaw_rate_max_deg_s: c.yaw_rate_max_deg_s,
-            yaw_acc_max_deg_s2: c.yaw_acc_max_deg_s2,
-            yaw_jerk_max_deg_s3: c.yaw_jerk_max_deg_s3,
-            tilt_min_deg: c.tilt_min_deg,
-            tilt_max_deg: c.tilt_max_deg,
-            tilt_rate_max_deg_s: c.tilt_rate_max_deg_s,
-            tilt_acc_max_deg_s2: c.tilt_acc_max_deg_s2,
-            tilt_axis,
-        },
-        g_scale: table(c.g_scale_len, &c.g_scale_nz_g, &c.g_scale_g_sim_g, "g_scale",
-            "config field `g_scale`: expected 2..16 finite points with strictly increasing nz_g")?,
-        stick_law: table(c.stick_law_len, &c.stick_law_stick_pitch_lbf, &c.stick_law_nz_incremental_g, "stick_law",
-            "config field `stick_law`: expected 2..16 finite points with strictly increasing stick_pitch_lbf")?,
-        coham: CoreCohamConfig {
-            caz_deg: c.caz_deg,
-            g_floor_g: c.g_floor_g,
-            g_low_g: c.g_low_g,
-            lp2_damping: c.lp2_damping,
-            lp2_natural_freq_rad_s: c.lp2_natural_freq_rad_s,
-        },
-        input_limits: InputLimits {
-            nz_min_g: c.nz_min_g,
-            nz_max_g: c.nz_max_g,
-            stick_pitch_abs_max_lbf: c.stick_pitch_abs_max_lbf,
-            fault_hold_s: c.fault_hold_s,
-        },
-    })
-}
+const _: () = assert!(size_of::<CueInner>() <= COHAM_CUE_WORDS * 8 && align_of::<CueInner>() <= 8);
+const _: () =
+    assert!(size_of::<ConfigInner>() <= COHAM_CONFIG_WORDS * 8 && align_of::<ConfigInner>() <= 8);
 
 /// Copy `msg` into the host's buffer, NUL-terminated and truncated to fit; NULL buffer: no-op.
 fn write_message(buf: *mut c_char, len: usize, msg: &str) {
@@ -330,52 +104,348 @@ fn guard(f: impl FnOnce() -> CohamResult) -> CohamResult {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or(CohamResult::CohamPanic)
 }
 
-/// Fill `*out` with the defaults of a platform preset (`"desdemona"`, `"nastar"`, `"envihab"`,
-/// `"dlr_longarm"` or `"ideal"`) and filter.
+/// A NUL-terminated string argument as UTF-8; `None` for NULL or invalid UTF-8.
 ///
 /// # Safety
-/// `platform` must be NULL or a NUL-terminated string; `out` NULL or valid for writes.
+/// `s` must be NULL or NUL-terminated.
+unsafe fn arg_str<'a>(s: *const c_char) -> Option<&'a str> {
+    if s.is_null() {
+        return None;
+    }
+    // SAFETY: checked non-NULL; the caller guarantees NUL termination.
+    unsafe { CStr::from_ptr(s) }.to_str().ok()
+}
+
+/// # Safety
+/// `cfg` must be NULL or point to a `CohamConfig` that is zeroed or initialised.
+unsafe fn config_ref<'a>(cfg: *const CohamConfig) -> Result<&'a ConfigInner, CohamResult> {
+    if cfg.is_null() {
+        return Err(CohamResult::CohamNullPointer);
+    }
+    // SAFETY: 8-aligned storage of at least 8 bytes; the magic word is read first.
+    if unsafe { cfg.cast::<u64>().read() } != CONFIG_MAGIC {
+        return Err(CohamResult::CohamNotInitialised);
+    }
+    // SAFETY: the magic word shows `coham_config_default` wrote a `ConfigInner` here.
+    Ok(unsafe { &*cfg.cast::<ConfigInner>() })
+}
+
+/// # Safety
+/// As for [`config_ref`].
+unsafe fn config_mut<'a>(cfg: *mut CohamConfig) -> Result<&'a mut ConfigInner, CohamResult> {
+    // SAFETY: forwarded contract; mutable because the host passed a mutable pointer.
+    unsafe { config_ref(cfg)? };
+    Ok(unsafe { &mut *cfg.cast::<ConfigInner>() })
+}
+
+/// # Safety
+/// `cue` must be NULL or point to a `CohamCue` that is zeroed or initialised.
+unsafe fn cue_mut<'a>(cue: *mut CohamCue) -> Result<&'a mut CueInner, CohamResult> {
+    if cue.is_null() {
+        return Err(CohamResult::CohamNullPointer);
+    }
+    // SAFETY: 8-aligned storage of at least 8 bytes; reading the magic word first.
+    if unsafe { cue.cast::<u64>().read() } != CUE_MAGIC {
+        return Err(CohamResult::CohamNotInitialised);
+    }
+    // SAFETY: the magic word shows `coham_cue_init` wrote a `CueInner` here.
+    Ok(unsafe { &mut *cue.cast::<CueInner>() })
+}
+
+/// Fill `*cfg` (of `cfg_size` bytes, i.e. `sizeof(CohamConfig)`) with the defaults of a
+/// platform preset (`"desdemona"`, `"nastar"`, `"envihab"`, `"dlr_longarm"` or `"ideal"`)
+/// running `filter` (`"rocketman"`, `"coham"`, `"coham-smooth"` or `"predictive"`).
+///
+/// # Safety
+/// `platform` and `filter` must be NULL or NUL-terminated strings; `cfg` NULL or valid for
+/// writes of `cfg_size` bytes.
 #[no_mangle]
 pub unsafe extern "C" fn coham_config_default(
+    cfg: *mut CohamConfig,
+    cfg_size: usize,
     platform: *const c_char,
-    filter: u32,
-    out: *mut CohamConfig,
+    filter: *const c_char,
 ) -> CohamResult {
     guard(|| {
-        if platform.is_null() || out.is_null() {
+        if cfg.is_null() || platform.is_null() || filter.is_null() {
             return CohamResult::CohamNullPointer;
         }
+        if cfg_size < size_of::<ConfigInner>() {
+            return CohamResult::CohamInvalidArgument;
+        }
         // SAFETY: checked non-NULL; the caller guarantees NUL termination.
-        let name = unsafe { CStr::from_ptr(platform) }.to_str().unwrap_or("");
-        let Some(p) = PlatformConfig::preset(name) else {
+        let (Some(p), Some(f)) = (unsafe { arg_str(platform) }, unsafe { arg_str(filter) }) else {
             return CohamResult::CohamInvalidArgument;
         };
-        let f = match filter {
-            COHAM_FILTER_ROCKETMAN => FilterKind::RocketMan,
-            COHAM_FILTER_COHAM => FilterKind::Coham,
-            _ => return CohamResult::CohamInvalidArgument,
+        let Some(kind) = FilterKind::from_name(f) else {
+            return CohamResult::CohamInvalidArgument;
         };
-        let cfg = from_core(&CueConfig {
-            filter: f,
-            platform: p,
-            ..CueConfig::default()
-        });
-        // SAFETY: checked non-NULL; the caller guarantees it is valid for writes.
-        unsafe { out.write(cfg) };
+        let Some(config) = CueConfig::preset(p, kind) else {
+            return CohamResult::CohamInvalidArgument;
+        };
+        // SAFETY: checked non-NULL and large enough; `CohamConfig` is 8-aligned.
+        unsafe {
+            cfg.cast::<ConfigInner>().write(ConfigInner {
+                magic: CONFIG_MAGIC,
+                config,
+            })
+        };
         CohamResult::CohamOk
     })
 }
 
-/// Validate `*config`, build the cueing for sample time `dt_s` into `*cue`, trimmed on the
-/// constant input (`nz_g`, `stick_pitch_lbf`). On `COHAM_INVALID_CONFIG`, `err` (if not NULL,
-/// `err_len` bytes) receives a message naming the field; `*cue` is left untouched.
+/// Finds one field by its dotted name and reads or writes it.
+struct ByName<'a> {
+    name: &'a str,
+    action: Action<'a>,
+    found: bool,
+}
+
+enum Action<'a> {
+    SetNumber(f64),
+    GetNumber(f64),
+    SetChoice(&'a str),
+    SetTable(&'a [f64], &'a [f64]),
+}
+
+/// The ways a by-name access fails.
+enum Miss {
+    BadValue,
+}
+
+fn dotted_eq(section: &str, name: &str, dotted: &str) -> bool {
+    if section.is_empty() {
+        return dotted == name;
+    }
+    dotted.len() == section.len() + 1 + name.len()
+        && dotted.starts_with(section)
+        && dotted.as_bytes()[section.len()] == b'.'
+        && dotted.ends_with(name)
+}
+
+impl Visitor for ByName<'_> {
+    type Error = Miss;
+    fn number(&mut self, f: &NumberField, value: &mut f64) -> Result<(), Miss> {
+        if dotted_eq(f.section, f.name, self.name) {
+            self.found = true;
+            match self.action {
+                Action::SetNumber(v) => *value = v,
+                Action::GetNumber(ref mut out) => *out = *value,
+                _ => return Err(Miss::BadValue),
+            }
+        }
+        Ok(())
+    }
+    fn table(&mut self, f: &TableField, value: &mut Table) -> Result<(), Miss> {
+        if f.section == self.name {
+            self.found = true;
+            match self.action {
+                Action::SetTable(x, y) => {
+                    *value = Table::try_new(x, y, f.section).map_err(|_| Miss::BadValue)?
+                }
+                _ => return Err(Miss::BadValue),
+            }
+        }
+        Ok(())
+    }
+    fn choice(&mut self, f: &ChoiceField, index: &mut usize) -> Result<(), Miss> {
+        if dotted_eq(f.section, f.name, self.name) {
+            self.found = true;
+            match self.action {
+                Action::SetChoice(option) => {
+                    let option = if f.name == "filter" {
+                        FilterKind::from_name(option)
+                            .map(|k| k.name())
+                            .unwrap_or(option)
+                    } else {
+                        option
+                    };
+                    *index = f
+                        .options
+                        .iter()
+                        .position(|o| *o == option)
+                        .ok_or(Miss::BadValue)?
+                }
+                _ => return Err(Miss::BadValue),
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Apply `action` to the field `name` of `config`; `Err` for an unknown field or a bad value.
+fn by_name(config: &mut CueConfig, name: &str, action: Action<'_>) -> Result<f64, CohamResult> {
+    let mut v = ByName {
+        name,
+        action,
+        found: false,
+    };
+    let mut copy = *config;
+    match copy.visit(&mut v) {
+        Ok(()) if v.found => {
+            *config = copy;
+            Ok(match v.action {
+                Action::GetNumber(x) => x,
+                _ => 0.0,
+            })
+        }
+        _ => Err(CohamResult::CohamInvalidArgument),
+    }
+}
+
+/// Set the number field `field` (dotted, e.g. `"platform.tilt_acc_max_deg_s2"`, units in its
+/// name; `INFINITY` means "no limit" where documented). Values are validated by
+/// `coham_cue_init`; an unknown name gives `COHAM_INVALID_ARGUMENT`.
 ///
 /// # Safety
-/// `cue` must be NULL or valid for writes of a `CohamCue`; `config` NULL or valid for reads;
-/// `err` NULL or valid for `err_len` bytes of writes.
+/// `cfg` as for `coham_config_default` (after it); `field` NULL or NUL-terminated.
+#[no_mangle]
+pub unsafe extern "C" fn coham_config_set(
+    cfg: *mut CohamConfig,
+    field: *const c_char,
+    value: f64,
+) -> CohamResult {
+    guard(|| {
+        // SAFETY: forwarded contract.
+        let inner = match unsafe { config_mut(cfg) } {
+            Ok(i) => i,
+            Err(r) => return r,
+        };
+        let Some(name) = (unsafe { arg_str(field) }) else {
+            return CohamResult::CohamNullPointer;
+        };
+        match by_name(&mut inner.config, name, Action::SetNumber(value)) {
+            Ok(_) => CohamResult::CohamOk,
+            Err(r) => r,
+        }
+    })
+}
+
+/// Read the number field `field` into `*value`.
+///
+/// # Safety
+/// `cfg` as for `coham_config_set`; `value` NULL or valid for writes.
+#[no_mangle]
+pub unsafe extern "C" fn coham_config_get(
+    cfg: *const CohamConfig,
+    field: *const c_char,
+    value: *mut f64,
+) -> CohamResult {
+    guard(|| {
+        if value.is_null() {
+            return CohamResult::CohamNullPointer;
+        }
+        // SAFETY: forwarded contract.
+        let inner = match unsafe { config_ref(cfg) } {
+            Ok(i) => i,
+            Err(r) => return r,
+        };
+        let Some(name) = (unsafe { arg_str(field) }) else {
+            return CohamResult::CohamNullPointer;
+        };
+        let mut copy = inner.config;
+        match by_name(&mut copy, name, Action::GetNumber(0.0)) {
+            Ok(x) => {
+                // SAFETY: checked non-NULL; the caller guarantees validity for writes.
+                unsafe { value.write(x) };
+                CohamResult::CohamOk
+            }
+            Err(r) => r,
+        }
+    })
+}
+
+/// Set the choice field `field` (`"filter"` or `"platform.tilt_axis"`) to `option` (a filter
+/// name, `"pitch"` or `"roll"`).
+///
+/// # Safety
+/// `cfg` as for `coham_config_set`; `field` and `option` NULL or NUL-terminated.
+#[no_mangle]
+pub unsafe extern "C" fn coham_config_set_choice(
+    cfg: *mut CohamConfig,
+    field: *const c_char,
+    option: *const c_char,
+) -> CohamResult {
+    guard(|| {
+        // SAFETY: forwarded contract.
+        let inner = match unsafe { config_mut(cfg) } {
+            Ok(i) => i,
+            Err(r) => return r,
+        };
+        let (Some(name), Some(opt)) = (unsafe { arg_str(field) }, unsafe { arg_str(option) })
+        else {
+            return CohamResult::CohamNullPointer;
+        };
+        match by_name(&mut inner.config, name, Action::SetChoice(opt)) {
+            Ok(_) => CohamResult::CohamOk,
+            Err(r) => r,
+        }
+    })
+}
+
+/// Set the table `table` (`"g_scale"`, `"stick_law"` or `"caz"`) to `n` points (`x` strictly
+/// rising, 2 to `COHAM_TABLE_MAX_POINTS`, finite).
+///
+/// # Safety
+/// `cfg` as for `coham_config_set`; `table` NULL or NUL-terminated; `x` and `y` NULL or valid
+/// for reads of `n` doubles.
+#[no_mangle]
+pub unsafe extern "C" fn coham_config_set_table(
+    cfg: *mut CohamConfig,
+    table: *const c_char,
+    x: *const f64,
+    y: *const f64,
+    n: usize,
+) -> CohamResult {
+    guard(|| {
+        if x.is_null() || y.is_null() {
+            return CohamResult::CohamNullPointer;
+        }
+        if n > COHAM_TABLE_MAX_POINTS {
+            return CohamResult::CohamInvalidArgument;
+        }
+        // SAFETY: forwarded contract.
+        let inner = match unsafe { config_mut(cfg) } {
+            Ok(i) => i,
+            Err(r) => return r,
+        };
+        let Some(name) = (unsafe { arg_str(table) }) else {
+            return CohamResult::CohamNullPointer;
+        };
+        // SAFETY: checked non-NULL; the caller guarantees `n` readable doubles.
+        let (xs, ys) = unsafe {
+            (
+                core::slice::from_raw_parts(x, n),
+                core::slice::from_raw_parts(y, n),
+            )
+        };
+        match by_name(&mut inner.config, name, Action::SetTable(xs, ys)) {
+            Ok(_) => CohamResult::CohamOk,
+            Err(r) => r,
+        }
+    })
+}
+
+fn format_into(buf: &mut [u8; 192], e: coham_core::ConfigError) -> &str {
+    use std::io::Write;
+    let mut cur = std::io::Cursor::new(&mut buf[..]);
+    let _ = write!(cur, "{e}");
+    let n = cur.position() as usize;
+    core::str::from_utf8(&buf[..n]).unwrap_or("invalid config")
+}
+
+/// Validate `*config`, build the cueing for sample time `dt_s` into `*cue` (of `cue_size` bytes,
+/// i.e. `sizeof(CohamCue)`), trimmed on the constant input (`nz_g`, `stick_pitch_lbf`). On
+/// `COHAM_INVALID_CONFIG`, `err` (if not NULL, `err_len` bytes) receives a message naming the
+/// field; `*cue` is left untouched.
+///
+/// # Safety
+/// `cue` must be NULL or valid for writes of `cue_size` bytes; `config` NULL or initialised by
+/// `coham_config_default`; `err` NULL or valid for `err_len` bytes of writes.
 #[no_mangle]
 pub unsafe extern "C" fn coham_cue_init(
     cue: *mut CohamCue,
+    cue_size: usize,
     config: *const CohamConfig,
     dt_s: f64,
     nz_g: f64,
@@ -384,24 +454,23 @@ pub unsafe extern "C" fn coham_cue_init(
     err_len: usize,
 ) -> CohamResult {
     guard(|| {
-        if cue.is_null() || config.is_null() {
+        if cue.is_null() {
             return CohamResult::CohamNullPointer;
         }
-        // SAFETY: checked non-NULL; the caller guarantees validity for reads.
-        let c = unsafe { &*config };
-        let core_cfg = match to_core(c) {
-            Ok(v) => v,
-            Err(msg) => {
-                write_message(err, err_len, msg);
-                return CohamResult::CohamInvalidConfig;
-            }
+        if cue_size < size_of::<CueInner>() {
+            write_message(err, err_len, "CohamCue: cue_size is smaller than this library needs (header from another version?)");
+            return CohamResult::CohamInvalidArgument;
+        }
+        // SAFETY: forwarded contract.
+        let cfg = match unsafe { config_ref(config) } {
+            Ok(c) => c.config,
+            Err(r) => return r,
         };
-        let built = match Cue::try_build(&core_cfg, dt_s) {
+        let built = match Cue::try_build(&cfg, dt_s) {
             Ok(v) => v,
             Err(e) => {
-                let mut msg = [0u8; 160];
-                let text = format_into(&mut msg, e);
-                write_message(err, err_len, text);
+                let mut msg = [0u8; 192];
+                write_message(err, err_len, format_into(&mut msg, e));
                 return CohamResult::CohamInvalidConfig;
             }
         };
@@ -412,10 +481,10 @@ pub unsafe extern "C" fn coham_cue_init(
                 stick_pitch_lbf,
             },
         );
-        // SAFETY: `CohamCue` is COHAM_CUE_WORDS u64s (8-aligned); `Inner` fits (const assert).
+        // SAFETY: checked non-NULL and large enough; `CohamCue` is 8-aligned.
         unsafe {
-            cue.cast::<Inner>().write(Inner {
-                magic: MAGIC,
+            cue.cast::<CueInner>().write(CueInner {
+                magic: CUE_MAGIC,
                 cue: built,
                 state,
             })
@@ -424,33 +493,10 @@ pub unsafe extern "C" fn coham_cue_init(
     })
 }
 
-fn format_into(buf: &mut [u8; 160], e: coham_core::ConfigError) -> &str {
-    use std::io::Write;
-    let mut cur = std::io::Cursor::new(&mut buf[..]);
-    let _ = write!(cur, "{e}");
-    let n = cur.position() as usize;
-    core::str::from_utf8(&buf[..n]).unwrap_or("invalid config")
-}
-
-/// # Safety
-/// `cue` must be NULL or point to a `CohamCue` that is zeroed or initialised.
-unsafe fn inner<'a>(cue: *mut CohamCue) -> Result<&'a mut Inner, CohamResult> {
-    if cue.is_null() {
-        return Err(CohamResult::CohamNullPointer);
-    }
-    // SAFETY: 8-aligned storage of at least 8 bytes; reading the magic word first.
-    let magic = unsafe { cue.cast::<u64>().read() };
-    if magic != MAGIC {
-        return Err(CohamResult::CohamNotInitialised);
-    }
-    // SAFETY: the magic word shows `coham_cue_init` wrote an `Inner` here.
-    Ok(unsafe { &mut *cue.cast::<Inner>() })
-}
-
 /// One sample. Writes `*out` on success. Bad samples are held and flagged, not refused.
 ///
 /// # Safety
-/// `cue` as for `coham_cue_init`; `out` NULL or valid for writes.
+/// `cue` as for `coham_cue_init` (after it); `out` NULL or valid for writes.
 #[no_mangle]
 pub unsafe extern "C" fn coham_cue_step(
     cue: *mut CohamCue,
@@ -463,7 +509,7 @@ pub unsafe extern "C" fn coham_cue_step(
             return CohamResult::CohamNullPointer;
         }
         // SAFETY: forwarded contract.
-        let inner = match unsafe { inner(cue) } {
+        let inner = match unsafe { cue_mut(cue) } {
             Ok(i) => i,
             Err(r) => return r,
         };
@@ -475,7 +521,7 @@ pub unsafe extern "C" fn coham_cue_step(
             },
         );
         // SAFETY: checked non-NULL; the caller guarantees validity for writes.
-        unsafe { out.write(to_c(&o)) };
+        unsafe { out.write(o) };
         CohamResult::CohamOk
     })
 }
@@ -483,7 +529,7 @@ pub unsafe extern "C" fn coham_cue_step(
 /// Re-trim the cueing on a constant input.
 ///
 /// # Safety
-/// `cue` as for `coham_cue_init`.
+/// `cue` as for `coham_cue_step`.
 #[no_mangle]
 pub unsafe extern "C" fn coham_cue_reset(
     cue: *mut CohamCue,
@@ -492,7 +538,7 @@ pub unsafe extern "C" fn coham_cue_reset(
 ) -> CohamResult {
     guard(|| {
         // SAFETY: forwarded contract.
-        let inner = match unsafe { inner(cue) } {
+        let inner = match unsafe { cue_mut(cue) } {
             Ok(i) => i,
             Err(r) => return r,
         };
@@ -507,16 +553,18 @@ pub unsafe extern "C" fn coham_cue_reset(
     })
 }
 
-/// A static, NUL-terminated description of a result code.
+/// A static, NUL-terminated description of a result code (any integer: unknown codes get a
+/// fixed string).
 #[no_mangle]
-pub extern "C" fn coham_result_str(result: CohamResult) -> *const c_char {
+pub extern "C" fn coham_result_str(result: u32) -> *const c_char {
     let s: &'static CStr = match result {
-        CohamResult::CohamOk => c"ok",
-        CohamResult::CohamNullPointer => c"a required pointer was NULL",
-        CohamResult::CohamInvalidConfig => c"invalid configuration",
-        CohamResult::CohamInvalidArgument => c"invalid argument",
-        CohamResult::CohamNotInitialised => c"CohamCue not initialised: call coham_cue_init first",
-        CohamResult::CohamPanic => c"internal error (panic caught)",
+        0 => c"ok",
+        1 => c"a required pointer was NULL",
+        2 => c"invalid configuration",
+        3 => c"invalid argument (unknown preset, filter, field or option, size too small, or bad table)",
+        4 => c"not initialised: call coham_config_default / coham_cue_init first",
+        5 => c"internal error (panic caught)",
+        _ => c"unknown result code",
     };
     s.as_ptr()
 }

@@ -1,84 +1,37 @@
 //! The whole per-sample path from stick and `Nz` to cabin command, as in the paper's diagram:
 //!
 //! ```text
-//! nz_g ──Calc Gact──> G_demand ──yaw limiter──> Omega, dOmega/dt ──> G_act, theta_true ─┐
-//! stick_pitch_lbf ──Calc G-lead──> G_lead ──────────────────────────> filter (RM|COHAM) ─┴─>
-//!     theta_cmd ──tilt limiter──> theta_cabin ──> mismatch, Holly, Omega·theta_dot
+//! nz_g ──Calc Gact──> G_demand ──yaw follower──> Omega, dOmega/dt ──> G_act, theta_true ─┐
+//! stick_pitch_lbf ──Calc G-lead──> G_lead ────────────────────────> filter (any kind) ───┴─>
+//!     theta_cmd ──tilt follower──> theta_cabin ──> mismatch, Holly, Omega·theta_dot
 //! ```
 //!
 //! The cabin aligns with the G-level the arm actually produces (`G_act` from the achieved
-//! `Omega`); with an unlimited arm this is exactly the paper's `G_act`. Commands leave the core
-//! only through the platform's followers, so they are always within the platform's limits.
+//! `Omega`); with an unlimited arm this is exactly the paper's `G_act`. The filter is any
+//! [`crate::filters::Filter`]; commands leave the core only through the platform's followers,
+//! so they are always within the platform's limits.
 
 use libm::ceil;
 
+pub use crate::columns::CueOutput;
+pub use crate::config::{CueConfig, InputLimits};
+
+use crate::caz::Caz;
 use crate::error::{finite, positive, ConfigError};
-use crate::filters::{Coham, CohamConfig, CohamState, FilterKind};
+use crate::filters::{AnyFilter, AnyFilterState, FilterInput, FilterKind};
 use crate::flags;
 use crate::holly;
 use crate::kinematics as kin;
 use crate::limiter::{Limiter, LimiterState};
-use crate::platform::{PlatformConfig, TiltAxis};
+use crate::platform::TiltAxis;
 use crate::table::Table;
-use crate::{gscale, lookup, stick};
+use crate::{gscale, stick};
 
-/// What counts as a plausible input sample.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct InputLimits {
-    /// Lowest plausible aircraft `Nz` [G].
-    pub nz_min_g: f64,
-    /// Highest plausible aircraft `Nz` [G].
-    pub nz_max_g: f64,
-    /// Largest plausible |pitch stick force| [lbf].
-    pub stick_pitch_abs_max_lbf: f64,
-    /// How long a fault is bridged by holding the last valid input before the cueing ramps to
-    /// the safe input (1 G, stick free) [s].
-    pub fault_hold_s: f64,
-}
-
-impl Default for InputLimits {
-    /// `Nz` in [-5, 12] G (beyond any fighter's structural limits), |stick| <= 100 lbf (beyond the
-    /// F-16's ~40 lbf full travel), hold 0.5 s. These are our choices, not the paper's.
-    fn default() -> Self {
-        InputLimits {
-            nz_min_g: -5.0,
-            nz_max_g: 12.0,
-            stick_pitch_abs_max_lbf: 100.0,
-            fault_hold_s: 0.5,
-        }
-    }
-}
-
-/// Everything the cueing needs, in the units people write.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CueConfig {
-    /// Rocket Man or COHAM.
-    pub filter: FilterKind,
-    /// The centrifuge.
-    pub platform: PlatformConfig,
-    /// Calc Gact: aircraft `Nz` [G] -> simulator G [G].
-    pub g_scale: Table,
-    /// Calc G-lead's stick law: pitch stick [lbf] -> incremental `Nz` [G].
-    pub stick_law: Table,
-    /// COHAM parameters (unused by Rocket Man).
-    pub coham: CohamConfig,
-    /// Input plausibility and fault handling.
-    pub input_limits: InputLimits,
-}
-
-impl Default for CueConfig {
-    /// COHAM on Desdemona with the paper's parameters.
-    fn default() -> Self {
-        CueConfig {
-            filter: FilterKind::Coham,
-            platform: PlatformConfig::desdemona(),
-            g_scale: gscale::default_table(),
-            stick_law: stick::default_table(),
-            coham: CohamConfig::default(),
-            input_limits: InputLimits::default(),
-        }
-    }
-}
+/// Shortest accepted sample time [s] (100 kHz): below it the per-sample differences lose their
+/// digits in f64.
+pub const DT_MIN_S: f64 = 1e-5;
+/// Longest accepted sample time [s] (1 Hz): cueing slower than that is not cueing.
+pub const DT_MAX_S: f64 = 1.0;
 
 /// One input sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -97,54 +50,6 @@ impl CueInput {
     };
 }
 
-/// One output sample, SI units. Rates and accelerations are backward differences over `dt_s`.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-#[repr(C)]
-pub struct CueOutput {
-    /// Simulator G-level asked for by Calc Gact [G].
-    pub g_demand_g: f64,
-    /// Radial G-level the arm achieves, `sqrt(1 + (a_R/g)^2)` [G]: the paper's `G_act`.
-    pub g_act_g: f64,
-    /// Total G-level with tangential acceleration, `GIA / g` [G].
-    pub g_sim_g: f64,
-    /// Centrifuge yaw rate [rad/s].
-    pub omega_centrifuge_rad_s: f64,
-    /// Centrifuge yaw acceleration [rad/s^2].
-    pub omega_dot_centrifuge_rad_s2: f64,
-    /// True alignment angle `atan(a_R / g)` [rad].
-    pub theta_true_rad: f64,
-    /// Filter command before the tilt follower [rad].
-    pub theta_cmd_rad: f64,
-    /// Cabin tilt sent to the platform [rad].
-    pub theta_cabin_rad: f64,
-    /// `theta_cabin - theta_true` [rad].
-    pub mismatch_rad: f64,
-    /// Cabin tilt rate [rad/s].
-    pub cabin_rate_rad_s: f64,
-    /// Cabin tilt acceleration [rad/s^2].
-    pub cabin_acc_rad_s2: f64,
-    /// Misalignment from tangential acceleration [rad] (sideways for pitch tilt, fore-aft for roll).
-    pub a_t_misalignment_rad: f64,
-    /// Holly's head angular acceleration, x (tilt axis) [rad/s^2].
-    pub alpha_x_rad_s2: f64,
-    /// Holly's head angular acceleration, y [rad/s^2].
-    pub alpha_y_rad_s2: f64,
-    /// Holly's head angular acceleration, z [rad/s^2].
-    pub alpha_z_rad_s2: f64,
-    /// Cross-coupled product `Omega theta_dot` [rad/s^2].
-    pub coriolis_rad_s2: f64,
-    /// `G_lead` from the stick [G].
-    pub g_lead_g: f64,
-    /// COHAM `G_maxunf` [G] (Rocket Man: `G_act`).
-    pub g_max_unf_g: f64,
-    /// COHAM `G_max` after LP2 [G] (Rocket Man: `G_act`).
-    pub g_max_filt_g: f64,
-    /// COHAM deviation `U_COHAM` [rad] (Rocket Man: 0).
-    pub u_coham_rad: f64,
-    /// [`crate::flags`] bits.
-    pub flags: u32,
-}
-
 /// `1 / g` [s^2/m].
 const INV_G0: f64 = 1.0 / kin::G0_M_S2;
 
@@ -154,17 +59,20 @@ fn bit(cond: bool, flag: u32) -> u32 {
     (cond as u32) * flag
 }
 
-/// Built cueing: all discretisation done, `step` only multiplies and adds.
+/// Built cueing: all discretisation done, `step` only multiplies and adds (and, for
+/// `predictive`, solves its small horizon problem).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cue {
-    filter: FilterKind,
+    filter: AnyFilter,
     tilt_axis: TiltAxis,
     radius_m: f64,
     /// `g / R` [1/s^2], for the yaw rate of a G-level without a division per sample.
     g_over_r_s2: f64,
+    /// `R / g` [s^2], for `theta_true` and its rate.
+    r_over_g_s2: f64,
     g_scale: Table,
     stick_law: Table,
-    coham: Coham,
+    caz: Caz,
     yaw: Limiter,
     tilt: Limiter,
     input_limits: InputLimits,
@@ -179,8 +87,8 @@ pub struct CueState {
     pub yaw: LimiterState,
     /// Tilt follower (`theta_cabin` [rad]).
     pub tilt: LimiterState,
-    /// COHAM's LP2.
-    pub coham: CohamState,
+    /// The filter's own state.
+    pub filter: AnyFilterState,
     /// Last valid input, held through faults.
     pub last_valid: CueInput,
     /// Consecutive faulty samples.
@@ -191,25 +99,55 @@ impl Cue {
     /// Validate `config` and build for the sample time `dt_s`.
     pub fn try_build(config: &CueConfig, dt_s: f64) -> Result<Self, ConfigError> {
         let dt_s = positive(dt_s, "dt_s")?;
-        let (yaw, tilt) = config.platform.try_build(dt_s)?;
-        let coham = Coham::try_build(&config.coham, dt_s)?;
-        let il = config.input_limits;
-        finite(il.nz_min_g, "nz_min_g")?;
-        if !(finite(il.nz_max_g, "nz_max_g")? > il.nz_min_g) {
-            return Err(ConfigError::Inconsistent("nz_max_g"));
+        if !(DT_MIN_S..=DT_MAX_S).contains(&dt_s) {
+            return Err(ConfigError::OutOfRange("dt_s"));
         }
-        positive(il.stick_pitch_abs_max_lbf, "stick_pitch_abs_max_lbf")?;
-        if !(finite(il.fault_hold_s, "fault_hold_s")? >= 0.0) || il.fault_hold_s > 60.0 {
-            return Err(ConfigError::OutOfRange("fault_hold_s"));
+        let p = &config.platform;
+        if !(p.arm_radius_m >= 0.1 && p.arm_radius_m <= 100.0) {
+            return Err(if p.arm_radius_m > 0.0 {
+                ConfigError::OutOfRange("platform.arm_radius_m")
+            } else {
+                ConfigError::NonPositive("platform.arm_radius_m")
+            });
+        }
+        let (yaw, tilt) = config.platform.try_build(dt_s)?;
+        check_table_range(&config.g_scale, "g_scale", 1.0, 20.0)?;
+        check_table_range(&config.stick_law, "stick_law", -20.0, 20.0)?;
+        let caz = config.caz.try_build()?;
+        // Every filter's section is validated, not only the running one's, so a config that
+        // is accepted is accepted for any filter it is later switched to.
+        for kind in FilterKind::ALL {
+            AnyFilter::try_build(
+                &CueConfig {
+                    filter: *kind,
+                    ..*config
+                },
+                dt_s,
+            )?;
+        }
+        let filter = AnyFilter::try_build(config, dt_s)?;
+        let il = config.input_limits;
+        finite(il.nz_min_g, "input_limits.nz_min_g")?;
+        if !(finite(il.nz_max_g, "input_limits.nz_max_g")? > il.nz_min_g) {
+            return Err(ConfigError::Inconsistent("input_limits.nz_max_g"));
+        }
+        positive(
+            il.stick_pitch_abs_max_lbf,
+            "input_limits.stick_pitch_abs_max_lbf",
+        )?;
+        if !(finite(il.fault_hold_s, "input_limits.fault_hold_s")? >= 0.0) || il.fault_hold_s > 60.0
+        {
+            return Err(ConfigError::OutOfRange("input_limits.fault_hold_s"));
         }
         Ok(Cue {
-            filter: config.filter,
+            filter,
             tilt_axis: config.platform.tilt_axis,
-            radius_m: config.platform.arm_radius_m,
-            g_over_r_s2: kin::G0_M_S2 / config.platform.arm_radius_m,
+            radius_m: p.arm_radius_m,
+            g_over_r_s2: kin::G0_M_S2 / p.arm_radius_m,
+            r_over_g_s2: p.arm_radius_m / kin::G0_M_S2,
             g_scale: config.g_scale,
             stick_law: config.stick_law,
-            coham,
+            caz,
             yaw,
             tilt,
             input_limits: il,
@@ -225,7 +163,7 @@ impl Cue {
 
     /// The filter this cueing runs.
     pub fn filter(&self) -> FilterKind {
-        self.filter
+        self.filter.kind()
     }
 
     /// The cabin axis that aligns the pilot.
@@ -261,16 +199,48 @@ impl Cue {
         }
     }
 
+    /// The filter's view of a sample: input, arm state after its drive, cabin state before.
+    /// The kinematics are those of `kinematics` (paper Eqs. GIA, centripetal, thtrue), fused to
+    /// share one square root: |(a_R, g)| = hypot; G_act = hypot/g; theta_true = atan(a_R/g);
+    /// d theta_true/dt = (2 R Omega dOmega/dt / g) / (1 + (a_R/g)^2).
+    #[inline]
+    fn filter_input(
+        &self,
+        input: CueInput,
+        g_demand_g: f64,
+        yaw: LimiterState,
+        cabin: LimiterState,
+    ) -> (FilterInput, f64) {
+        let (omega, omega_dot) = (yaw.x, yaw.v);
+        let a_r_over_g = self.r_over_g_s2 * omega * omega;
+        let hyp_over_g = libm::sqrt(a_r_over_g * a_r_over_g + 1.0);
+        let g_act_g = hyp_over_g;
+        let theta_true = libm::atan(a_r_over_g);
+        let theta_true_rate =
+            2.0 * self.r_over_g_s2 * omega * omega_dot / (1.0 + a_r_over_g * a_r_over_g);
+        let fi = FilterInput {
+            nz_g: input.nz_g,
+            stick_pitch_lbf: input.stick_pitch_lbf,
+            g_demand_g,
+            g_act_g,
+            g_lead_g: stick::g_lead_g(&self.stick_law, &self.g_scale, input.stick_pitch_lbf),
+            omega_rad_s: omega,
+            omega_dot_rad_s2: omega_dot,
+            theta_true_rad: theta_true,
+            theta_true_rate_rad_s: theta_true_rate,
+            caz_rad: self.caz.half_width_rad(g_act_g),
+            yaw,
+            cabin,
+        };
+        (fi, hyp_over_g * kin::G0_M_S2)
+    }
+
     /// One sample. Cannot fail, does not allocate, never returns a non-finite value.
     #[inline]
     pub fn step(&self, st: &mut CueState, input: CueInput) -> CueOutput {
         let (input, mut fl) = self.screen(st, input);
-        let r = self.radius_m;
 
-        // Calc Gact and the centrifuge drive. The kinematics are those of `kinematics` (paper
-        // Eqs. GIA, centripetal, thtrue), fused to share one square root and avoid divisions:
-        // Omega = sqrt(g/R sqrt(G^2 - 1)); |(a_R, g)| = hypot; G_act = hypot/g;
-        // G_sim = |(a_t, a_R, g)|/g; theta_true = atan(a_R/g); a_t misalignment = atan(a_t/hypot).
+        // Calc Gact and the centrifuge drive: Omega = sqrt(g/R sqrt(G^2 - 1)).
         let g_demand_g = gscale::g_act_g(&self.g_scale, input.nz_g);
         let omega_cmd =
             libm::sqrt(self.g_over_r_s2 * libm::sqrt((g_demand_g * g_demand_g - 1.0).max(0.0)));
@@ -278,53 +248,28 @@ impl Cue {
         fl |= bit(yaw.range_limited, flags::YAW_RATE_LIMIT)
             | bit(yaw.rate_limited, flags::YAW_ACC_LIMIT)
             | bit(yaw.acc_limited, flags::YAW_JERK_LIMIT);
-        let (omega, omega_dot) = (yaw.x, yaw.v);
-        let a_r = kin::radial_acc_m_s2(omega, r);
-        let a_t = kin::tangential_acc_m_s2(omega_dot, r);
-        let hyp_m_s2 = libm::sqrt(a_r * a_r + kin::G0_M_S2 * kin::G0_M_S2);
-        let g_act_g = hyp_m_s2 * INV_G0;
-        let theta_true = libm::atan(a_r * INV_G0);
+        let (fi, hyp_m_s2) = self.filter_input(input, g_demand_g, st.yaw, st.tilt);
 
-        // Calc G-lead and the filter.
-        let g_lead_g = stick::g_lead_g(&self.stick_law, &self.g_scale, input.stick_pitch_lbf);
-        let (theta_cmd, g_max_unf_g, g_max_filt_g, u) = match self.filter {
-            FilterKind::RocketMan => (
-                crate::filters::rocket_man_rad(theta_true),
-                g_act_g,
-                g_act_g,
-                0.0,
-            ),
-            FilterKind::Coham => {
-                let c = self
-                    .coham
-                    .step(&mut st.coham, g_act_g, g_lead_g, theta_true);
-                fl |= bit(c.saturated, flags::CAZ_SATURATED);
-                (
-                    c.theta_cmd_rad,
-                    c.g_max_unf_g,
-                    c.g_max_filt_g,
-                    c.u_coham_rad,
-                )
-            }
-        };
-
-        // The cabin drive and the measures of what it does.
-        let tilt = self.tilt.step(&mut st.tilt, theta_cmd);
+        // The filter, then the cabin drive and the measures of what it does.
+        let f = self.filter.step(&mut st.filter, &fi);
+        fl |= f.flags;
+        let tilt = self.tilt.step(&mut st.tilt, f.theta_cmd_rad);
         fl |= bit(tilt.range_limited, flags::TILT_RANGE_LIMIT)
             | bit(tilt.rate_limited, flags::TILT_RATE_LIMIT)
             | bit(tilt.acc_limited, flags::TILT_ACC_LIMIT);
+        let (omega, omega_dot) = (fi.omega_rad_s, fi.omega_dot_rad_s2);
         let [ax, ay, az] = holly::head_angular_acc_rad_s2(tilt.x, tilt.v, tilt.a, omega, omega_dot);
-        let g_sim_g = libm::sqrt(a_t * a_t + hyp_m_s2 * hyp_m_s2) * INV_G0;
+        let a_t = kin::tangential_acc_m_s2(omega_dot, self.radius_m);
         CueOutput {
             g_demand_g,
-            g_act_g,
-            g_sim_g,
+            g_act_g: fi.g_act_g,
+            g_sim_g: libm::sqrt(a_t * a_t + hyp_m_s2 * hyp_m_s2) * INV_G0,
             omega_centrifuge_rad_s: omega,
             omega_dot_centrifuge_rad_s2: omega_dot,
-            theta_true_rad: theta_true,
-            theta_cmd_rad: theta_cmd,
+            theta_true_rad: fi.theta_true_rad,
+            theta_cmd_rad: f.theta_cmd_rad,
             theta_cabin_rad: tilt.x,
-            mismatch_rad: tilt.x - theta_true,
+            mismatch_rad: tilt.x - fi.theta_true_rad,
             cabin_rate_rad_s: tilt.v,
             cabin_acc_rad_s2: tilt.a,
             // a_t = 0 whenever the arm is not accelerating: skip the arctangent then.
@@ -337,10 +282,11 @@ impl Cue {
             alpha_y_rad_s2: ay,
             alpha_z_rad_s2: az,
             coriolis_rad_s2: holly::cross_coupling_rad_s2(omega, tilt.v),
-            g_lead_g,
-            g_max_unf_g,
-            g_max_filt_g,
-            u_coham_rad: u,
+            g_lead_g: fi.g_lead_g,
+            g_max_unf_g: f.g_max_unf_g,
+            g_max_filt_g: f.g_max_filt_g,
+            u_cmd_rad: f.theta_cmd_rad - fi.theta_true_rad,
+            caz_rad: fi.caz_rad,
             flags: fl,
         }
     }
@@ -353,9 +299,18 @@ impl Cue {
     }
 }
 
+/// Every y value of a table inside `[lo, hi]` (so the kinematics stay finite), naming it.
+fn check_table_range(t: &Table, field: &'static str, lo: f64, hi: f64) -> Result<(), ConfigError> {
+    if t.ys().iter().all(|&y| y >= lo && y <= hi) && t.xs().iter().all(|&x| x.abs() <= 1e3) {
+        Ok(())
+    } else {
+        Err(ConfigError::OutOfRange(field))
+    }
+}
+
 impl CueState {
     /// Equilibrium for a constant `input` (the safe input if `input` is implausible): arm at the
-    /// yaw rate for its G-level, COHAM's LP2 settled, cabin at rest on its command.
+    /// yaw rate for its G-level, the filter settled, cabin at rest on its command.
     pub fn trimmed(cue: &Cue, input: CueInput) -> Self {
         let input = if cue.is_valid(&input) {
             input
@@ -364,23 +319,13 @@ impl CueState {
         };
         let g_demand_g = gscale::g_act_g(&cue.g_scale, input.nz_g);
         let yaw = LimiterState::at_rest(&cue.yaw, kin::omega_for_g_rad_s(g_demand_g, cue.radius_m));
-        let a_r = kin::radial_acc_m_s2(yaw.x, cue.radius_m);
-        let g_act_g = kin::g_level_g(0.0, a_r);
-        let theta_true = kin::theta_true_rad(a_r);
-        let g_lead_g = stick::g_lead_g(&cue.stick_law, &cue.g_scale, input.stick_pitch_lbf);
-        let coham = cue.coham.steady(g_act_g, g_lead_g);
-        let theta_cmd = match cue.filter {
-            FilterKind::RocketMan => theta_true,
-            FilterKind::Coham => {
-                let c = &cue.coham;
-                let caz = c.caz_rad();
-                theta_true + lookup::deviation_rad(g_act_g, c.g_low_g(), coham.lp2.x[0], caz).0
-            }
-        };
+        let rest = LimiterState::at_rest(&cue.tilt, 0.0);
+        let (fi, _) = cue.filter_input(input, g_demand_g, yaw, rest);
+        let (filter, theta_cmd) = cue.filter.steady(&fi);
         CueState {
             yaw,
             tilt: LimiterState::at_rest(&cue.tilt, theta_cmd),
-            coham,
+            filter,
             last_valid: input,
             fault_samples: 0,
         }

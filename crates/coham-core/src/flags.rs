@@ -17,11 +17,15 @@ pub const TILT_RANGE_LIMIT: u32 = 1 << 5;
 pub const TILT_RATE_LIMIT: u32 = 1 << 6;
 /// The cabin tilt-acceleration limit clipped the command.
 pub const TILT_ACC_LIMIT: u32 = 1 << 7;
-/// COHAM's lookup was saturated: `G_act` outside `[g_low, G_max]`, deviation at a CAZ bound.
+/// The COHAM family's lookup was saturated: the deviation sits at a CAZ bound.
 pub const CAZ_SATURATED: u32 = 1 << 8;
+/// `coham-smooth` / `predictive`: the braking envelope of the CAZ changed the command.
+pub const TUBE_GUARD: u32 = 1 << 9;
+/// `predictive`: the horizon solver did not converge; the filter used its fallback.
+pub const FILTER_FALLBACK: u32 = 1 << 10;
 
 /// Flag names in bit order, for hosts and logs.
-pub const NAMES: [&str; 9] = [
+pub const NAMES: [&str; 11] = [
     "input_fault",
     "safe_ramp",
     "yaw_rate_limit",
@@ -31,4 +35,6 @@ pub const NAMES: [&str; 9] = [
     "tilt_rate_limit",
     "tilt_acc_limit",
     "caz_saturated",
+    "tube_guard",
+    "filter_fallback",
 ];

@@ -12,10 +12,12 @@
 //! | Calc True Coordination      | [`kinematics`]                 |
 //! | LP2                         | [`lowpass`]                    |
 //! | Dynamic Lookup Table        | [`lookup`]                     |
-//! | Rocket Man / COHAM          | [`filters`]                    |
+//! | CAZ                         | [`caz`]                        |
+//! | Rocket Man / COHAM / newer  | [`filters`]                    |
 //! | centrifuge drives           | [`platform`], [`limiter`]      |
 //! | Coriolis measures (Holly)   | [`holly`]                      |
 //! | the whole per-sample path   | [`cue`]                        |
+//! | config and output schemas   | [`config`], [`schema`], [`columns`] |
 //!
 //! Every block splits configuration (plain data, in the units people write: deg, G, m, s) from
 //! coefficients (built once by `try_build(dt_s)`, SI and radians) and state. `step` cannot fail
@@ -23,6 +25,9 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
+pub mod caz;
+pub mod columns;
+pub mod config;
 pub mod cue;
 pub mod error;
 pub mod filters;
@@ -34,12 +39,16 @@ pub mod limiter;
 pub mod lookup;
 pub mod lowpass;
 pub mod platform;
+pub mod schema;
 pub mod stick;
 pub mod table;
 
-pub use cue::{Cue, CueConfig, CueInput, CueOutput, CueState, InputLimits};
+pub use columns::{Column, CueOutput, COLUMNS};
+pub use config::{CueConfig, InputLimits};
+pub use cue::{Cue, CueInput, CueState};
 pub use error::ConfigError;
-pub use filters::{CohamConfig, FilterKind};
+pub use filters::{CohamConfig, CohamSmoothConfig};
+pub use filters::{FilterKind, PredictiveConfig};
 pub use platform::{PlatformConfig, TiltAxis};
 pub use table::Table;
 

@@ -70,9 +70,17 @@ fn cosh_sinhc(z: f64) -> (f64, f64) {
 impl Lp2 {
     /// Discretise for sample time `dt_s`.
     pub fn try_build(config: &Lp2Config, dt_s: f64) -> Result<Self, ConfigError> {
-        let zeta = positive(config.damping, "lp2_damping")?;
-        let wn = positive(config.natural_freq_rad_s, "lp2_natural_freq_rad_s")?;
+        let zeta = positive(config.damping, "coham.lp2_damping")?;
+        let wn = positive(config.natural_freq_rad_s, "coham.lp2_natural_freq_rad_s")?;
         let h = positive(dt_s, "dt_s")?;
+        // Beyond these the discretisation's exponentials lose their meaning in f64 (cosh of
+        // hundreds overflows); no low-pass of this kind needs them.
+        if zeta > 100.0 {
+            return Err(ConfigError::OutOfRange("coham.lp2_damping"));
+        }
+        if wn > 1.0e3 || zeta * wn * h > 50.0 {
+            return Err(ConfigError::OutOfRange("coham.lp2_natural_freq_rad_s"));
+        }
         // A = s I + M with s = trace/2 = -zeta wn, M^2 = (zeta^2 - 1) wn^2 I, so
         // expm(A h) = e^{s h} (cosh(q h) I + sinh(q h)/q M), q^2 = (zeta^2 - 1) wn^2.
         let s = -zeta * wn;
@@ -149,7 +157,7 @@ mod tests {
         };
         assert_eq!(
             Lp2::try_build(&bad, 0.01).unwrap_err(),
-            ConfigError::NonPositive("lp2_damping")
+            ConfigError::NonPositive("coham.lp2_damping")
         );
         assert_eq!(
             Lp2::try_build(&Lp2Config::default(), f64::NAN).unwrap_err(),

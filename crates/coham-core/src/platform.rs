@@ -2,6 +2,7 @@
 
 use crate::error::{positive, ConfigError};
 use crate::limiter::{Limiter, Limits};
+use crate::schema::{number, ChoiceField, Visitor};
 use crate::RAD_PER_DEG;
 
 /// Which cabin axis aligns the pilot with the GIA.
@@ -37,7 +38,97 @@ pub struct PlatformConfig {
     pub tilt_axis: TiltAxis,
 }
 
+impl TiltAxis {
+    /// Names in id order.
+    pub const NAMES: &'static [&'static str] = &["pitch", "roll"];
+}
+
 impl PlatformConfig {
+    /// The schema of section `[platform]`.
+    pub fn visit<V: Visitor>(&mut self, v: &mut V) -> Result<(), V::Error> {
+        const S: &str = "platform";
+        number(
+            v,
+            S,
+            "arm_radius_m",
+            "m",
+            "Distance from the central axis to the pilot's head.",
+            &mut self.arm_radius_m,
+        )?;
+        number(
+            v,
+            S,
+            "yaw_rate_max_deg_s",
+            "deg/s",
+            "Largest central yaw rate (inf: no limit).",
+            &mut self.yaw_rate_max_deg_s,
+        )?;
+        number(
+            v,
+            S,
+            "yaw_acc_max_deg_s2",
+            "deg/s^2",
+            "Largest central yaw acceleration (inf: no limit).",
+            &mut self.yaw_acc_max_deg_s2,
+        )?;
+        number(
+            v,
+            S,
+            "yaw_jerk_max_deg_s3",
+            "deg/s^3",
+            "Largest central yaw jerk (inf: no limit).",
+            &mut self.yaw_jerk_max_deg_s3,
+        )?;
+        number(
+            v,
+            S,
+            "tilt_min_deg",
+            "deg",
+            "Lowest cabin tilt angle.",
+            &mut self.tilt_min_deg,
+        )?;
+        number(
+            v,
+            S,
+            "tilt_max_deg",
+            "deg",
+            "Highest cabin tilt angle.",
+            &mut self.tilt_max_deg,
+        )?;
+        number(
+            v,
+            S,
+            "tilt_rate_max_deg_s",
+            "deg/s",
+            "Largest cabin tilt rate (inf: no limit).",
+            &mut self.tilt_rate_max_deg_s,
+        )?;
+        number(
+            v,
+            S,
+            "tilt_acc_max_deg_s2",
+            "deg/s^2",
+            "Largest cabin tilt acceleration (inf: no limit).",
+            &mut self.tilt_acc_max_deg_s2,
+        )?;
+        let mut axis = self.tilt_axis as usize;
+        v.choice(
+            &ChoiceField {
+                section: S,
+                name: "tilt_axis",
+                options: TiltAxis::NAMES,
+                doc: "The cabin axis that aligns the pilot: pitch (Rocket Man) or roll (conventional).",
+            },
+            &mut axis,
+        )?;
+        self.tilt_axis = if axis == 1 {
+            TiltAxis::Roll
+        } else {
+            TiltAxis::Pitch
+        };
+        Ok(())
+    }
+
     /// Desdemona (TNO/AMST, Soesterberg), the paper's simulator, in Rocket Man orientation.
     ///
     /// Measured/published: arm 4 m (paper), 0-3 G sustained, yaw rate "as high as 150 deg/s",
@@ -147,7 +238,7 @@ impl PlatformConfig {
     /// Build the yaw-rate follower (position `Omega` [rad/s]) and the cabin-tilt follower
     /// (position `theta` [rad]) for `dt_s`.
     pub fn try_build(&self, dt_s: f64) -> Result<(Limiter, Limiter), ConfigError> {
-        positive(self.arm_radius_m, "arm_radius_m")?;
+        positive(self.arm_radius_m, "platform.arm_radius_m")?;
         let yaw = Limiter::try_build(
             Limits {
                 min: 0.0,
@@ -157,10 +248,10 @@ impl PlatformConfig {
             },
             dt_s,
             [
-                "yaw_rate_min",
-                "yaw_rate_max_deg_s",
-                "yaw_acc_max_deg_s2",
-                "yaw_jerk_max_deg_s3",
+                "platform.yaw_rate_min",
+                "platform.yaw_rate_max_deg_s",
+                "platform.yaw_acc_max_deg_s2",
+                "platform.yaw_jerk_max_deg_s3",
             ],
         )?;
         let tilt = Limiter::try_build(
@@ -172,10 +263,10 @@ impl PlatformConfig {
             },
             dt_s,
             [
-                "tilt_min_deg",
-                "tilt_max_deg",
-                "tilt_rate_max_deg_s",
-                "tilt_acc_max_deg_s2",
+                "platform.tilt_min_deg",
+                "platform.tilt_max_deg",
+                "platform.tilt_rate_max_deg_s",
+                "platform.tilt_acc_max_deg_s2",
             ],
         )?;
         Ok((yaw, tilt))

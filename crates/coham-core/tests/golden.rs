@@ -293,10 +293,10 @@ fn rocket_man_and_coham_match_reference_on_pull_sequence() {
             );
             assert_close(
                 case,
-                "u_coham_deg",
+                "u_cmd_deg",
                 t,
-                &deg(|o| o.u_coham_rad),
-                c.col("u_coham_deg"),
+                &deg(|o| o.u_cmd_rad),
+                c.col("u_cmd_deg"),
                 ta,
             );
         }

@@ -132,16 +132,19 @@ fn config_errors_name_the_field() {
     cfg.platform.arm_radius_m = -1.0;
     assert_eq!(
         Cue::try_build(&cfg, 0.01).unwrap_err().field(),
-        "arm_radius_m"
+        "platform.arm_radius_m"
     );
     let mut cfg = CueConfig::default();
     cfg.coham.g_floor_g = 1.2;
-    assert_eq!(Cue::try_build(&cfg, 0.01).unwrap_err().field(), "g_floor_g");
+    assert_eq!(
+        Cue::try_build(&cfg, 0.01).unwrap_err().field(),
+        "coham.g_floor_g"
+    );
     let mut cfg = CueConfig::default();
     cfg.platform.tilt_rate_max_deg_s = f64::NAN;
     assert_eq!(
         Cue::try_build(&cfg, 0.01).unwrap_err().field(),
-        "tilt_rate_max_deg_s"
+        "platform.tilt_rate_max_deg_s"
     );
     assert_eq!(
         Cue::try_build(&CueConfig::default(), 0.0)
@@ -173,9 +176,9 @@ proptest! {
     /// never beyond the CAZ.
     #[test]
     fn outputs_finite_and_within_limits(inputs in proptest::collection::vec(any_input(), 1..400),
-                                        coham in any::<bool>()) {
+                                        which in 0usize..4) {
         let p = PlatformConfig::desdemona();
-        let filter = if coham { FilterKind::Coham } else { FilterKind::RocketMan };
+        let filter = FilterKind::ALL[which];
         let c = cue(filter, p);
         let mut st = CueState::trimmed(&c, inputs[0]);
         for i in &inputs {
@@ -183,14 +186,14 @@ proptest! {
             let fields = [o.g_demand_g, o.g_act_g, o.g_sim_g, o.omega_centrifuge_rad_s, o.omega_dot_centrifuge_rad_s2,
                 o.theta_true_rad, o.theta_cmd_rad, o.theta_cabin_rad, o.mismatch_rad, o.cabin_rate_rad_s,
                 o.cabin_acc_rad_s2, o.a_t_misalignment_rad, o.alpha_x_rad_s2, o.alpha_y_rad_s2, o.alpha_z_rad_s2,
-                o.coriolis_rad_s2, o.g_lead_g, o.g_max_unf_g, o.g_max_filt_g, o.u_coham_rad];
+                o.coriolis_rad_s2, o.g_lead_g, o.g_max_unf_g, o.g_max_filt_g, o.u_cmd_rad, o.caz_rad];
             prop_assert!(fields.iter().all(|x| x.is_finite()), "non-finite output {:?}", o);
             // Limits, with 1e-9 relative slack for the final multiply by dt.
             prop_assert!(o.omega_centrifuge_rad_s <= p.yaw_rate_max_deg_s * RAD_PER_DEG * (1.0 + 1e-9));
             prop_assert!(o.omega_dot_centrifuge_rad_s2.abs() <= p.yaw_acc_max_deg_s2 * RAD_PER_DEG * (1.0 + 1e-9));
             prop_assert!(o.cabin_rate_rad_s.abs() <= p.tilt_rate_max_deg_s * RAD_PER_DEG * (1.0 + 1e-9));
             prop_assert!(o.cabin_acc_rad_s2.abs() <= p.tilt_acc_max_deg_s2 * RAD_PER_DEG * (1.0 + 1e-9));
-            prop_assert!(o.u_coham_rad.abs() <= 5.0 * RAD_PER_DEG * (1.0 + 1e-12));
+            prop_assert!(o.u_cmd_rad.abs() <= 5.0 * RAD_PER_DEG * (1.0 + 1e-12) || filter != FilterKind::Coham);
         }
     }
 

@@ -1,265 +1,246 @@
 //! `coham._core`: thin PyO3 wrappers of `coham-core`. The per-sample loop runs here in Rust,
-//! with the GIL released; Python converts units at the edges.
+//! with the GIL released; Python converts nothing per sample. The config dict and the output
+//! columns are both derived from the core's schemas (`coham_core::schema`, `COLUMNS`), so this
+//! file lists no field and no column by hand.
 #![allow(missing_docs)] // PyO3 items are documented in python/coham/_core.pyi.
 
+use coham_core::schema::{self, ChoiceField, Field, NumberField, TableField, Visitor};
 use coham_core::table::Table;
 use coham_core::{
-    flags, kinematics as kin, ConfigError, Cue, CueConfig, CueInput, CueOutput, CueState,
-    FilterKind, PlatformConfig, TiltAxis,
+    columns, flags, kinematics as kin, ConfigError, Cue, CueConfig, CueInput, CueState, FilterKind,
+    PlatformConfig, COLUMNS,
 };
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::exceptions::{PyKeyError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-/// `CueOutput`'s f64 fields, in the order of `COLUMNS`.
-fn output_values(o: &CueOutput) -> [f64; 20] {
-    [
-        o.g_demand_g,
-        o.g_act_g,
-        o.g_sim_g,
-        o.omega_centrifuge_rad_s,
-        o.omega_dot_centrifuge_rad_s2,
-        o.theta_true_rad,
-        o.theta_cmd_rad,
-        o.theta_cabin_rad,
-        o.mismatch_rad,
-        o.cabin_rate_rad_s,
-        o.cabin_acc_rad_s2,
-        o.a_t_misalignment_rad,
-        o.alpha_x_rad_s2,
-        o.alpha_y_rad_s2,
-        o.alpha_z_rad_s2,
-        o.coriolis_rad_s2,
-        o.g_lead_g,
-        o.g_max_unf_g,
-        o.g_max_filt_g,
-        o.u_coham_rad,
-    ]
-}
-
 fn config_error(e: ConfigError) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-/// Reads fields from one section of the config dict, refusing unknown keys.
-struct Section<'a, 'py> {
-    name: &'static str,
-    dict: &'a Bound<'py, PyDict>,
-    seen: Vec<String>,
+fn dotted(section: &str, name: &str) -> String {
+    if section.is_empty() {
+        name.to_owned()
+    } else {
+        format!("{section}.{name}")
+    }
 }
 
-impl<'a, 'py> Section<'a, 'py> {
-    fn new(name: &'static str, dict: &'a Bound<'py, PyDict>) -> Self {
-        Section {
-            name,
-            dict,
-            seen: Vec::new(),
+/// Reads a nested config dict into a `CueConfig`: missing fields keep their current value,
+/// wrong types and unknown options are refused naming the field.
+struct FromDict<'a, 'py> {
+    dict: &'a Bound<'py, PyDict>,
+}
+
+impl FromDict<'_, '_> {
+    fn item(&self, section: &str, name: &str) -> PyResult<Option<Bound<'_, PyAny>>> {
+        if section.is_empty() {
+            return self.dict.get_item(name);
+        }
+        match self.dict.get_item(section)? {
+            None => Ok(None),
+            Some(s) => {
+                let s = s.cast_into::<PyDict>().map_err(|_| {
+                    PyTypeError::new_err(format!(
+                        "config section `{section}`: expected a table (dict)"
+                    ))
+                })?;
+                s.get_item(name)
+            }
         }
     }
+}
 
-    fn f64(&mut self, key: &str, target: &mut f64) -> PyResult<()> {
-        self.seen.push(key.to_owned());
-        if let Some(v) = self.dict.get_item(key)? {
-            *target = v.extract::<f64>().map_err(|_| {
+impl Visitor for FromDict<'_, '_> {
+    type Error = PyErr;
+    fn number(&mut self, f: &NumberField, value: &mut f64) -> PyResult<()> {
+        if let Some(v) = self.item(f.section, f.name)? {
+            if v.is_instance_of::<pyo3::types::PyBool>() {
+                return Err(PyTypeError::new_err(format!(
+                    "config field `{}`: expected a number [{}], got a boolean",
+                    dotted(f.section, f.name),
+                    f.unit
+                )));
+            }
+            *value = v.extract::<f64>().map_err(|_| {
                 PyTypeError::new_err(format!(
-                    "config field `{}.{key}`: expected a number, got {}",
-                    self.name,
+                    "config field `{}`: expected a number [{}], got {}",
+                    dotted(f.section, f.name),
+                    f.unit,
                     v.repr().map(|r| r.to_string()).unwrap_or_default()
                 ))
             })?;
         }
         Ok(())
     }
-
-    fn vec(&mut self, key: &str) -> PyResult<Option<Vec<f64>>> {
-        self.seen.push(key.to_owned());
-        match self.dict.get_item(key)? {
-            None => Ok(None),
-            Some(v) => v.extract::<Vec<f64>>().map(Some).map_err(|_| {
-                PyTypeError::new_err(format!(
-                    "config field `{}.{key}`: expected a list of numbers",
-                    self.name
-                ))
-            }),
-        }
-    }
-
-    fn finish(self) -> PyResult<()> {
-        for k in self.dict.keys() {
-            let k: String = k.extract()?;
-            if !self.seen.contains(&k) {
-                return Err(PyKeyError::new_err(format!(
-                    "config section `{}`: unknown field `{k}` (expected one of: {})",
-                    self.name,
-                    self.seen.join(", ")
-                )));
+    fn table(&mut self, f: &TableField, value: &mut Table) -> PyResult<()> {
+        let list = |name: &str| -> PyResult<Option<Vec<f64>>> {
+            match self.item(f.section, name)? {
+                None => Ok(None),
+                Some(v) => v.extract::<Vec<f64>>().map(Some).map_err(|_| {
+                    PyTypeError::new_err(format!(
+                        "config field `{}.{name}`: expected a list of numbers",
+                        f.section
+                    ))
+                }),
             }
+        };
+        let (x, y) = (list(f.x_name)?, list(f.y_name)?);
+        if x.is_some() || y.is_some() {
+            let x = x.unwrap_or_else(|| value.xs().to_vec());
+            let y = y.unwrap_or_else(|| value.ys().to_vec());
+            *value = Table::try_new(&x, &y, f.section).map_err(config_error)?;
+        }
+        Ok(())
+    }
+    fn choice(&mut self, f: &ChoiceField, index: &mut usize) -> PyResult<()> {
+        if let Some(v) = self.item(f.section, f.name)? {
+            let name: String = v.extract().map_err(|_| {
+                PyTypeError::new_err(format!(
+                    "config field `{}`: expected one of {:?}",
+                    dotted(f.section, f.name),
+                    f.options
+                ))
+            })?;
+            let name = if f.name == "filter" {
+                FilterKind::from_name(&name)
+                    .map(|k| k.name().to_owned())
+                    .unwrap_or(name)
+            } else {
+                name
+            };
+            *index = f.options.iter().position(|o| *o == name).ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "config field `{}`: expected one of {}, got '{name}'",
+                    dotted(f.section, f.name),
+                    f.options.join(", ")
+                ))
+            })?;
         }
         Ok(())
     }
 }
 
-fn sub_dict<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py, PyDict>>> {
-    match d.get_item(key)? {
-        None => Ok(None),
-        Some(v) => v.cast_into::<PyDict>().map(Some).map_err(|_| {
-            PyTypeError::new_err(format!("config section `{key}`: expected a table (dict)"))
-        }),
-    }
-}
-
-fn table_from(
-    d: &Bound<'_, PyDict>,
-    section: &'static str,
-    xk: &str,
-    yk: &str,
-    current: Table,
-) -> PyResult<Table> {
-    let Some(t) = sub_dict(d, section)? else {
-        return Ok(current);
+/// The schema's sections and their keys, for refusing unknown keys by name.
+fn known_keys() -> Vec<(&'static str, Vec<&'static str>)> {
+    let mut out: Vec<(&'static str, Vec<&'static str>)> = Vec::new();
+    let mut add = |section: &'static str, name: &'static str| match out
+        .iter_mut()
+        .find(|(s, _)| *s == section)
+    {
+        Some((_, keys)) => keys.push(name),
+        None => out.push((section, vec![name])),
     };
-    let mut s = Section::new(section, &t);
-    let x = s.vec(xk)?.unwrap_or_else(|| current.xs().to_vec());
-    let y = s.vec(yk)?.unwrap_or_else(|| current.ys().to_vec());
-    s.finish()?;
-    Table::try_new(&x, &y, section).map_err(config_error)
+    schema::fields(|f| match f {
+        Field::Number(n) => add(n.section, n.name),
+        Field::Choice(c) => add(c.section, c.name),
+        Field::Table(t) => {
+            add(t.section, t.x_name);
+            add(t.section, t.y_name)
+        }
+    });
+    out
 }
 
-/// Build a `CueConfig` from the nested dict the Python `CueConfig.to_dict()` produces. Missing
-/// fields keep the defaults of the named platform; unknown fields are refused.
-fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<CueConfig> {
-    let mut cfg = CueConfig::default();
-    let known = [
-        "filter",
-        "platform",
-        "g_scale",
-        "stick_law",
-        "coham",
-        "input_limits",
-    ];
-    for k in d.keys() {
+fn check_keys(d: &Bound<'_, PyDict>) -> PyResult<()> {
+    let known = known_keys();
+    let top: Vec<&str> = known
+        .iter()
+        .flat_map(|(s, keys)| if s.is_empty() { keys.clone() } else { vec![*s] })
+        .collect();
+    for (k, v) in d.iter() {
         let k: String = k.extract()?;
-        if !known.contains(&k.as_str()) {
+        if !top.contains(&k.as_str()) {
             return Err(PyKeyError::new_err(format!(
                 "config: unknown section `{k}` (expected one of: {})",
-                known.join(", ")
+                top.join(", ")
             )));
         }
-    }
-    if let Some(f) = d.get_item("filter")? {
-        let name: String = f.extract()?;
-        cfg.filter = FilterKind::from_name(&name).ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "config field `filter`: expected 'coham' or 'rocketman', got '{name}'"
-            ))
-        })?;
-    }
-    if let Some(p) = sub_dict(d, "platform")? {
-        let mut s = Section::new("platform", &p);
-        let c = &mut cfg.platform;
-        s.f64("arm_radius_m", &mut c.arm_radius_m)?;
-        s.f64("yaw_rate_max_deg_s", &mut c.yaw_rate_max_deg_s)?;
-        s.f64("yaw_acc_max_deg_s2", &mut c.yaw_acc_max_deg_s2)?;
-        s.f64("yaw_jerk_max_deg_s3", &mut c.yaw_jerk_max_deg_s3)?;
-        s.f64("tilt_min_deg", &mut c.tilt_min_deg)?;
-        s.f64("tilt_max_deg", &mut c.tilt_max_deg)?;
-        s.f64("tilt_rate_max_deg_s", &mut c.tilt_rate_max_deg_s)?;
-        s.f64("tilt_acc_max_deg_s2", &mut c.tilt_acc_max_deg_s2)?;
-        s.seen.push("tilt_axis".into());
-        if let Some(a) = p.get_item("tilt_axis")? {
-            let a: String = a.extract()?;
-            c.tilt_axis = match a.as_str() {
-                "pitch" => TiltAxis::Pitch,
-                "roll" => TiltAxis::Roll,
-                _ => {
-                    return Err(PyValueError::new_err(format!(
-                        "config field `platform.tilt_axis`: expected 'pitch' or 'roll', got '{a}'"
-                    )))
+        if let Some((section, keys)) = known.iter().find(|(s, _)| *s == k) {
+            if let Ok(sub) = v.cast_into::<PyDict>() {
+                for key in sub.keys() {
+                    let key: String = key.extract()?;
+                    if !keys.contains(&key.as_str()) {
+                        return Err(PyKeyError::new_err(format!(
+                            "config section `{section}`: unknown field `{key}` (expected one of: {})",
+                            keys.join(", ")
+                        )));
+                    }
                 }
-            };
+            }
         }
-        s.finish()?;
     }
-    cfg.g_scale = table_from(d, "g_scale", "nz_g", "g_sim_g", cfg.g_scale)?;
-    cfg.stick_law = table_from(
-        d,
-        "stick_law",
-        "stick_pitch_lbf",
-        "nz_incremental_g",
-        cfg.stick_law,
-    )?;
-    if let Some(p) = sub_dict(d, "coham")? {
-        let mut s = Section::new("coham", &p);
-        let c = &mut cfg.coham;
-        s.f64("caz_deg", &mut c.caz_deg)?;
-        s.f64("g_floor_g", &mut c.g_floor_g)?;
-        s.f64("g_low_g", &mut c.g_low_g)?;
-        s.f64("lp2_damping", &mut c.lp2_damping)?;
-        s.f64("lp2_natural_freq_rad_s", &mut c.lp2_natural_freq_rad_s)?;
-        s.finish()?;
-    }
-    if let Some(p) = sub_dict(d, "input_limits")? {
-        let mut s = Section::new("input_limits", &p);
-        let c = &mut cfg.input_limits;
-        s.f64("nz_min_g", &mut c.nz_min_g)?;
-        s.f64("nz_max_g", &mut c.nz_max_g)?;
-        s.f64("stick_pitch_abs_max_lbf", &mut c.stick_pitch_abs_max_lbf)?;
-        s.f64("fault_hold_s", &mut c.fault_hold_s)?;
-        s.finish()?;
-    }
+    Ok(())
+}
+
+/// Build a `CueConfig` from a nested dict (as `CueConfig.to_dict()` gives): missing fields
+/// keep the defaults of Desdemona; unknown sections and fields are refused.
+fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<CueConfig> {
+    check_keys(d)?;
+    let mut cfg = CueConfig::default();
+    cfg.visit(&mut FromDict { dict: d })?;
     Ok(cfg)
 }
 
+/// Writes a `CueConfig` into a nested dict.
+struct ToDict<'py> {
+    py: Python<'py>,
+    dict: Bound<'py, PyDict>,
+}
+
+impl<'py> ToDict<'py> {
+    fn section(&self, name: &str) -> PyResult<Bound<'py, PyDict>> {
+        if name.is_empty() {
+            return Ok(self.dict.clone());
+        }
+        match self.dict.get_item(name)? {
+            Some(s) => Ok(s.cast_into::<PyDict>()?),
+            None => {
+                let s = PyDict::new(self.py);
+                self.dict.set_item(name, &s)?;
+                Ok(s)
+            }
+        }
+    }
+}
+
+impl Visitor for ToDict<'_> {
+    type Error = PyErr;
+    fn number(&mut self, f: &NumberField, value: &mut f64) -> PyResult<()> {
+        self.section(f.section)?.set_item(f.name, *value)
+    }
+    fn table(&mut self, f: &TableField, value: &mut Table) -> PyResult<()> {
+        let s = self.section(f.section)?;
+        s.set_item(f.x_name, PyList::new(self.py, value.xs())?)?;
+        s.set_item(f.y_name, PyList::new(self.py, value.ys())?)
+    }
+    fn choice(&mut self, f: &ChoiceField, index: &mut usize) -> PyResult<()> {
+        self.section(f.section)?.set_item(f.name, f.options[*index])
+    }
+}
+
 fn config_to_dict<'py>(py: Python<'py>, cfg: &CueConfig) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("filter", cfg.filter.name())?;
-    let p = PyDict::new(py);
-    let c = &cfg.platform;
-    p.set_item("arm_radius_m", c.arm_radius_m)?;
-    p.set_item("yaw_rate_max_deg_s", c.yaw_rate_max_deg_s)?;
-    p.set_item("yaw_acc_max_deg_s2", c.yaw_acc_max_deg_s2)?;
-    p.set_item("yaw_jerk_max_deg_s3", c.yaw_jerk_max_deg_s3)?;
-    p.set_item("tilt_min_deg", c.tilt_min_deg)?;
-    p.set_item("tilt_max_deg", c.tilt_max_deg)?;
-    p.set_item("tilt_rate_max_deg_s", c.tilt_rate_max_deg_s)?;
-    p.set_item("tilt_acc_max_deg_s2", c.tilt_acc_max_deg_s2)?;
-    p.set_item(
-        "tilt_axis",
-        match c.tilt_axis {
-            TiltAxis::Pitch => "pitch",
-            TiltAxis::Roll => "roll",
-        },
-    )?;
-    d.set_item("platform", p)?;
-    let g = PyDict::new(py);
-    g.set_item("nz_g", PyList::new(py, cfg.g_scale.xs())?)?;
-    g.set_item("g_sim_g", PyList::new(py, cfg.g_scale.ys())?)?;
-    d.set_item("g_scale", g)?;
-    let s = PyDict::new(py);
-    s.set_item("stick_pitch_lbf", PyList::new(py, cfg.stick_law.xs())?)?;
-    s.set_item("nz_incremental_g", PyList::new(py, cfg.stick_law.ys())?)?;
-    d.set_item("stick_law", s)?;
-    let k = PyDict::new(py);
-    let c = &cfg.coham;
-    k.set_item("caz_deg", c.caz_deg)?;
-    k.set_item("g_floor_g", c.g_floor_g)?;
-    k.set_item("g_low_g", c.g_low_g)?;
-    k.set_item("lp2_damping", c.lp2_damping)?;
-    k.set_item("lp2_natural_freq_rad_s", c.lp2_natural_freq_rad_s)?;
-    d.set_item("coham", k)?;
-    let l = PyDict::new(py);
-    let c = &cfg.input_limits;
-    l.set_item("nz_min_g", c.nz_min_g)?;
-    l.set_item("nz_max_g", c.nz_max_g)?;
-    l.set_item("stick_pitch_abs_max_lbf", c.stick_pitch_abs_max_lbf)?;
-    l.set_item("fault_hold_s", c.fault_hold_s)?;
-    d.set_item("input_limits", l)?;
-    Ok(d)
+    let mut w = ToDict {
+        py,
+        dict: PyDict::new(py),
+    };
+    let mut copy = *cfg;
+    copy.visit(&mut w)?;
+    Ok(w.dict)
 }
 
 fn build(config: &Bound<'_, PyDict>, dt_s: f64) -> PyResult<Cue> {
     Cue::try_build(&config_from_dict(config)?, dt_s).map_err(config_error)
+}
+
+fn filter_kind(filter: &str) -> PyResult<FilterKind> {
+    FilterKind::from_name(filter).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "filter: expected one of {}, got '{filter}'",
+            FilterKind::NAMES.join(", ")
+        ))
+    })
 }
 
 /// The default configuration for a platform preset and filter, as a nested dict.
@@ -270,25 +251,13 @@ fn default_config<'py>(
     platform: &str,
     filter: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let p = PlatformConfig::preset(platform).ok_or_else(|| {
+    let cfg = CueConfig::preset(platform, filter_kind(filter)?).ok_or_else(|| {
         PyValueError::new_err(format!(
-            "platform: expected one of {:?}, got '{platform}'",
-            PlatformConfig::PRESETS
+            "platform: expected one of {}, got '{platform}'",
+            PlatformConfig::PRESETS.join(", ")
         ))
     })?;
-    let f = FilterKind::from_name(filter).ok_or_else(|| {
-        PyValueError::new_err(format!(
-            "filter: expected 'coham' or 'rocketman', got '{filter}'"
-        ))
-    })?;
-    config_to_dict(
-        py,
-        &CueConfig {
-            filter: f,
-            platform: p,
-            ..CueConfig::default()
-        },
-    )
+    config_to_dict(py, &cfg)
 }
 
 /// Validate a config dict for `dt_s`; returns it completed with defaults, raises naming the field.
@@ -303,39 +272,84 @@ fn validate_config<'py>(
     config_to_dict(py, &cfg)
 }
 
-/// Degrees per radian, for the output columns.
-const DEG: f64 = coham_core::DEG_PER_RAD;
+/// The config schema: one dict per field, in TOML order (`section`, `name`, `kind` = `number`
+/// | `table` | `choice`, and `unit`, `doc`, `x_name`/`y_name`, `options` as they apply).
+#[pyfunction]
+fn config_schema<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+    let out = PyList::empty(py);
+    let mut err = None;
+    schema::fields(|f| {
+        let d = PyDict::new(py);
+        let r = (|| -> PyResult<()> {
+            match f {
+                Field::Number(n) => {
+                    d.set_item("kind", "number")?;
+                    d.set_item("section", n.section)?;
+                    d.set_item("name", n.name)?;
+                    d.set_item("unit", n.unit)?;
+                    d.set_item("doc", n.doc)?;
+                }
+                Field::Table(t) => {
+                    d.set_item("kind", "table")?;
+                    d.set_item("section", t.section)?;
+                    d.set_item("name", t.section)?;
+                    d.set_item("x_name", t.x_name)?;
+                    d.set_item("y_name", t.y_name)?;
+                    d.set_item("doc", t.doc)?;
+                }
+                Field::Choice(c) => {
+                    d.set_item("kind", "choice")?;
+                    d.set_item("section", c.section)?;
+                    d.set_item("name", c.name)?;
+                    d.set_item("options", c.options.to_vec())?;
+                    d.set_item("doc", c.doc)?;
+                }
+            }
+            out.append(d)
+        })();
+        if let Err(e) = r {
+            err.get_or_insert(e);
+        }
+    });
+    match err {
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
+}
 
-/// Output columns in final units (the CLI's names), in the order of `output_values`: (column,
-/// scale). The conversion happens in the loop, so Python allocates nothing per column.
-const COLUMNS: [(&str, f64); 20] = [
-    ("g_demand_g", 1.0),
-    ("g_act_g", 1.0),
-    ("g_sim_g", 1.0),
-    ("omega_centrifuge_rad_s", 1.0),
-    ("omega_dot_centrifuge_rad_s2", 1.0),
-    ("theta_true_deg", DEG),
-    ("theta_cmd_deg", DEG),
-    ("theta_cabin_deg", DEG),
-    ("mismatch_deg", DEG),
-    ("cabin_rate_deg_s", DEG),
-    ("cabin_acc_deg_s2", DEG),
-    ("a_t_misalignment_deg", DEG),
-    ("alpha_x_deg_s2", DEG),
-    ("alpha_y_deg_s2", DEG),
-    ("alpha_z_deg_s2", DEG),
-    ("coriolis_deg_s2", DEG),
-    ("g_lead_g", 1.0),
-    ("g_max_unf_g", 1.0),
-    ("g_max_filt_g", 1.0),
-    ("u_coham_deg", DEG),
-];
+/// Output columns of `filter` in file order (without the input columns and `status_flags`).
+#[pyfunction]
+fn output_columns(filter: &str) -> PyResult<Vec<&'static str>> {
+    let k = filter_kind(filter)?;
+    Ok(columns_of(k).map(|c| c.name).collect())
+}
 
-/// Columns only COHAM produces (the last four of `COLUMNS`).
-const N_COMMON: usize = 16;
+/// The column table: one dict per column (`name`, `unit`, `doc`, `filters`).
+#[pyfunction]
+fn column_table<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+    let out = PyList::empty(py);
+    for c in COLUMNS.iter() {
+        let d = PyDict::new(py);
+        d.set_item("name", c.name)?;
+        d.set_item("unit", c.unit)?;
+        d.set_item("doc", c.doc)?;
+        let fs: Vec<&str> = FilterKind::ALL
+            .iter()
+            .filter(|k| c.produced_by(**k))
+            .map(|k| k.name())
+            .collect();
+        d.set_item("filters", fs)?;
+        out.append(d)?;
+    }
+    Ok(out)
+}
 
-/// Run the cueing over whole arrays (trimmed on the first sample). Returns the output columns
-/// in the CLI's units and names (deg, G), COHAM's own columns only for COHAM, and `status_flags`.
+fn columns_of(filter: FilterKind) -> impl Iterator<Item = &'static coham_core::Column> {
+    COLUMNS.iter().filter(move |c| c.produced_by(filter))
+}
+
+/// Run the cueing over whole arrays (trimmed on the first sample). Returns the filter's output
+/// columns in edge units (deg, G) and `status_flags`.
 #[pyfunction]
 fn cue_columns<'py>(
     py: Python<'py>,
@@ -355,9 +369,9 @@ fn cue_columns<'py>(
         )));
     }
     let n = nz.len();
-    let ncols = n_columns(cue.filter());
-    let (cols, fl) = py.detach(|| {
-        let mut cols: Vec<Vec<f64>> = (0..ncols).map(|_| Vec::with_capacity(n)).collect();
+    let cols: Vec<&coham_core::Column> = columns_of(cue.filter()).collect();
+    let (data, fl) = py.detach(|| {
+        let mut data: Vec<Vec<f64>> = cols.iter().map(|_| Vec::with_capacity(n)).collect();
         let mut fl = Vec::with_capacity(n);
         if n > 0 {
             let mut st = CueState::trimmed(
@@ -375,21 +389,19 @@ fn cue_columns<'py>(
                         stick_pitch_lbf,
                     },
                 );
-                for ((c, v), &(_, scale)) in
-                    cols.iter_mut().zip(output_values(&o)).zip(COLUMNS.iter())
-                {
-                    c.push(v * scale);
+                for (d, c) in data.iter_mut().zip(&cols) {
+                    d.push((c.get)(&o) * c.scale);
                 }
                 fl.push(o.flags);
             }
         }
-        (cols, fl)
+        (data, fl)
     });
     let d = PyDict::new(py);
-    for (c, &(name, _)) in cols.into_iter().zip(COLUMNS.iter()) {
-        d.set_item(name, c.into_pyarray(py))?;
+    for (v, c) in data.into_iter().zip(&cols) {
+        d.set_item(c.name, v.into_pyarray(py))?;
     }
-    d.set_item("status_flags", fl.into_pyarray(py))?;
+    d.set_item(columns::STATUS_COLUMN, fl.into_pyarray(py))?;
     Ok(d)
 }
 
@@ -398,21 +410,6 @@ fn cue_columns<'py>(
 struct Cueing {
     cue: Cue,
     state: CueState,
-}
-
-impl Cueing {
-    fn ncols(&self) -> usize {
-        n_columns(self.cue.filter())
-    }
-}
-
-/// How many of `COLUMNS` a filter produces.
-fn n_columns(filter: FilterKind) -> usize {
-    if filter == FilterKind::Coham {
-        COLUMNS.len()
-    } else {
-        N_COMMON
-    }
 }
 
 #[pymethods]
@@ -451,10 +448,10 @@ impl Cueing {
             },
         );
         let d = PyDict::new(py);
-        for (v, &(name, scale)) in output_values(&o).into_iter().zip(&COLUMNS[..self.ncols()]) {
-            d.set_item(name, v * scale)?;
+        for c in columns_of(self.cue.filter()) {
+            d.set_item(c.name, (c.get)(&o) * c.scale)?;
         }
-        d.set_item("status_flags", o.flags)?;
+        d.set_item(columns::STATUS_COLUMN, o.flags)?;
         Ok(d)
     }
 
@@ -495,16 +492,22 @@ fn theta_true_from_g_rad(g_level_g: f64) -> f64 {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(validate_config, m)?)?;
+    m.add_function(wrap_pyfunction!(config_schema, m)?)?;
+    m.add_function(wrap_pyfunction!(output_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(column_table, m)?)?;
     m.add_function(wrap_pyfunction!(cue_columns, m)?)?;
     m.add_function(wrap_pyfunction!(omega_for_g_rad_s, m)?)?;
     m.add_function(wrap_pyfunction!(theta_true_from_g_rad, m)?)?;
     m.add_class::<Cueing>()?;
     m.add(
         "OUTPUT_COLUMNS",
-        COLUMNS.iter().map(|c| c.0).collect::<Vec<_>>(),
+        COLUMNS.iter().map(|c| c.name).collect::<Vec<_>>(),
     )?;
     m.add("FLAG_NAMES", flags::NAMES.to_vec())?;
     m.add("PLATFORMS", PlatformConfig::PRESETS.to_vec())?;
+    m.add("FILTERS", FilterKind::NAMES.to_vec())?;
     m.add("G0_M_S2", kin::G0_M_S2)?;
+    m.add("DT_MIN_S", coham_core::cue::DT_MIN_S)?;
+    m.add("DT_MAX_S", coham_core::cue::DT_MAX_S)?;
     Ok(())
 }

@@ -44,8 +44,15 @@ FLIGHT_COLUMNS = (
     "lat_deg",
     "lon_deg",
 )
-#: Cueing columns kept per filter (those of ``coham cue`` without its input columns).
-CUE_COLUMNS = tuple(_core.OUTPUT_COLUMNS) + ("status_flags",)
+#: The filters a simulation cues, under their column prefixes.
+SIM_FILTERS = (("rm", "rocketman"), ("coham", "coham"))
+
+
+def cue_columns(filter: str) -> tuple[str, ...]:
+    """Cueing columns kept for a filter: those of ``coham cue`` without its input columns."""
+    return tuple(_core.output_columns(filter)) + ("status_flags",)
+
+
 ADAPTER_FIELDS = frozenset(f for f, _, _ in PROPERTIES)
 ENVELOPE = {"altitude_ft": (300.0, 40000.0), "airspeed_true_kt": (150.0, 700.0)}
 
@@ -85,21 +92,14 @@ def simulate(
     pilot = Pilot(cfg, dt_s, scenario.airspeed_kt, scenario.altitude_ft, ac.trim_throttle_norm, gains, seed)
     cues = {
         name: _core.Cueing(cfg.with_filter(flt).to_dict(), dt_s, s["nz_pilot_g"], 0.0)
-        for name, flt in (("rm", "rocketman"), ("coham", "coham"))
+        for name, flt in SIM_FILTERS
     }
     flight = {c: np.empty(n) for c in FLIGHT_COLUMNS}
-    cued = {
-        f"{name}_{c}": np.empty(n)
-        for name in cues
-        for c in CUE_COLUMNS
-        if not (name == "rm" and c in ("g_lead_g", "g_max_unf_g", "g_max_filt_g", "u_coham_deg"))
-    }
+    cued = {f"{name}_{c}": np.empty(n) for name, flt in SIM_FILTERS for c in cue_columns(flt)}
     # Set-up, not per step: the adapter's fields to log, and each filter's (output column,
     # destination array) pairs.
     state_columns = [(c, flight[c]) for c in FLIGHT_COLUMNS if c in ADAPTER_FIELDS]
-    targets = {
-        name: [(c, cued[f"{name}_{c}"]) for c in CUE_COLUMNS if f"{name}_{c}" in cued] for name in cues
-    }
+    targets = {name: [(c, cued[f"{name}_{c}"]) for c in cue_columns(flt)] for name, flt in SIM_FILTERS}
     report_every = max(1, n // 200)
     for k in range(n):
         sp, sr, thr = pilot.step(float(nz_target[k]), float(turn[k]), s)

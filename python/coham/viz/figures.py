@@ -63,7 +63,7 @@ def _save(fig, out_dir: Path, name: str) -> list[Path]:
 
 
 def _caz_deg(df: pd.DataFrame) -> float:
-    u = df["coham_u_coham_deg"].abs().max()
+    u = df["coham_u_cmd_deg"].abs().max()
     return float(round(u, 3)) if u > 0 else 5.0
 
 

@@ -4,17 +4,21 @@
 //! 2. `G_max = LP2(G_maxunf)` (damping 1, natural frequency 1 rad/s);
 //! 3. `U_COHAM = interp(G_act; [g_low, G_max] -> [+caz, -caz])`, clamped (g_low 1.4 G, CAZ 5 deg);
 //! 4. `theta_COHAM = theta_true + U_COHAM`, so `|theta_COHAM - theta_true| <= caz` always.
+//!
+//! The CAZ half-width is the `[caz]` table at `G_act` (5 deg at every G by default: the paper's
+//! value); a G-dependent table generalises the paper's static CAZ.
 
-use crate::error::{finite, positive, ConfigError};
+use super::{Filter, FilterInput, FilterOutput};
+use crate::error::{finite, ConfigError};
+use crate::flags;
 use crate::lookup;
 use crate::lowpass::{Lp2, Lp2Config, Lp2State};
-use crate::RAD_PER_DEG;
+use crate::schema::{number, Visitor};
+use crate::CueConfig;
 
-/// COHAM parameters (paper defaults).
+/// COHAM parameters (paper defaults). Shared by `coham-smooth`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CohamConfig {
-    /// Half-width of the Coherent Alignment Zone [deg] (paper: 5).
-    pub caz_deg: f64,
     /// Floor of `G_maxunf` [G] (paper: 1.8).
     pub g_floor_g: f64,
     /// Low end of the lookup's x-vector [G] (paper: 1.4, the baseline).
@@ -28,7 +32,6 @@ pub struct CohamConfig {
 impl Default for CohamConfig {
     fn default() -> Self {
         CohamConfig {
-            caz_deg: 5.0,
             g_floor_g: 1.8,
             g_low_g: 1.4,
             lp2_damping: 1.0,
@@ -37,10 +40,48 @@ impl Default for CohamConfig {
     }
 }
 
+impl CohamConfig {
+    /// The schema of section `[coham]`.
+    pub fn visit<V: Visitor>(&mut self, v: &mut V) -> Result<(), V::Error> {
+        const S: &str = "coham";
+        number(
+            v,
+            S,
+            "g_floor_g",
+            "G",
+            "Floor of G_maxunf (paper: 1.8).",
+            &mut self.g_floor_g,
+        )?;
+        number(
+            v,
+            S,
+            "g_low_g",
+            "G",
+            "Low end of the lookup's x-vector (paper: 1.4, the baseline).",
+            &mut self.g_low_g,
+        )?;
+        number(
+            v,
+            S,
+            "lp2_damping",
+            "-",
+            "LP2 damping ratio (paper: 1).",
+            &mut self.lp2_damping,
+        )?;
+        number(
+            v,
+            S,
+            "lp2_natural_freq_rad_s",
+            "rad/s",
+            "LP2 natural frequency (paper: 1).",
+            &mut self.lp2_natural_freq_rad_s,
+        )
+    }
+}
+
 /// Built COHAM coefficients.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Coham {
-    caz_rad: f64,
     g_floor_g: f64,
     g_low_g: f64,
     lp2: Lp2,
@@ -53,32 +94,16 @@ pub struct CohamState {
     pub lp2: Lp2State,
 }
 
-/// One COHAM sample.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CohamOutput {
-    /// Cabin command `theta_true + U_COHAM` [rad].
-    pub theta_cmd_rad: f64,
-    /// `max(G_act, G_lead, g_floor)` [G].
-    pub g_max_unf_g: f64,
-    /// `LP2(G_maxunf)` [G].
-    pub g_max_filt_g: f64,
-    /// Deviation from the true angle [rad], within `+-caz`.
-    pub u_coham_rad: f64,
-    /// The deviation sits on a CAZ bound.
-    pub saturated: bool,
-}
-
 impl Coham {
-    /// Validate and discretise for `dt_s`.
-    pub fn try_build(config: &CohamConfig, dt_s: f64) -> Result<Self, ConfigError> {
-        let caz_deg = positive(config.caz_deg, "caz_deg")?;
-        if caz_deg > 45.0 {
-            return Err(ConfigError::OutOfRange("caz_deg"));
+    /// Validate `[coham]` and discretise LP2 for `dt_s`.
+    pub fn try_build_section(config: &CohamConfig, dt_s: f64) -> Result<Self, ConfigError> {
+        let g_low_g = finite(config.g_low_g, "coham.g_low_g")?;
+        let g_floor_g = finite(config.g_floor_g, "coham.g_floor_g")?;
+        if !(g_floor_g > g_low_g) || g_floor_g > 20.0 {
+            return Err(ConfigError::Inconsistent("coham.g_floor_g"));
         }
-        let g_low_g = finite(config.g_low_g, "g_low_g")?;
-        let g_floor_g = finite(config.g_floor_g, "g_floor_g")?;
-        if !(g_floor_g > g_low_g) {
-            return Err(ConfigError::Inconsistent("g_floor_g"));
+        if !(g_low_g >= 1.0) {
+            return Err(ConfigError::OutOfRange("coham.g_low_g"));
         }
         let lp2 = Lp2::try_build(
             &Lp2Config {
@@ -88,7 +113,6 @@ impl Coham {
             dt_s,
         )?;
         Ok(Coham {
-            caz_rad: caz_deg * RAD_PER_DEG,
             g_floor_g,
             g_low_g,
             lp2,
@@ -110,44 +134,51 @@ impl Coham {
         }
     }
 
-    /// Steady state for constant `G_act` and `G_lead`.
-    pub fn steady(&self, g_act_g: f64, g_lead_g: f64) -> CohamState {
+    /// Steady LP2 state for constant `G_act` and `G_lead`.
+    pub fn steady_state(&self, g_act_g: f64, g_lead_g: f64) -> CohamState {
         CohamState {
             lp2: Lp2State::steady(self.g_max_unf_g(g_act_g, g_lead_g)),
         }
     }
 
-    /// One sample.
+    /// Advance LP2 one sample: returns `(G_maxunf, G_max)`; `G_max` is the LP2 output at the
+    /// start of the sample (known before `G_act`, so the lookup's reciprocal is off the critical
+    /// path).
     #[inline]
-    pub fn step(
-        &self,
-        st: &mut CohamState,
-        g_act_g: f64,
-        g_lead_g: f64,
-        theta_true_rad: f64,
-    ) -> CohamOutput {
-        let g_max_unf_g = self.g_max_unf_g(g_act_g, g_lead_g);
-        let g_max_filt_g = self.lp2.step(&mut st.lp2, g_max_unf_g);
-        let (u, saturated) =
-            lookup::deviation_rad(g_act_g, self.g_low_g, g_max_filt_g, self.caz_rad);
-        CohamOutput {
-            theta_cmd_rad: theta_true_rad + u,
-            g_max_unf_g,
-            g_max_filt_g,
-            u_coham_rad: u,
-            saturated,
-        }
-    }
-}
-
-impl Coham {
-    /// CAZ half-width [rad].
-    pub fn caz_rad(&self) -> f64 {
-        self.caz_rad
+    pub fn g_max_g(&self, st: &mut CohamState, input: &FilterInput) -> (f64, f64) {
+        let unf = self.g_max_unf_g(input.g_act_g, input.g_lead_g);
+        (unf, self.lp2.step(&mut st.lp2, unf))
     }
 
     /// Low end of the lookup's x-vector [G].
     pub fn g_low_g(&self) -> f64 {
         self.g_low_g
+    }
+}
+
+impl Filter for Coham {
+    type State = CohamState;
+
+    fn try_build(config: &CueConfig, dt_s: f64) -> Result<Self, ConfigError> {
+        Self::try_build_section(&config.coham, dt_s)
+    }
+
+    fn steady(&self, input: &FilterInput) -> (CohamState, f64) {
+        let st = self.steady_state(input.g_act_g, input.g_lead_g);
+        let u = lookup::deviation_rad(input.g_act_g, self.g_low_g, st.lp2.x[0], input.caz_rad).0;
+        (st, input.theta_true_rad + u)
+    }
+
+    #[inline]
+    fn step(&self, st: &mut CohamState, input: &FilterInput) -> FilterOutput {
+        let (g_max_unf_g, g_max_filt_g) = self.g_max_g(st, input);
+        let (u, saturated) =
+            lookup::deviation_rad(input.g_act_g, self.g_low_g, g_max_filt_g, input.caz_rad);
+        FilterOutput {
+            theta_cmd_rad: input.theta_true_rad + u,
+            g_max_unf_g,
+            g_max_filt_g,
+            flags: (saturated as u32) * flags::CAZ_SATURATED,
+        }
     }
 }

@@ -1,37 +1,217 @@
-//! The cueing filters: conventional "Rocket Man" and COHAM. Each turns the G-level the arm
-//! produces into a cabin tilt command.
+//! The cueing filters: each turns what the arm does (and what the stick predicts) into a cabin
+//! tilt command, between the yaw drive and the tilt drive of [`crate::Cue`].
+//!
+//! Every filter implements [`Filter`], in the style of the idsp blocks: plain-data config ->
+//! `try_build(config, dt_s)` (all validation and discretisation) -> `step(&self, &mut State,
+//! &FilterInput) -> FilterOutput`, which cannot fail and does not allocate, plus `steady` for a
+//! run that starts trimmed. [`AnyFilter`] is the closed set the cueing can run, chosen at run
+//! time by [`FilterKind`]; adding a filter means a module here, a variant in [`filter_set!`]'s
+//! list and its config section in [`crate::CueConfig`].
+//!
+//! | filter | module | what it does |
+//! |---|---|---|
+//! | `rocketman` | [`rocketman`] | conventional cueing: the cabin follows the true angle |
+//! | `coham` | [`coham`] | the paper's COHAM, exactly as written |
+//! | `coham-smooth` | [`coham_smooth`] | COHAM made fit for a limited platform |
+//! | `predictive` | [`predictive`] | receding-horizon optimisation on a forecast of the true angle |
 
-mod coham;
-mod rocketman;
+pub mod coham;
+pub mod coham_smooth;
+pub mod predictive;
+pub mod rocketman;
 
-pub use coham::{Coham, CohamConfig, CohamOutput, CohamState};
-pub use rocketman::rocket_man_rad;
+pub use coham::{Coham, CohamConfig, CohamState};
+pub use coham_smooth::{CohamSmooth, CohamSmoothConfig, CohamSmoothState};
+pub use predictive::{Predictive, PredictiveConfig, PredictiveState};
+pub use rocketman::RocketMan;
 
-/// Which filter the cueing runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u8)]
-pub enum FilterKind {
-    /// Conventional cueing: the cabin follows the true alignment angle.
-    RocketMan = 0,
-    /// COHAM: lead, then lag, the true angle within the Coherent Alignment Zone.
-    Coham = 1,
+use crate::error::ConfigError;
+use crate::limiter::LimiterState;
+use crate::CueConfig;
+
+/// What a filter sees each sample, SI units. Everything here is known exactly at the sample:
+/// the screened input, the arm's state after its own drive stepped, and the cabin's state
+/// before this sample's tilt step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilterInput {
+    /// Screened aircraft `Nz` [G] (the last valid sample during a fault).
+    pub nz_g: f64,
+    /// Screened pitch stick force [lbf], positive aft.
+    pub stick_pitch_lbf: f64,
+    /// Simulator G asked for by Calc Gact [G].
+    pub g_demand_g: f64,
+    /// Radial G the arm achieves [G] (the paper's `G_act`).
+    pub g_act_g: f64,
+    /// `G_lead` from the stick [G].
+    pub g_lead_g: f64,
+    /// Arm yaw rate `Omega` [rad/s].
+    pub omega_rad_s: f64,
+    /// Arm yaw acceleration [rad/s^2].
+    pub omega_dot_rad_s2: f64,
+    /// True alignment angle `atan(a_R / g)` [rad].
+    pub theta_true_rad: f64,
+    /// Its time derivative `d theta_true / dt` from `Omega` and `dOmega/dt` [rad/s].
+    pub theta_true_rate_rad_s: f64,
+    /// CAZ half-width at `G_act` [rad].
+    pub caz_rad: f64,
+    /// The yaw follower's state after this sample (`x` = `Omega`, `v` = `dOmega/dt`).
+    pub yaw: LimiterState,
+    /// The tilt follower's state before this sample (`x` = cabin angle [rad], `v` = rate).
+    pub cabin: LimiterState,
 }
 
-impl FilterKind {
-    /// Parse `"rocketman"` or `"coham"`.
-    pub fn from_name(name: &str) -> Option<Self> {
-        match name {
-            "rocketman" => Some(FilterKind::RocketMan),
-            "coham" => Some(FilterKind::Coham),
-            _ => None,
+/// What a filter returns each sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilterOutput {
+    /// Cabin tilt command for the tilt drive [rad].
+    pub theta_cmd_rad: f64,
+    /// COHAM family: `G_maxunf` [G] (others: `G_act`).
+    pub g_max_unf_g: f64,
+    /// COHAM family: `G_max` after LP2 [G] (others: `G_act`).
+    pub g_max_filt_g: f64,
+    /// [`crate::flags`] bits the filter raises.
+    pub flags: u32,
+}
+
+impl FilterOutput {
+    /// A command with no COHAM diagnostics (they read `G_act`).
+    pub fn command(theta_cmd_rad: f64, input: &FilterInput, flags: u32) -> Self {
+        FilterOutput {
+            theta_cmd_rad,
+            g_max_unf_g: input.g_act_g,
+            g_max_filt_g: input.g_act_g,
+            flags,
         }
     }
+}
 
-    /// The name [`FilterKind::from_name`] accepts.
-    pub const fn name(&self) -> &'static str {
-        match self {
-            FilterKind::RocketMan => "rocketman",
-            FilterKind::Coham => "coham",
+/// A cueing filter: built once for a sample time, stepped once per sample.
+pub trait Filter: Sized {
+    /// Its state, with physical meaning, copied into and out of [`crate::CueState`].
+    type State: Copy;
+
+    /// Validate the filter's section(s) of `config` and build for `dt_s`.
+    fn try_build(config: &CueConfig, dt_s: f64) -> Result<Self, ConfigError>;
+
+    /// Equilibrium for a constant input: the state, and the command at rest.
+    fn steady(&self, input: &FilterInput) -> (Self::State, f64);
+
+    /// One sample. Cannot fail, does not allocate, returns a finite command for finite input.
+    fn step(&self, state: &mut Self::State, input: &FilterInput) -> FilterOutput;
+}
+
+/// Declares [`FilterKind`], [`AnyFilter`] and [`AnyFilterState`] from one list of
+/// `Variant(Type, "name", "doc")`, so the set of filters is written once.
+macro_rules! filter_set {
+    ($($variant:ident($ty:ty, $name:literal, $doc:literal)),+ $(,)?) => {
+        /// Which filter the cueing runs.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        #[repr(u8)]
+        pub enum FilterKind {
+            $(#[doc = $doc] $variant,)+
         }
+
+        impl FilterKind {
+            /// Every filter, in id order (the id is the index; it is also the C ABI's id).
+            pub const ALL: &'static [FilterKind] = &[$(FilterKind::$variant),+];
+            /// Their names, in id order.
+            pub const NAMES: &'static [&'static str] = &[$($name),+];
+
+            /// The name [`FilterKind::from_name`] accepts.
+            pub const fn name(&self) -> &'static str {
+                Self::NAMES[*self as usize]
+            }
+
+            /// The filter with id `index`, if any.
+            pub fn from_index(index: usize) -> Option<Self> {
+                Self::ALL.get(index).copied()
+            }
+
+            /// Parse a name of [`FilterKind::NAMES`], or `"rm"` for Rocket Man.
+            pub fn from_name(name: &str) -> Option<Self> {
+                if name == "rm" {
+                    return Some(FilterKind::RocketMan);
+                }
+                Self::NAMES.iter().position(|n| *n == name).and_then(Self::from_index)
+            }
+
+            /// This filter's bit in a filter mask (see [`crate::columns::Column::filters`]).
+            pub const fn bit(&self) -> u32 {
+                1 << (*self as u32)
+            }
+        }
+
+        /// A built filter of any kind.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub enum AnyFilter {
+            $(#[doc = $doc] $variant($ty),)+
+        }
+
+        /// The state of an [`AnyFilter`].
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub enum AnyFilterState {
+            $(#[doc = $doc] $variant(<$ty as Filter>::State),)+
+        }
+
+        impl AnyFilter {
+            /// Build the filter `config.filter` names.
+            pub fn try_build(config: &CueConfig, dt_s: f64) -> Result<Self, ConfigError> {
+                Ok(match config.filter {
+                    $(FilterKind::$variant => AnyFilter::$variant(<$ty>::try_build(config, dt_s)?),)+
+                })
+            }
+
+            /// Which filter this is.
+            pub const fn kind(&self) -> FilterKind {
+                match self {
+                    $(AnyFilter::$variant(_) => FilterKind::$variant,)+
+                }
+            }
+
+            /// Equilibrium state and command for a constant input.
+            pub fn steady(&self, input: &FilterInput) -> (AnyFilterState, f64) {
+                match self {
+                    $(AnyFilter::$variant(f) => {
+                        let (s, cmd) = f.steady(input);
+                        (AnyFilterState::$variant(s), cmd)
+                    })+
+                }
+            }
+
+            /// One sample. A state of another kind (a host mixing up instances) is replaced by
+            /// this filter's equilibrium first, so the step still cannot fail.
+            #[inline]
+            pub fn step(&self, state: &mut AnyFilterState, input: &FilterInput) -> FilterOutput {
+                match (self, &mut *state) {
+                    $((AnyFilter::$variant(f), AnyFilterState::$variant(s)) => f.step(s, input),)+
+                    _ => {
+                        *state = self.steady(input).0;
+                        self.step(state, input)
+                    }
+                }
+            }
+        }
+    };
+}
+
+filter_set! {
+    RocketMan(RocketMan, "rocketman", "Conventional cueing: the cabin follows the true alignment angle."),
+    Coham(Coham, "coham", "COHAM: lead, then lag, the true angle within the Coherent Alignment Zone (the paper)."),
+    CohamSmooth(CohamSmooth, "coham-smooth", "COHAM with a smooth lookup and drive-aware shaping that keeps the cabin inside the CAZ."),
+    Predictive(Predictive, "predictive", "Receding-horizon optimisation of the cabin path on a forecast of the true angle."),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip() {
+        for (i, k) in FilterKind::ALL.iter().enumerate() {
+            assert_eq!(*k as usize, i);
+            assert_eq!(FilterKind::from_name(k.name()), Some(*k));
+        }
+        assert_eq!(FilterKind::from_name("rm"), Some(FilterKind::RocketMan));
+        assert_eq!(FilterKind::from_name("washout"), None);
     }
 }
