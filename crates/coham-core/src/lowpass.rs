@@ -68,18 +68,32 @@ fn cosh_sinhc(z: f64) -> (f64, f64) {
 }
 
 impl Lp2 {
-    /// Discretise for sample time `dt_s`.
+    /// Discretise for sample time `dt_s` (errors name `[coham]`'s fields).
     pub fn try_build(config: &Lp2Config, dt_s: f64) -> Result<Self, ConfigError> {
-        let zeta = positive(config.damping, "coham.lp2_damping")?;
-        let wn = positive(config.natural_freq_rad_s, "coham.lp2_natural_freq_rad_s")?;
+        Self::try_build_named(
+            config,
+            dt_s,
+            ["coham.lp2_damping", "coham.lp2_natural_freq_rad_s"],
+        )
+    }
+
+    /// Discretise for `dt_s`; errors name `fields` (damping, natural frequency).
+    pub fn try_build_named(
+        config: &Lp2Config,
+        dt_s: f64,
+        fields: [&'static str; 2],
+    ) -> Result<Self, ConfigError> {
+        let [f_damping, f_freq] = fields;
+        let zeta = positive(config.damping, f_damping)?;
+        let wn = positive(config.natural_freq_rad_s, f_freq)?;
         let h = positive(dt_s, "dt_s")?;
         // Beyond these the discretisation's exponentials lose their meaning in f64 (cosh of
         // hundreds overflows); no low-pass of this kind needs them.
         if zeta > 100.0 {
-            return Err(ConfigError::OutOfRange("coham.lp2_damping"));
+            return Err(ConfigError::OutOfRange(f_damping));
         }
         if wn > 1.0e3 || zeta * wn * h > 50.0 {
-            return Err(ConfigError::OutOfRange("coham.lp2_natural_freq_rad_s"));
+            return Err(ConfigError::OutOfRange(f_freq));
         }
         // A = s I + M with s = trace/2 = -zeta wn, M^2 = (zeta^2 - 1) wn^2 I, so
         // expm(A h) = e^{s h} (cosh(q h) I + sinh(q h)/q M), q^2 = (zeta^2 - 1) wn^2.

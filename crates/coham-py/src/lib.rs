@@ -4,6 +4,8 @@
 //! file lists no field and no column by hand.
 #![allow(missing_docs)] // PyO3 items are documented in python/coham/_core.pyi.
 
+use coham_core::filters::predictive::qp;
+use coham_core::filters::AnyFilterState;
 use coham_core::schema::{self, ChoiceField, Field, NumberField, TableField, Visitor};
 use coham_core::table::Table;
 use coham_core::{
@@ -478,6 +480,189 @@ impl Cueing {
     }
 }
 
+fn problem_to_dict<'py>(
+    py: Python<'py>,
+    pb: &qp::Problem,
+    it: Option<&qp::Iterates>,
+    out: &qp::Outcome,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = pb.knots;
+    let d = PyDict::new(py);
+    d.set_item("knots", m)?;
+    d.set_item("h_s", pb.h_s)?;
+    d.set_item("e0_deg", pb.e0_deg)?;
+    d.set_item("v0_deg_s", pb.v0_deg_s)?;
+    d.set_item("dtheta_deg", pb.dtheta_deg[..m].to_vec())?;
+    d.set_item("omega_rad_s", pb.omega_rad_s[..m].to_vec())?;
+    d.set_item("caz_deg", pb.caz_deg[..m].to_vec())?;
+    d.set_item("u_pref_deg", pb.u_pref_deg[..m].to_vec())?;
+    d.set_item("acc_max_deg_s2", pb.acc_max_deg_s2)?;
+    d.set_item("rate_max_deg_s", pb.rate_max_deg_s)?;
+    let w = &pb.weights;
+    let wd = PyDict::new(py);
+    for (k, v) in [
+        ("rate", w.rate),
+        ("peak", w.peak),
+        ("acc", w.acc),
+        ("deviation", w.deviation),
+        ("terminal", w.terminal),
+        ("tube_linear", w.tube_linear),
+        ("tube_quadratic", w.tube_quadratic),
+    ] {
+        wd.set_item(k, v)?;
+    }
+    d.set_item("weights", wd)?;
+    if let Some(it) = it {
+        d.set_item(
+            "rate_step_deg_s",
+            (0..m).map(|j| it.rate_step_deg_s(j)).collect::<Vec<_>>(),
+        )?;
+        d.set_item(
+            "deviation_deg",
+            (0..m).map(|j| it.deviation_deg(j)).collect::<Vec<_>>(),
+        )?;
+        d.set_item(
+            "rate_deg_s",
+            (0..m).map(|j| it.rate_deg_s(j)).collect::<Vec<_>>(),
+        )?;
+    }
+    d.set_item("converged", out.converged)?;
+    d.set_item("iterations", out.iterations)?;
+    d.set_item("primal_residual", out.primal_residual)?;
+    d.set_item("dual_residual", out.dual_residual)?;
+    Ok(d)
+}
+
+/// Cue a log with `predictive` and return every `every`-th horizon problem it solved, with the
+/// core solver's plan and outcome (for cross-checking the solver against another one).
+#[pyfunction]
+#[pyo3(signature = (config, dt_s, nz_g, stick_pitch_lbf, every = 1))]
+fn predictive_trace<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyDict>,
+    dt_s: f64,
+    nz_g: PyReadonlyArray1<'py, f64>,
+    stick_pitch_lbf: PyReadonlyArray1<'py, f64>,
+    every: usize,
+) -> PyResult<Bound<'py, PyList>> {
+    let cue = build(config, dt_s)?;
+    if cue.filter() != FilterKind::Predictive {
+        return Err(PyValueError::new_err(
+            "predictive_trace: the config must run `predictive`",
+        ));
+    }
+    let (nz, stick) = (nz_g.as_slice()?, stick_pitch_lbf.as_slice()?);
+    let out = PyList::empty(py);
+    if nz.is_empty() || nz.len() != stick.len() {
+        return Ok(out);
+    }
+    let mut st = CueState::trimmed(
+        &cue,
+        CueInput {
+            nz_g: nz[0],
+            stick_pitch_lbf: stick[0],
+        },
+    );
+    let mut count = 0usize;
+    for (&nz_g, &stick_pitch_lbf) in nz.iter().zip(stick) {
+        cue.step(
+            &mut st,
+            CueInput {
+                nz_g,
+                stick_pitch_lbf,
+            },
+        );
+        if let AnyFilterState::Predictive(ps) = &st.filter {
+            if ps.replanned {
+                if count % every.max(1) == 0 {
+                    out.append(problem_to_dict(
+                        py,
+                        &ps.problem,
+                        Some(&ps.iterates),
+                        &ps.outcome,
+                    )?)?;
+                }
+                count += 1;
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn f64s(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
+    d.get_item(key)?
+        .ok_or_else(|| PyKeyError::new_err(format!("problem: missing `{key}`")))?
+        .extract()
+}
+
+/// Solve one horizon problem (a dict as `predictive_trace` gives) with the core's solver.
+#[pyfunction]
+#[pyo3(signature = (problem, max_iterations = 40, tolerance = 1e-7))]
+fn solve_horizon<'py>(
+    py: Python<'py>,
+    problem: &Bound<'py, PyDict>,
+    max_iterations: u32,
+    tolerance: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m: usize = problem
+        .get_item("knots")?
+        .ok_or_else(|| PyKeyError::new_err("problem: missing `knots`"))?
+        .extract()?;
+    if !(1..=qp::MAX_KNOTS).contains(&m) {
+        return Err(PyValueError::new_err(format!(
+            "problem: knots must be 1..{}",
+            qp::MAX_KNOTS
+        )));
+    }
+    let arr = |key: &str| -> PyResult<[f64; qp::MAX_KNOTS]> {
+        let v: Vec<f64> = problem
+            .get_item(key)?
+            .ok_or_else(|| PyKeyError::new_err(format!("problem: missing `{key}`")))?
+            .extract()?;
+        if v.len() != m {
+            return Err(PyValueError::new_err(format!(
+                "problem: `{key}` must have {m} values"
+            )));
+        }
+        let mut a = [0.0; qp::MAX_KNOTS];
+        a[..m].copy_from_slice(&v);
+        Ok(a)
+    };
+    let w: Bound<'py, PyDict> = problem
+        .get_item("weights")?
+        .ok_or_else(|| PyKeyError::new_err("problem: missing `weights`"))?
+        .cast_into()?;
+    let pb = qp::Problem {
+        knots: m,
+        h_s: f64s(problem, "h_s")?,
+        e0_deg: f64s(problem, "e0_deg")?,
+        v0_deg_s: f64s(problem, "v0_deg_s")?,
+        dtheta_deg: arr("dtheta_deg")?,
+        omega_rad_s: arr("omega_rad_s")?,
+        caz_deg: arr("caz_deg")?,
+        u_pref_deg: arr("u_pref_deg")?,
+        acc_max_deg_s2: f64s(problem, "acc_max_deg_s2")?,
+        rate_max_deg_s: f64s(problem, "rate_max_deg_s")?,
+        weights: qp::Weights {
+            rate: f64s(&w, "rate")?,
+            peak: f64s(&w, "peak")?,
+            acc: f64s(&w, "acc")?,
+            deviation: f64s(&w, "deviation")?,
+            terminal: f64s(&w, "terminal")?,
+            tube_linear: f64s(&w, "tube_linear")?,
+            tube_quadratic: f64s(&w, "tube_quadratic")?,
+        },
+    };
+    let mut it = qp::Iterates::ZERO;
+    let mut ws = qp::Workspace::new();
+    let set = qp::Settings {
+        max_iterations,
+        ..qp::Settings::default()
+    };
+    let out = qp::solve(&pb, &set, &mut it, &mut ws);
+    problem_to_dict(py, &pb, Some(&it), &out)
+}
+
 #[pyfunction]
 fn omega_for_g_rad_s(g_level_g: f64, radius_m: f64) -> f64 {
     kin::omega_for_g_rad_s(g_level_g, radius_m)
@@ -496,6 +681,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(output_columns, m)?)?;
     m.add_function(wrap_pyfunction!(column_table, m)?)?;
     m.add_function(wrap_pyfunction!(cue_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(predictive_trace, m)?)?;
+    m.add_function(wrap_pyfunction!(solve_horizon, m)?)?;
     m.add_function(wrap_pyfunction!(omega_for_g_rad_s, m)?)?;
     m.add_function(wrap_pyfunction!(theta_true_from_g_rad, m)?)?;
     m.add_class::<Cueing>()?;

@@ -43,10 +43,18 @@ impl Default for CohamConfig {
 impl CohamConfig {
     /// The schema of section `[coham]`.
     pub fn visit<V: Visitor>(&mut self, v: &mut V) -> Result<(), V::Error> {
-        const S: &str = "coham";
+        self.visit_in(v, "coham")
+    }
+
+    /// The same four fields inside another filter's section `S` (e.g. `[coham_smooth]`).
+    pub fn visit_in<V: Visitor>(
+        &mut self,
+        v: &mut V,
+        section: &'static str,
+    ) -> Result<(), V::Error> {
         number(
             v,
-            S,
+            section,
             "g_floor_g",
             "G",
             "Floor of G_maxunf (paper: 1.8).",
@@ -54,7 +62,7 @@ impl CohamConfig {
         )?;
         number(
             v,
-            S,
+            section,
             "g_low_g",
             "G",
             "Low end of the lookup's x-vector (paper: 1.4, the baseline).",
@@ -62,7 +70,7 @@ impl CohamConfig {
         )?;
         number(
             v,
-            S,
+            section,
             "lp2_damping",
             "-",
             "LP2 damping ratio (paper: 1).",
@@ -70,7 +78,7 @@ impl CohamConfig {
         )?;
         number(
             v,
-            S,
+            section,
             "lp2_natural_freq_rad_s",
             "rad/s",
             "LP2 natural frequency (paper: 1).",
@@ -95,22 +103,53 @@ pub struct CohamState {
 }
 
 impl Coham {
-    /// Validate `[coham]` and discretise LP2 for `dt_s`.
-    pub fn try_build_section(config: &CohamConfig, dt_s: f64) -> Result<Self, ConfigError> {
-        let g_low_g = finite(config.g_low_g, "coham.g_low_g")?;
-        let g_floor_g = finite(config.g_floor_g, "coham.g_floor_g")?;
+    /// Validate the fields of `section` (`"coham"` or `"coham_smooth"`) and discretise LP2.
+    pub fn try_build_section(
+        config: &CohamConfig,
+        section: &'static str,
+        dt_s: f64,
+    ) -> Result<Self, ConfigError> {
+        let smooth = section == "coham_smooth";
+        let field = |coham: &'static str, smooth_name: &'static str| {
+            if smooth {
+                smooth_name
+            } else {
+                coham
+            }
+        };
+        let g_low_g = finite(
+            config.g_low_g,
+            field("coham.g_low_g", "coham_smooth.g_low_g"),
+        )?;
+        let g_floor_g = finite(
+            config.g_floor_g,
+            field("coham.g_floor_g", "coham_smooth.g_floor_g"),
+        )?;
         if !(g_floor_g > g_low_g) || g_floor_g > 20.0 {
-            return Err(ConfigError::Inconsistent("coham.g_floor_g"));
+            return Err(ConfigError::Inconsistent(field(
+                "coham.g_floor_g",
+                "coham_smooth.g_floor_g",
+            )));
         }
         if !(g_low_g >= 1.0) {
-            return Err(ConfigError::OutOfRange("coham.g_low_g"));
+            return Err(ConfigError::OutOfRange(field(
+                "coham.g_low_g",
+                "coham_smooth.g_low_g",
+            )));
         }
-        let lp2 = Lp2::try_build(
+        let lp2 = Lp2::try_build_named(
             &Lp2Config {
                 damping: config.lp2_damping,
                 natural_freq_rad_s: config.lp2_natural_freq_rad_s,
             },
             dt_s,
+            [
+                field("coham.lp2_damping", "coham_smooth.lp2_damping"),
+                field(
+                    "coham.lp2_natural_freq_rad_s",
+                    "coham_smooth.lp2_natural_freq_rad_s",
+                ),
+            ],
         )?;
         Ok(Coham {
             g_floor_g,
@@ -160,7 +199,7 @@ impl Filter for Coham {
     type State = CohamState;
 
     fn try_build(config: &CueConfig, dt_s: f64) -> Result<Self, ConfigError> {
-        Self::try_build_section(&config.coham, dt_s)
+        Self::try_build_section(&config.coham, "coham", dt_s)
     }
 
     fn steady(&self, input: &FilterInput) -> (CohamState, f64) {

@@ -1,7 +1,9 @@
 //! `coham-smooth`: the paper's COHAM made fit for a rate- and acceleration-limited tilt drive.
 //!
 //! It keeps COHAM's structure (`G_maxunf`, LP2 -> `G_max`, a lookup from `[g_low, G_max]` onto
-//! `[+caz, -caz]`) and changes three things:
+//! `[+caz, -caz]`), with its own parameters (section `[coham_smooth]`: the same four as
+//! `[coham]`, with a faster LP2 by default, 3 rad/s: at the paper's 1 rad/s `G_max` lags the
+//! 1-1.5 s onsets of our logs and the lookup saturates early), and changes three things:
 //!
 //! 1. **A C1 lookup.** The paper clamps the interpolation, which leaves corners in the cabin
 //!    angle, hence acceleration spikes. Here the normalised lookup `x = 1 - 2 f`,
@@ -10,19 +12,11 @@
 //!    beyond, with `k = 2 / (2 - w)` so that `s` reaches `+-1` exactly at `x = +-1` (the
 //!    baseline and the predicted peak, as in the paper) with zero slope.
 //! 2. **Drive-aware shaping.** The filter plans the cabin's motion itself with the tilt drive's
-//!    rate and acceleration limits, so the drive can follow the command exactly. Each sample
-//!    it proposes the limit-respecting approach to the nominal command (the follower law of
-//!    [`crate::limiter`] with part of the acceleration held in reserve), then keeps the next
-//!    cabin state inside a braking envelope of the tube `|theta - theta_true| <= CAZ`: the cabin
-//!    must be able to stop relative to the true angle, counting on the drive's acceleration less
-//!    half the reserve (the other half covers the true angle's own acceleration), before
-//!    it reaches a tube edge, should the true angle's rate change in the ways the arm can change it
-//!    next: keep going, the arm stop accelerating, and, when the stick asks for more (or less) G
-//!    than the arm gives, the arm accelerate at its full yaw acceleration up (or down). The true
-//!    angle's rate is known exactly from the arm's state: `d theta_true/dt = theta'(Omega) dOmega/dt`,
-//!    `theta'(Omega) = 2 k Omega / (1 + k^2 Omega^4)`, `k = R / g`.
-//!    When the envelope cannot be met (a change faster than the tilt drive can follow), the
-//!    shaping brakes as hard as the drive allows towards the tube and flags [`flags::TUBE_GUARD`].
+//!    rate and acceleration limits, so the drive can follow the command exactly. Each sample it
+//!    proposes the limit-respecting approach to the nominal command (the follower law of
+//!    [`crate::limiter`] with part of the acceleration held in reserve), then the
+//!    [`TubeGuard`](super::guard::TubeGuard) keeps the next cabin state inside a braking envelope
+//!    of the CAZ tube for the changes of the true angle's rate that the arm can make next.
 //! 3. **A G-dependent CAZ** (the `[caz]` table at `G_act`, the paper's recommendation) and an
 //!    optional **return to true alignment** in steady flight: after `return_after_s` with the arm
 //!    at rest and the stick asking for the G the arm gives, the deviation decays towards zero at
@@ -32,19 +26,21 @@
 //! On an ideal platform (no tilt limits) the shaping is the identity and the filter is COHAM with
 //! the C1 lookup, inside the CAZ by construction.
 
-use super::coham::{Coham, CohamState};
+use super::coham::{Coham, CohamConfig, CohamState};
+use super::guard::TubeGuard;
 use super::{Filter, FilterInput, FilterOutput};
 use crate::error::{finite, positive, ConfigError};
 use crate::flags;
-use crate::kinematics::G0_M_S2;
-use crate::limiter::{clip, Limiter, Limits};
+use crate::limiter::{Limiter, Limits};
 use crate::schema::{number, Visitor};
 use crate::{CueConfig, RAD_PER_DEG};
-use libm::sqrt;
 
-/// `coham-smooth` parameters (section `[coham_smooth]`; it also uses `[coham]` and `[caz]`).
+/// `coham-smooth` parameters (section `[coham_smooth]`; the CAZ comes from `[caz]`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CohamSmoothConfig {
+    /// COHAM's parameters for this filter: floor of `G_maxunf` [G], low end of the lookup [G],
+    /// LP2 damping [-] and natural frequency [rad/s].
+    pub coham: CohamConfig,
     /// Width `w` of the C1 saturation of the normalised lookup [-] (0 < w <= 1).
     pub soft_clamp_width_norm: f64,
     /// The nominal deviation stays this far inside the CAZ [deg].
@@ -67,6 +63,10 @@ pub struct CohamSmoothConfig {
 impl Default for CohamSmoothConfig {
     fn default() -> Self {
         CohamSmoothConfig {
+            coham: CohamConfig {
+                lp2_natural_freq_rad_s: 3.0,
+                ..CohamConfig::default()
+            },
             soft_clamp_width_norm: 0.3,
             nominal_margin_deg: 0.4,
             guard_margin_deg: 0.05,
@@ -83,6 +83,7 @@ impl CohamSmoothConfig {
     /// The schema of section `[coham_smooth]`.
     pub fn visit<V: Visitor>(&mut self, v: &mut V) -> Result<(), V::Error> {
         const S: &str = "coham_smooth";
+        self.coham.visit_in(v, S)?;
         number(
             v,
             S,
@@ -154,23 +155,14 @@ impl CohamSmoothConfig {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CohamSmooth {
     coham: Coham,
-    /// Slope `k` of the linear part of the C1 saturation, and `k / (2 w)`.
+    /// Slope `k` of the linear part of the C1 saturation, `k / (2 w)` and `1 - w`.
     sat_k: f64,
     sat_q: f64,
     sat_lin: f64,
     nominal_margin_rad: f64,
-    guard_margin_rad: f64,
     /// Approach follower (tilt rate limit, acceleration limit less the reserve).
     approach: Limiter,
-    /// Tilt limits [rad/s, rad/s^2] (`inf` on an ideal platform).
-    rate_max: f64,
-    acc_max: f64,
-    /// Acceleration the braking envelope counts on [rad/s^2].
-    acc_brake: f64,
-    /// Yaw acceleration limit [rad/s^2].
-    yaw_acc_max: f64,
-    /// `R / g` [s^2].
-    k_s2: f64,
+    guard: TubeGuard,
     lead_threshold_g: f64,
     return_after_s: f64,
     /// Decay of the return factor per sample, and its restoring rise per sample [-].
@@ -222,48 +214,13 @@ impl CohamSmooth {
         self.saturate(1.0 - 2.0 * (g_act_g - g_low) / width)
     }
 
-    /// `d theta_true / d Omega` [s] at `omega_rad_s`.
+    /// The nominal deviation from the true angle [rad] for `G_act` = `g_act_g`, the CAZ
+    /// half-width `caz_rad` there, and the present state (its `G_max` and return factor).
     #[inline]
-    fn dtheta_domega_s(&self, omega_rad_s: f64) -> f64 {
-        let x = self.k_s2 * omega_rad_s * omega_rad_s;
-        2.0 * self.k_s2 * omega_rad_s / (1.0 + x * x)
-    }
-
-    /// Distance [rad] needed to stop a relative rate `s >= 0` [rad/s] with the braking
-    /// acceleration, in discrete time (as the follower brakes): `s^2 / (2 a) + s dt`.
-    #[cfg(test)]
-    fn stop_distance(&self, s: f64) -> f64 {
-        s * s / (2.0 * self.acc_brake) + s * self.dt_s
-    }
-
-    /// The largest `s >= 0` with `stop_distance(s) + s dt <= room` (`room >= 0`).
-    #[inline]
-    fn max_closing_rate(&self, room: f64) -> f64 {
-        let (a, h) = (self.acc_brake, self.dt_s);
-        // s^2 / (2a) + 2 h s - room = 0.
-        a * (-2.0 * h + sqrt(4.0 * h * h + 2.0 * room / a))
-    }
-
-    /// Range of the next cabin rate [rad/s] that keeps the cabin inside the braking envelope of
-    /// the tube `[theta_true - c, theta_true + c]`, given the lowest (`w_lo`) and highest
-    /// (`w_hi`) rates the true angle may take next. May come out empty (`lo > hi`).
-    fn envelope(&self, x0: f64, theta_true: f64, c: f64, w_lo: f64, w_hi: f64) -> (f64, f64) {
-        let h = self.dt_s;
-        // Upper edge: e1 + stop_distance(max(v1 - w_lo, 0)) <= c with e1 = x0 + v1 h - theta_true.
-        let room_hi = c - (x0 + w_lo * h - theta_true);
-        let hi = if room_hi >= 0.0 {
-            w_lo + self.max_closing_rate(room_hi)
-        } else {
-            w_lo + room_hi / h // below w_lo: the cabin must move away from the edge now
-        };
-        // Lower edge, mirrored: e1 - stop_distance(max(w_hi - v1, 0)) >= -c.
-        let room_lo = c + (x0 + w_hi * h - theta_true);
-        let lo = if room_lo >= 0.0 {
-            w_hi - self.max_closing_rate(room_lo)
-        } else {
-            w_hi - room_lo / h
-        };
-        (lo, hi)
+    pub fn nominal_deviation_rad(&self, st: &CohamSmoothState, g_act_g: f64, caz_rad: f64) -> f64 {
+        (caz_rad - self.nominal_margin_rad)
+            * self.lookup_norm(g_act_g, st.coham.lp2.x[0])
+            * st.return_factor
     }
 }
 
@@ -272,7 +229,7 @@ impl Filter for CohamSmooth {
 
     fn try_build(config: &CueConfig, dt_s: f64) -> Result<Self, ConfigError> {
         let c = &config.coham_smooth;
-        let coham = Coham::try_build_section(&config.coham, dt_s)?;
+        let coham = Coham::try_build_section(&c.coham, "coham_smooth", dt_s)?;
         let w = positive(
             c.soft_clamp_width_norm,
             "coham_smooth.soft_clamp_width_norm",
@@ -306,14 +263,12 @@ impl Filter for CohamSmooth {
             return Err(ConfigError::OutOfRange("coham_smooth.restore_factor"));
         }
         let p = &config.platform;
-        let rate_max = p.tilt_rate_max_deg_s * RAD_PER_DEG;
-        let acc_max = p.tilt_acc_max_deg_s2 * RAD_PER_DEG;
         let approach = Limiter::try_build(
             Limits {
                 min: p.tilt_min_deg * RAD_PER_DEG,
                 max: p.tilt_max_deg * RAD_PER_DEG,
-                rate_max,
-                acc_max: acc_max * (1.0 - reserve),
+                rate_max: p.tilt_rate_max_deg_s * RAD_PER_DEG,
+                acc_max: p.tilt_acc_max_deg_s2 * RAD_PER_DEG * (1.0 - reserve),
             },
             dt_s,
             [
@@ -331,13 +286,8 @@ impl Filter for CohamSmooth {
             sat_q: 2.0 / (2.0 - w) / (2.0 * w),
             sat_lin: 1.0 - w,
             nominal_margin_rad: nominal * RAD_PER_DEG,
-            guard_margin_rad: guard * RAD_PER_DEG,
             approach,
-            rate_max,
-            acc_max,
-            acc_brake: acc_max * (1.0 - 0.5 * reserve),
-            yaw_acc_max: p.yaw_acc_max_deg_s2 * RAD_PER_DEG,
-            k_s2: p.arm_radius_m / G0_M_S2,
+            guard: TubeGuard::new(p, guard, reserve, lead_threshold_g, dt_s),
             lead_threshold_g,
             return_after_s: c.return_after_s,
             return_step: return_step.min(1.0),
@@ -374,8 +324,8 @@ impl Filter for CohamSmooth {
         } else {
             (st.return_factor + self.restore_step).min(1.0)
         };
-        let c_nominal = input.caz_rad - self.nominal_margin_rad;
-        let theta_nominal = input.theta_true_rad + c_nominal * norm * st.return_factor;
+        let theta_nominal =
+            input.theta_true_rad + self.nominal_deviation_rad(st, input.g_act_g, input.caz_rad);
         let nominal_prev = core::mem::replace(&mut st.nominal_prev_rad, theta_nominal);
         let out = |theta_cmd_rad, flags| FilterOutput {
             theta_cmd_rad,
@@ -383,53 +333,19 @@ impl Filter for CohamSmooth {
             g_max_filt_g,
             flags,
         };
-        if !(self.acc_max < f64::INFINITY) {
+        if !self.guard.is_active() {
             return out(theta_nominal, fl); // ideal tilt drive: nothing to shape
         }
-
-        // Approach the nominal command within the drive's limits, less the reserve.
-        let cabin = input.cabin;
-        let mut probe = cabin;
+        // Approach the nominal command within the drive's limits, less the reserve, then guard.
+        let mut probe = input.cabin;
         probe.cmd_prev = nominal_prev;
-        let proposed = self.approach.step(&mut probe, theta_nominal).v;
-
-        // Rates the true angle may take next (see the module docs).
-        let w_now = input.theta_true_rate_rad_s;
-        let jump = self.dtheta_domega_s(input.omega_rad_s) * self.yaw_acc_max;
-        let (mut w_lo, mut w_hi) = (w_now.min(0.0), w_now.max(0.0));
-        if jump.is_finite() {
-            if lead_g > self.lead_threshold_g {
-                w_hi = w_hi.max(jump);
-            } else if lead_g < -self.lead_threshold_g {
-                w_lo = w_lo.min(-jump);
-            }
-        }
-        let c_guard = input.caz_rad - self.guard_margin_rad;
-        let (x0, th) = (cabin.x, input.theta_true_rad);
-        let (mut lo, mut hi) = self.envelope(x0, th, c_guard, w_lo, w_hi);
-        if lo > hi {
-            // The anticipated changes cannot all be absorbed: guard against the present one.
-            (lo, hi) = self.envelope(x0, th, c_guard, w_now, w_now);
-            if lo > hi {
-                let mid = 0.5 * (lo + hi);
-                (lo, hi) = (mid, mid);
-            }
-        }
-        // What the drive can do this sample (a hair inside, so the follower reproduces it).
-        let acc_dt = self.acc_max * self.dt_s * (1.0 - 1e-9);
-        let d_lo = (cabin.v - acc_dt).max(-self.rate_max);
-        let d_hi = (cabin.v + acc_dt).min(self.rate_max);
-        let v_safe = clip(proposed, lo, hi);
-        let v_new = clip(v_safe, d_lo, d_hi);
-        if v_new != proposed {
+        let proposed = self.approach.step(&mut probe, theta_nominal);
+        let (v, changed) = self.guard.clamp_rate(input, proposed.v);
+        if changed {
             fl |= flags::TUBE_GUARD;
+            return out(input.cabin.x + v * self.dt_s, fl);
         }
-        let theta_cmd = if v_new == proposed {
-            probe.x
-        } else {
-            x0 + v_new * self.dt_s
-        };
-        out(theta_cmd, fl)
+        out(proposed.x, fl)
     }
 }
 
@@ -464,19 +380,5 @@ mod tests {
             );
             assert!(f.saturate(x).abs() <= 1.0);
         }
-    }
-
-    #[test]
-    fn envelope_brakes_before_the_edge() {
-        let f = built();
-        // Cabin at the true angle; true angle at rest: the cabin may approach an edge 2 deg away
-        // only as fast as it can still stop on it.
-        let c = 2.0 * RAD_PER_DEG;
-        let (lo, hi) = f.envelope(0.0, 0.0, c, 0.0, 0.0);
-        assert!(lo < 0.0 && hi > 0.0 && (lo + hi).abs() < 1e-12);
-        assert!(f.stop_distance(hi) + hi * f.dt_s <= c * (1.0 + 1e-12));
-        // Beyond the upper edge: the cabin must come back.
-        let (_, hi) = f.envelope(c * 1.5, 0.0, c, 0.0, 0.0);
-        assert!(hi < 0.0);
     }
 }

@@ -17,6 +17,7 @@
 
 pub mod coham;
 pub mod coham_smooth;
+pub mod guard;
 pub mod predictive;
 pub mod rocketman;
 
