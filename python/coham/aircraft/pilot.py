@@ -5,6 +5,11 @@ plus PI on the Nz error, through a first-order neuromuscular lag. Roll: to the l
 for the current G, ``acos(cos(theta)/Nz)``, corrected for altitude error, alternating the turn
 direction each pull. Speed: an autothrottle. Optional seeded human variability: onset-rate and
 peak scatter, timing jitter and stick tremor, so repeated rounds differ like real ones.
+
+Push-overs: a target below 1 G cannot be flown as a level turn, so the pilot rolls wings level
+and flies the target there, letting the altitude go; the altitude hold then brings the aircraft
+back to the reference altitude, its extra vertical load rising at a limited rate. Targets of
+1 G and above (all the pull scenarios) are flown exactly as before.
 """
 
 from __future__ import annotations
@@ -31,6 +36,9 @@ class PilotGains:
     k_thr_per_kt: float = 0.03
     ki_thr_per_kt_s: float = 0.01
     tremor_lbf: float = 0.0  # RMS stick tremor when variability is on
+    push_bank_full_deg: float = 10.0  # a push-over is flown in full within this bank ...
+    push_bank_none_deg: float = 40.0  # ... and not at all beyond this one (roll out first)
+    recovery_rate_g_s: float = 2.0  # after a push-over: rise of the altitude-hold vertical load
 
 
 class Pilot:
@@ -69,6 +77,9 @@ class Pilot:
         self.i_nz = 0.0
         self.i_v = 0.0
         self._tremor = 0.0
+        # The vertical load [G] allowed to the altitude hold while it recovers from a push-over
+        # (None: not recovering).
+        self._vert_recovering: float | None = None
 
     def feedforward_lbf(self, nz_g: float) -> float:
         """The stick force that commands ``nz_g`` in the stick table."""
@@ -89,8 +100,24 @@ class Pilot:
             + g.k_alt_per_ft * (self.h_ref - s["altitude_ft"])
             - g.k_alt_rate_per_ft_s * s["climb_rate_ft_s"]
         )
-        nz_goal = max(nz_target_g, vert)
-        bank = math.degrees(math.acos(min(max(vert / nz_goal, -1.0), 1.0))) * turn_sign
+        if nz_target_g < 1.0:
+            # Push-over: below what level flight needs, fly the target wings level and let the
+            # altitude go (a level turn cannot be flown under 1 G). Roll out first: the push
+            # comes in as the bank goes from `push_bank_none_deg` to `push_bank_full_deg`.
+            full, none = g.push_bank_full_deg, g.push_bank_none_deg
+            w = min(max((none - abs(s["bank_deg"])) / (none - full), 0.0), 1.0)
+            nz_goal, bank = 1.0 - w * (1.0 - nz_target_g), 0.0
+            self._vert_recovering = nz_goal
+        else:
+            if self._vert_recovering is not None:
+                # After a push-over the altitude hold asks for a step of vertical load (the
+                # aircraft is sinking): bring it in at a rate instead, from where the push ended.
+                # Only the altitude demand is limited; a pull's target G is flown as it comes.
+                cap = self._vert_recovering + g.recovery_rate_g_s * self.dt_s
+                self._vert_recovering = cap if vert > cap else None
+                vert = min(vert, cap)
+            nz_goal = max(nz_target_g, vert)
+            bank = math.degrees(math.acos(min(max(vert / nz_goal, -1.0), 1.0))) * turn_sign
         err = nz_goal - s["nz_cg_g"]
         self.i_nz += err * self.dt_s
         demand = self.feedforward_lbf(nz_goal) + g.kp_lbf_per_g * err + g.ki_lbf_per_g_s * self.i_nz
