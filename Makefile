@@ -17,9 +17,9 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip==25.3
 
-$(STAMP): $(BIN)/python pyproject.toml $(RUST_SRC)
+$(STAMP): $(BIN)/python pyproject.toml constraints.txt $(RUST_SRC)
 	@echo "building coham into $(VENV) (Rust core in release mode; a few minutes the first time)"
-	$(BIN)/python -m pip install -q -e '.[dev]'
+	$(BIN)/python -m pip install -q -c constraints.txt -e '.[dev]'
 	@touch $@
 
 install: $(STAMP)

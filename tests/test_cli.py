@@ -76,8 +76,10 @@ def test_cue_parquet_rocketman_and_compare(tmp_path, log_csv):
     assert "g_max_filt_g" not in df and "theta_cabin_deg" in df
     r = run("compare", rm, co, "--json")
     assert r.exit_code == 0, r.output
-    ratio = json.loads(r.output)["ratio"]
-    assert ratio["rms_cabin_rate_deg_s"] < 1.0
+    c = json.loads(r.output)
+    assert c["reference"] == "rocketman", "labels come from the files' provenance"
+    assert c["ratios"]["coham"]["rms_cabin_rate_deg_s"] < 1.0
+    assert c["ratios"]["rocketman"]["peak_cabin_rate_deg_s"] == 1.0
 
 
 def test_cue_with_config_file(tmp_path, log_csv):

@@ -14,6 +14,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import reference as ref  # noqa: E402
+import reference_predictive  # noqa: E402
+import reference_smooth  # noqa: E402
 import synthetic  # noqa: E402
 
 OUT = Path(__file__).resolve().parent.parent / "testdata" / "golden"
@@ -174,6 +176,41 @@ lp2_natural_freq_rad_s = 1.0
     )
 
 
+def cue_pulls_new_filters() -> None:
+    """coham-smooth (ideal and Desdemona) and predictive (Desdemona) on the same pulls, from
+    their independent references (tools/reference_smooth.py, tools/reference_predictive.py)."""
+    dt = 0.02
+    t, nz, stick = synthetic.pull_sequence([3.0, 7.0, 5.0], dt)
+    base = {"t_s": t, "nz_g": nz, "stick_pitch_lbf": stick}
+    write_csv("cue_pulls_coham-smooth.csv", {**base, **reference_smooth.cue_smooth(nz, stick, dt, None)})
+    write_csv(
+        "cue_pulls_desdemona_coham-smooth.csv",
+        {**base, **reference_smooth.cue_smooth(nz, stick, dt, ref.DESDEMONA)},
+    )
+    write_csv(
+        "cue_pulls_desdemona_predictive.csv",
+        {**base, **reference_predictive.cue_predictive(nz, stick, dt, ref.DESDEMONA)},
+    )
+    write_toml(
+        "cue_pulls_new_filters.toml",
+        """# coham-smooth and predictive on the 3/7/5 G pull sequence of cue_pulls.toml, default
+# parameters. References: tools/reference_smooth.py (plain Python loops, scipy LP2) and
+# tools/reference_predictive.py (the horizon problems solved by Clarabel, not the core's
+# interior point).
+dt_s = 0.02
+# coham-smooth: the same arithmetic in another order (1e-9 deg, as cue_pulls.toml).
+smooth_tolerance_deg = 1e-9
+smooth_tolerance_deg_s = 1e-7
+smooth_tolerance_deg_s2 = 1e-4
+# predictive: two solvers agree on each plan to ~1e-6 deg (interior-point tolerances 1e-7 and
+# 1e-10); the command inherits that, its differences ~1e-5 deg/s and ~1e-3 deg/s^2.
+predictive_tolerance_deg = 1e-4
+predictive_tolerance_deg_s = 1e-3
+predictive_tolerance_deg_s2 = 5e-2
+""",
+    )
+
+
 if __name__ == "__main__":
     OUT.mkdir(parents=True, exist_ok=True)
     kinematics()
@@ -181,3 +218,4 @@ if __name__ == "__main__":
     lookup_and_stick()
     holly()
     cue_pulls()
+    cue_pulls_new_filters()

@@ -70,8 +70,9 @@ static void check(int ok, const char *what) {
     }
 }
 
-/* Replay one golden case; tolerances as in testdata/golden/cue_pulls.toml. */
-static void replay(const char *dir, const char *file, const char *filter, const char *platform) {
+/* Replay one golden case; tolerances (deg, deg/s) as in testdata/golden/cue_pulls*.toml. */
+static void replay(const char *dir, const char *file, const char *filter, const char *platform, double tol_deg,
+                   double tol_deg_s) {
     char path[1024];
     snprintf(path, sizeof path, "%s/%s", dir, file);
     Csv csv;
@@ -108,8 +109,8 @@ static void replay(const char *dir, const char *file, const char *filter, const 
     printf("replay %-12s on %-9s %5d samples: max |error| theta %.1e deg, mismatch %.1e deg, "
            "rate %.1e deg/s, coriolis %.1e deg/s^2, omega %.1e rad/s\n",
            filter, platform, csv.nrows, worst_th, worst_mm, worst_rt, worst_co, worst_om);
-    check(worst_th <= 1e-9 && worst_mm <= 1e-9, "angles within 1e-9 deg of the reference");
-    check(worst_rt <= 1e-7 && worst_co <= 1e-7, "rates within 1e-7 deg/s of the reference");
+    check(worst_th <= tol_deg && worst_mm <= tol_deg, "angles within tolerance of the reference");
+    check(worst_rt <= tol_deg_s && worst_co <= tol_deg_s, "rates within tolerance of the reference");
     check(worst_om <= 1e-12, "omega within 1e-12 rad/s of the reference");
     free(csv.data);
 }
@@ -167,10 +168,14 @@ static void error_paths(void) {
 
 int main(int argc, char **argv) {
     const char *dir = argc > 1 ? argv[1] : "testdata/golden";
-    replay(dir, "cue_pulls_rocketman.csv", "rocketman", "ideal");
-    replay(dir, "cue_pulls_coham.csv", "coham", "ideal");
-    replay(dir, "cue_pulls_desdemona_rocketman.csv", "rocketman", "desdemona");
-    replay(dir, "cue_pulls_desdemona_coham.csv", "coham", "desdemona");
+    replay(dir, "cue_pulls_rocketman.csv", "rocketman", "ideal", 1e-9, 1e-7);
+    replay(dir, "cue_pulls_coham.csv", "coham", "ideal", 1e-9, 1e-7);
+    replay(dir, "cue_pulls_desdemona_rocketman.csv", "rocketman", "desdemona", 1e-9, 1e-7);
+    replay(dir, "cue_pulls_desdemona_coham.csv", "coham", "desdemona", 1e-9, 1e-7);
+    replay(dir, "cue_pulls_coham-smooth.csv", "coham-smooth", "ideal", 1e-9, 1e-7);
+    replay(dir, "cue_pulls_desdemona_coham-smooth.csv", "coham-smooth", "desdemona", 1e-9, 1e-7);
+    /* predictive: two different solvers for its horizon problems (cue_pulls_new_filters.toml). */
+    replay(dir, "cue_pulls_desdemona_predictive.csv", "predictive", "desdemona", 1e-4, 1e-3);
     error_paths();
     if (failures) {
         fprintf(stderr, "%d check(s) failed\n", failures);

@@ -11,14 +11,15 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from coham import __version__
+from coham import __version__, provenance
 from coham.cli_common import console
 from coham.cli_common import fail as _fail
-from coham.config import FILTERS, PLATFORMS, CueConfig, default_config, load_config
+from coham.config import FILTERS, PLATFORMS, CueConfig, default_config, load_config, preset_of
 from coham.cueing import cue
-from coham.errors import CohamError
-from coham.io import read_table, write_table, write_text
-from coham.metrics import METRIC_KEYS, METRIC_LABELS, compare, summarize
+from coham.errors import CohamError, InputError
+from coham.io import read_run, read_table, write_table, write_text
+from coham.metrics import METRIC_KEYS, METRIC_LABELS, json_safe, summarize
+from coham.metrics.comparison import compare_runs
 
 app = typer.Typer(
     help="Motion cueing for centrifuge flight simulators: Rocket Man and COHAM.",
@@ -28,10 +29,20 @@ app = typer.Typer(
 )
 
 
-def _config(filter: str | None, platform: str, config: Path | None) -> CueConfig:
+def _config(filter: str | None, platform: str | None, config: Path | None) -> tuple[CueConfig, str]:
+    """The config a command runs and its platform's name. Precedence: explicit CLI options, then
+    the file's fields, then the preset the file names, then Desdemona."""
     if config is not None:
-        return load_config(config, platform=platform, filter=filter)
-    return default_config(platform, filter or "coham")
+        cfg = load_config(config, platform=platform, filter=filter)
+        return cfg, platform or preset_of(config)
+    name = platform or "desdemona"
+    return default_config(name, filter or "coham"), name
+
+
+def _platform_option(default_note: str = "desdemona, or the file's preset"):
+    return typer.Option(
+        "--platform", help=f"Platform preset: {', '.join(PLATFORMS)} (default {default_note})."
+    )
 
 
 def _version(value: bool) -> None:
@@ -56,11 +67,10 @@ def cue_cmd(
         Path, typer.Option("-o", "--output", help="Where to write the cueing (.csv or .parquet).")
     ],
     filter: Annotated[
-        str | None, typer.Option("--filter", help=f"One of: {', '.join(FILTERS)} (default coham).")
+        str | None,
+        typer.Option("--filter", help=f"One of: {', '.join(FILTERS)}, or rm (default coham, or the file's)."),
     ] = None,
-    platform: Annotated[
-        str, typer.Option("--platform", help=f"Platform preset: {', '.join(PLATFORMS)}.")
-    ] = "desdemona",
+    platform: Annotated[str | None, _platform_option()] = None,
     config: Annotated[
         Path | None, typer.Option("--config", help="TOML overriding the preset's fields.")
     ] = None,
@@ -70,20 +80,26 @@ def cue_cmd(
 ) -> None:
     """Cue a recorded log: cabin and centrifuge commands with Coriolis measures."""
     try:
-        cfg = _config(filter, platform, config)
-        with console.status(f"reading {input}"):
+        if output.resolve() == input.resolve():
+            raise InputError(f"{output}: refusing to write the output onto the input log")
+        cfg, platform_name = _config(filter, platform, config)
+        with console.status(f"reading {escape(str(input))}"):
             log = read_table(input)
         with console.status(f"cueing {len(log):,} samples with {cfg.filter}"):
             out = cue(log, config=cfg, resample_hz=resample)
-        write_table(out, output)
+        dt_s = float(out.t_s.iloc[1] - out.t_s.iloc[0])
+        meta = provenance.make(cfg.filter, platform_name, cfg.to_dict(), input, 1.0 / dt_s)
+        write_table(out, output, meta)
     except CohamError as e:
         raise _fail(e) from None
-    dt_s = out.t_s.iloc[1] - out.t_s.iloc[0]
-    console.print(f"wrote {output} ({len(out):,} samples, filter {cfg.filter}, dt {dt_s:g} s)")
+    console.print(
+        f"wrote {escape(str(output))} ({len(out):,} samples, filter {cfg.filter}, platform "
+        f"{platform_name}, dt {dt_s:g} s)"
+    )
 
 
 def _summary_table(title: str, s: dict[str, Any]) -> Table:
-    table = Table(title=title, title_justify="left")
+    table = Table(title=escape(title), title_justify="left")
     table.add_column("measure")
     table.add_column("value", justify="right")
     for k in METRIC_KEYS:
@@ -121,22 +137,31 @@ def _onset_table(onsets: list[dict[str, Any]]) -> Table:
 
 @app.command("summary")
 def summary_cmd(
-    output: Annotated[Path, typer.Argument(help="A file written by `coham cue`.")],
+    output: Annotated[Path, typer.Argument(help="A file written by `coham cue` or `coham bound`.")],
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of tables.")] = False,
-    caz_deg: Annotated[float, typer.Option("--caz-deg", help="CAZ half-width [deg].")] = 5.0,
+    caz_deg: Annotated[
+        float,
+        typer.Option(
+            "--caz-deg", help="CAZ half-width [deg] for runs without a caz_deg column (older files)."
+        ),
+    ] = 5.0,
     onset_threshold_g: Annotated[
         float, typer.Option("--onset-threshold-g", help="G above which an onset counts.")
     ] = 1.5,
 ) -> None:
     """Peak and RMS cabin rate, peak acceleration, peak Ω·θ̇, mismatch: per run and per onset."""
     try:
-        s = summarize(read_table(output), caz_deg=caz_deg, onset_threshold_g=onset_threshold_g)
+        df, meta = read_run(output)
+        s = summarize(df, caz_deg=caz_deg, onset_threshold_g=onset_threshold_g)
     except CohamError as e:
         raise _fail(e) from None
     if as_json:
-        typer.echo(json.dumps(s, indent=2))
+        typer.echo(json.dumps(json_safe(s), indent=2, allow_nan=False))
         return
-    console.print(_summary_table(f"{output}: {s['duration_s']:.1f} s, {len(s['onsets'])} G onsets", s))
+    what = provenance.label(meta, output)
+    console.print(
+        _summary_table(f"{output} ({what}): {s['duration_s']:.1f} s, {len(s['onsets'])} G onsets", s)
+    )
     console.print(_onset_table(s["onsets"]))
 
 
@@ -185,22 +210,142 @@ def _onset_comparison(runs: dict[str, tuple[dict[str, Any], dict[str, Any]]]) ->
     return table
 
 
+def _fmt(x: float | None, digits: int = 2) -> str:
+    return "–" if x is None else f"{x:.{digits}f}"
+
+
+def _runs_table(c: dict[str, Any], title: str) -> Table:
+    """Every run's whole-run measures, each with its ratio to the reference, and gap closed."""
+    ref = c["reference"]
+    table = Table(title=escape(title), title_justify="left")
+    table.add_column("measure")
+    for lab in c["runs"]:
+        table.add_column(escape(lab + (" (ref)" if lab == ref else "")), justify="right")
+    for k in METRIC_KEYS:
+        cells = []
+        for lab, s in c["runs"].items():
+            r = c["ratios"][lab][k]
+            cells.append(f"{s[k]:.2f}" if lab == ref or r is None else f"{s[k]:.2f} ({r:.2f})")
+        table.add_row(escape(METRIC_LABELS[k]), *cells)
+    onset = c["onset_ratio_median"]
+    table.add_row(
+        "per-onset peak rate ÷ ref, median", *(_fmt(onset[lab]["peak_cabin_rate_deg_s"]) for lab in c["runs"])
+    )
+    if c["bound"] is not None:
+        gaps = c["gap_closed"]
+        for key, label in (
+            ("peak_cabin_rate_deg_s", "gap closed, per-onset peak rate (median)"),
+            ("peak_coriolis_deg_s2", "gap closed, per-onset peak |Ω·θ̇| (median)"),
+        ):
+            table.add_row(
+                escape(label),
+                *(_fmt(gaps[lab]["onset_median"][key]) if lab in gaps else "" for lab in c["runs"]),
+            )
+    return table
+
+
+def _read_runs(paths: list[Path]) -> list[tuple[str, Any, dict[str, Any] | None]]:
+    runs, seen = [], set()
+    for p in paths:
+        df, meta = read_run(p)
+        lab = provenance.label(meta, p)
+        if lab in seen:
+            lab = f"{lab} ({p.stem})"
+        seen.add(lab)
+        runs.append((lab, df, meta))
+    return runs
+
+
 @app.command("compare")
 def compare_cmd(
-    rocketman: Annotated[Path, typer.Argument(help="`coham cue --filter rocketman` output.")],
-    coham: Annotated[Path, typer.Argument(help="`coham cue --filter coham` output of the same log.")],
-    as_json: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+    runs: Annotated[
+        list[Path], typer.Argument(help="Two or more runs of one log (`coham cue`, `coham bound`).")
+    ],
+    reference: Annotated[
+        str | None, typer.Option("--reference", help="Label of the reference run (default: Rocket Man).")
+    ] = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print strict JSON (null for undefined ratios).")
+    ] = False,
 ) -> None:
-    """Compare Rocket Man and COHAM runs of the same log, with ratios."""
+    """Compare runs of one log side by side: ratios to the reference and, with a bound among
+    them, the gap each filter closes towards it. Labels come from each file's provenance."""
     try:
-        rm, co = summarize(read_table(rocketman)), summarize(read_table(coham))
+        c = compare_runs(_read_runs(runs), reference)
     except CohamError as e:
         raise _fail(e) from None
     if as_json:
-        typer.echo(json.dumps({"rocketman": rm, "coham": co, "ratio": compare(rm, co)}, indent=2))
+        typer.echo(json.dumps(json_safe(c), indent=2, allow_nan=False))
         return
-    console.print(_comparison({"": (rm, co)}))
-    console.print(_onset_comparison({"": (rm, co)}))
+    console.print(_runs_table(c, f"{len(runs)} runs, whole run (value and ratio to {c['reference']})"))
+
+
+@app.command("bound")
+def bound_cmd(
+    input: Annotated[
+        Path,
+        typer.Argument(
+            help="A log (t_s, nz_g, stick_pitch_lbf), a `coham cue` output or a `coham simulate` run."
+        ),
+    ],
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="Where to write the optimal path (.csv or .parquet).")
+    ],
+    platform: Annotated[str | None, _platform_option()] = None,
+    config: Annotated[
+        Path | None, typer.Option("--config", help="TOML: the platform's tilt limits and the [caz] table.")
+    ] = None,
+    objective: Annotated[
+        str, typer.Option("--objective", help="peak-rate, peak-coriolis, rms-rate or rms-coriolis.")
+    ] = "peak-rate",
+    as_json: Annotated[bool, typer.Option("--json", help="Print the bound's record as JSON.")] = False,
+) -> None:
+    """The acausal optimal cabin path for the log's own true angle, inside the CAZ and the tilt
+    drive's limits: the limit of what any filter could achieve on this flight and platform.
+    No online filter can beat it (any filter's path that stays inside the same CAZ and limits is
+    one of the paths it optimises over)."""
+    from coham.bound import OBJECTIVES, solve_bound
+
+    try:
+        if objective not in OBJECTIVES:
+            raise InputError(f"--objective: expected one of {', '.join(OBJECTIVES)}, got {objective!r}")
+        if output.resolve() == input.resolve():
+            raise InputError(f"{output}: refusing to write the output onto the input")
+        cfg, platform_name = _config("rocketman", platform, config)
+        with console.status(f"reading {escape(str(input))}"):
+            run = _bound_input(read_table(input), cfg)
+        with console.status(f"solving the {objective} bound over {len(run):,} samples"):
+            path, info = solve_bound(
+                run, objective, tilt=cfg.platform, caz=(cfg.caz.g_sim_g, cfg.caz.half_width_deg)
+            )
+        dt_s = float(run.t_s.iloc[1] - run.t_s.iloc[0])
+        meta = provenance.make(
+            info["filter"], platform_name, cfg.to_dict(), input, 1.0 / dt_s, bound=json_safe(info)
+        )
+        write_table(path, output, meta)
+    except CohamError as e:
+        raise _fail(e) from None
+    if as_json:
+        typer.echo(json.dumps(json_safe(info), indent=2, allow_nan=False))
+        return
+    console.print(
+        f"wrote {escape(str(output))}: {objective} bound {info['bound']:.3f} (path achieves "
+        f"{info['achieved']:.3f}), tube violation {info['tube_violation_deg']:.3g} deg, "
+        f"{info['segments']} segments, {info['solve_time_s']:.1f} s"
+    )
+
+
+def _bound_input(df: Any, cfg: CueConfig) -> Any:
+    """The run a bound is solved on: a cue output as it is, a simulate run's Rocket Man columns,
+    or a raw log cued with Rocket Man on the platform (the true angle does not depend on the
+    filter)."""
+    from coham.bound import REQUIRED_COLUMNS, run_from_simulation
+
+    if all(c in df.columns for c in REQUIRED_COLUMNS):
+        return df
+    if "rm_theta_true_deg" in df.columns:
+        return run_from_simulation(df, "rm")
+    return cue(df, config=cfg.with_filter("rocketman"))
 
 
 def example_log_path() -> Path:
@@ -234,15 +379,17 @@ def simulate_cmd(
         Path, typer.Option("-o", "--output", help="Run file (.parquet or .csv); run.json beside it.")
     ],
     scenario: Annotated[
-        str, typer.Option("--scenario", help="canyon, pulls, onset or a .toml file.")
+        str, typer.Option("--scenario", help="canyon, pulls, onset, dogfight or a .toml file.")
     ] = "canyon",
     rounds: Annotated[int, typer.Option("--rounds", help="Rounds of the scenario.")] = 1,
     seed: Annotated[
-        int | None, typer.Option("--seed", help="Seed for human variability (none: nominal).")
+        int | None,
+        typer.Option(
+            "--seed",
+            help="Seed for human variability (none: nominal pulls; random phases: the default_seed).",
+        ),
     ] = None,
-    platform: Annotated[
-        str, typer.Option("--platform", help=f"Platform preset: {', '.join(PLATFORMS)}.")
-    ] = "desdemona",
+    platform: Annotated[str | None, _platform_option()] = None,
     config: Annotated[
         Path | None, typer.Option("--config", help="TOML overriding the preset's fields.")
     ] = None,
@@ -252,13 +399,24 @@ def simulate_cmd(
 
     try:
         sc = load_scenario(scenario)
-        cfg = _config(None, platform, config)
+        cfg, platform = _config(None, platform, config)
         bar, update = _progress_runner(f"flying {sc.name} x{rounds}")
         with bar:
             df, summary = simulate(
                 sc, rounds=rounds, seed=seed, platform=platform, config=cfg, progress=update
             )
-        write_table(df, output)
+        meta = provenance.make(
+            "simulate",
+            platform,
+            cfg.to_dict(),
+            None,
+            1.0 / float(df.t_s.iloc[1] - df.t_s.iloc[0]),
+            scenario=sc.name,
+            seed=seed,
+            rounds=rounds,
+            filters=["rocketman", "coham"],
+        )
+        write_table(df, output, meta)
         json_path = output.with_suffix(".json")
         write_text(json.dumps(summary, indent=2), json_path)
     except CohamError as e:
@@ -304,13 +462,44 @@ def report_cmd(
     console.print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, works offline)")
 
 
+def _flight_log(df) -> dict[str, Any]:
+    """The cueing input of a simulated flight (the cueing does not act back on the aircraft)."""
+    return {"t_s": df["t_s"], "nz_g": df["nz_pilot_g"], "stick_pitch_lbf": df["stick_pitch_lbf"]}
+
+
 def _cue_flight_summaries(df, platform: str) -> tuple[dict[str, Any], dict[str, Any]]:
     """Cue a simulated flight again on another platform (the flight does not depend on it)."""
-    log = {"t_s": df["t_s"], "nz_g": df["nz_pilot_g"], "stick_pitch_lbf": df["stick_pitch_lbf"]}
+    log = _flight_log(df)
     return (
         summarize(cue(log, filter="rocketman", platform=platform)),
         summarize(cue(log, filter="coham", platform=platform)),
     )
+
+
+def _every_filter(log: Any, platform: str, out_dir: Path, input_path: Path | None, stem: str) -> Table:
+    """Cue ``log`` with every filter on ``platform``, solve the peak-rate bound, write each run
+    with its provenance (``out_dir/STEM_<filter>.parquet``) and return the comparison table."""
+    from coham.bound import solve_bound
+
+    runs = []
+    cfg0 = default_config(platform)
+    for name in FILTERS:
+        with console.status(f"cueing with {name} on {platform}"):
+            cfg = cfg0.with_filter(name)
+            out = cue(log, config=cfg)
+        dt_s = float(out.t_s.iloc[1] - out.t_s.iloc[0])
+        meta = provenance.make(name, platform, cfg.to_dict(), input_path, 1.0 / dt_s)
+        write_table(out, out_dir / f"{stem}_{name}.parquet", meta)
+        runs.append((name, out, meta))
+    with console.status(f"solving the peak-rate bound on {platform}"):
+        path, info = solve_bound(
+            runs[0][1], "peak-rate", tilt=cfg0.platform, caz=(cfg0.caz.g_sim_g, cfg0.caz.half_width_deg)
+        )
+    meta = provenance.make(info["filter"], platform, cfg0.to_dict(), input_path, None, bound=json_safe(info))
+    write_table(path, out_dir / f"{stem}_{info['filter']}.parquet", meta)
+    runs.append((info["filter"], path, meta))
+    c = compare_runs(runs, "rocketman")
+    return _runs_table(c, f"every filter and the bound on {platform} (value and ratio to Rocket Man)")
 
 
 @app.command("demo")
@@ -323,8 +512,9 @@ def demo_cmd(
     ] = False,
 ) -> None:
     """One canyon round flown by the pilot model in the JSBSim F-16, cued with Rocket Man and
-    COHAM: on Desdemona's drive limits and, for the same flight, on the ideal platform (the
-    paper's algorithms as written). ``--log`` cues the shipped example log instead."""
+    COHAM on Desdemona's drive limits and, for the same flight, on the ideal platform (the
+    paper's algorithms as written); then every filter and the acausal bound on Desdemona's
+    limits. ``--log`` cues the shipped example log instead."""
     runs: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {}
     try:
         if log:
@@ -337,9 +527,11 @@ def demo_cmd(
                 pair = []
                 for name in ("rocketman", "coham"):
                     out = cue(data, filter=name, platform=p)
-                    write_table(out, out_dir / f"{p}_{name}.csv")
+                    meta = provenance.make(name, p, default_config(p, name).to_dict(), example_log_path())
+                    write_table(out, out_dir / f"{p}_{name}.csv", meta)
                     pair.append(summarize(out))
                 runs[p] = (pair[0], pair[1])
+            flight, source, stem = data, example_log_path(), "example"
         else:
             from coham.sim import load_scenario, simulate
 
@@ -347,8 +539,19 @@ def demo_cmd(
             bar, update = _progress_runner("flying one canyon round")
             with bar:
                 df, summary = simulate(sc, platform="desdemona", progress=update)
-            path = write_table(df, out_dir / "canyon.parquet")
-            write_text(json.dumps(summary, indent=2), out_dir / "canyon.json")
+            meta = provenance.make(
+                "simulate",
+                "desdemona",
+                default_config("desdemona").to_dict(),
+                None,
+                120.0,
+                scenario=sc.name,
+                seed=None,
+                rounds=1,
+                filters=["rocketman", "coham"],
+            )
+            path = write_table(df, out_dir / "canyon.parquet", meta)
+            write_text(json.dumps(json_safe(summary), indent=2), out_dir / "canyon.json")
             console.print(
                 f"flew {sc.name}: {df.t_s.iloc[-1]:.0f} s at {summary['realtime_factor']:.0f}x real time; "
                 f"aircraft G peaks {', '.join(f'{g:.1f}' for g in summary['g_peaks_g'])}"
@@ -356,10 +559,12 @@ def demo_cmd(
             console.print(f"wrote {path} and {out_dir / 'canyon.json'}")
             runs["ideal"] = _cue_flight_summaries(df, "ideal")
             runs["desdemona"] = (summary["rm"], summary["coham"])
+            flight, source, stem = _flight_log(df), path, "desdemona"
+        console.print(_comparison(runs))
+        console.print(_onset_comparison(runs))
+        console.print(_every_filter(flight, "desdemona", out_dir, source, stem))
     except CohamError as e:
         raise _fail(e) from None
-    console.print(_comparison(runs))
-    console.print(_onset_comparison(runs))
     if not log:
         from coham.viz.html import report
 

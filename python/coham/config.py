@@ -196,6 +196,15 @@ def merge(base: CueConfig, overrides: dict[str, Any], source: str = "config") ->
         raise ConfigError(f"{source}: {e}") from None
 
 
+def preset_of(path: str | Path) -> str:
+    """The platform preset a TOML file names (``preset = ...``), else ``"desdemona"``."""
+    try:
+        doc = tomllib.loads(Path(path).read_text())
+    except (OSError, tomllib.TOMLDecodeError) as e:
+        raise ConfigError(f"{path}: {e}") from None
+    return str(doc.get("preset", "desdemona"))
+
+
 def load_config(path: str | Path, platform: str | None = None, filter: str | None = None) -> CueConfig:
     """Read a TOML configuration over the defaults of its ``preset`` (or ``platform``).
 

@@ -10,7 +10,10 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
+from coham import provenance
 from coham.errors import InputError
 
 INPUT_COLUMNS: tuple[str, ...] = ("t_s", "nz_g", "stick_pitch_lbf")
@@ -53,24 +56,60 @@ def replace_into(tmp: str | Path, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def write_table(df: pd.DataFrame, path: str | Path) -> Path:
+def write_table(df: pd.DataFrame, path: str | Path, meta: dict[str, Any] | None = None) -> Path:
     """Write CSV or Parquet (by extension) to a temporary file beside ``path``, then rename it
-    over ``path``: a failure leaves any earlier file untouched and no partial file behind."""
+    over ``path``: a failure leaves any earlier file untouched and no partial file behind.
+
+    ``meta`` (a :mod:`coham.provenance` record) goes into the Parquet file's key-value metadata
+    under ``coham``, or beside a CSV file as ``PATH.json`` (written the same way, first).
+    """
     path = Path(path)
     suffix = _suffix(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    if meta is not None and suffix == ".csv":
+        write_text(provenance.dumps(meta), sidecar(path))
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
         if suffix == ".csv":
             df.to_csv(tmp, index=False, float_format="%.10g")
         else:
-            df.to_parquet(tmp, index=False)
+            table = pa.Table.from_pandas(df, preserve_index=False)
+            if meta is not None:
+                kv = dict(table.schema.metadata or {})
+                kv[provenance.KEY.encode()] = provenance.dumps(meta).encode()
+                table = table.replace_schema_metadata(kv)
+            pq.write_table(table, tmp)
         replace_into(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def sidecar(path: str | Path) -> Path:
+    """The provenance sidecar of a CSV file: ``PATH.json``."""
+    path = Path(path)
+    return path.with_name(path.name + ".json")
+
+
+def read_meta(path: str | Path) -> dict[str, Any] | None:
+    """The provenance record of a run file, or None when it has none."""
+    path = Path(path)
+    try:
+        if _suffix(path) == ".parquet":
+            kv = pq.read_schema(path).metadata or {}
+            raw = kv.get(provenance.KEY.encode())
+            return provenance.loads(raw) if raw else None
+        side = sidecar(path)
+        return provenance.loads(side.read_text()) if side.exists() else None
+    except (OSError, ValueError, pa.ArrowException) as e:
+        raise InputError(f"{path}: could not read its provenance: {e}") from None
+
+
+def read_run(path: str | Path) -> tuple[pd.DataFrame, dict[str, Any] | None]:
+    """A run file and its provenance record (None for files written without one)."""
+    return read_table(path), read_meta(path)
 
 
 def write_text(text: str, path: str | Path) -> Path:

@@ -63,6 +63,11 @@ typedef enum CohamResult {
 typedef struct CueInput CueInput;
 
 /*
+ Outcome of a solve.
+ */
+typedef struct Outcome Outcome;
+
+/*
  Host-allocated configuration: opaque, fixed size, 8-byte aligned. Fill it with
  `coham_config_default`, then change fields by name.
  */
@@ -182,6 +187,8 @@ typedef struct CueOutput {
  and in the README's column table; `flags` holds the status bits).
  */
 typedef struct CueOutput CohamOutput;
+
+
 
 
 

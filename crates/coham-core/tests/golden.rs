@@ -302,3 +302,105 @@ fn rocket_man_and_coham_match_reference_on_pull_sequence() {
         }
     }
 }
+
+/// coham-smooth (ideal, Desdemona) and predictive (Desdemona) against their independent Python
+/// references (tools/reference_smooth.py; tools/reference_predictive.py, whose horizon problems
+/// Clarabel solves). Each case must exercise what it tests: the guard on Desdemona.
+#[test]
+fn new_filters_match_their_references() {
+    let cfg = toml_numbers("cue_pulls_new_filters.toml");
+    for (filter, platform, prefix) in [
+        (FilterKind::CohamSmooth, "ideal", "smooth"),
+        (FilterKind::CohamSmooth, "desdemona", "smooth"),
+        (FilterKind::Predictive, "desdemona", "predictive"),
+    ] {
+        let file = match platform {
+            "ideal" => format!("cue_pulls_{}.csv", filter.name()),
+            p => format!("cue_pulls_{p}_{}.csv", filter.name()),
+        };
+        let c = Csv::read(&file);
+        let config = CueConfig {
+            filter,
+            platform: PlatformConfig::preset(platform).unwrap(),
+            ..CueConfig::default()
+        };
+        let cue = Cue::try_build(&config, cfg["dt_s"]).unwrap();
+        let inputs: Vec<CueInput> = (0..c.rows)
+            .map(|i| CueInput {
+                nz_g: c.col("nz_g")[i],
+                stick_pitch_lbf: c.col("stick_pitch_lbf")[i],
+            })
+            .collect();
+        let mut st = CueState::trimmed(&cue, inputs[0]);
+        let mut out = vec![coham_core::CueOutput::default(); inputs.len()];
+        cue.block(&mut st, &inputs, &mut out);
+        let case = &format!("{} on {platform}", filter.name());
+        let t = c.col("t_s");
+        let deg = |f: fn(&coham_core::CueOutput) -> f64| -> Vec<f64> {
+            out.iter().map(|o| f(o) * DEG_PER_RAD).collect()
+        };
+        let (td, tr, ta) = (
+            cfg[&format!("{prefix}_tolerance_deg")],
+            cfg[&format!("{prefix}_tolerance_deg_s")],
+            cfg[&format!("{prefix}_tolerance_deg_s2")],
+        );
+        assert_close(
+            case,
+            "theta_cmd_deg",
+            t,
+            &deg(|o| o.theta_cmd_rad),
+            c.col("theta_cmd_deg"),
+            td,
+        );
+        assert_close(
+            case,
+            "theta_cabin_deg",
+            t,
+            &deg(|o| o.theta_cabin_rad),
+            c.col("theta_cabin_deg"),
+            td,
+        );
+        assert_close(
+            case,
+            "mismatch_deg",
+            t,
+            &deg(|o| o.mismatch_rad),
+            c.col("mismatch_deg"),
+            td,
+        );
+        assert_close(
+            case,
+            "cabin_rate_deg_s",
+            t,
+            &deg(|o| o.cabin_rate_rad_s),
+            c.col("cabin_rate_deg_s"),
+            tr,
+        );
+        assert_close(
+            case,
+            "cabin_acc_deg_s2",
+            t,
+            &deg(|o| o.cabin_acc_rad_s2),
+            c.col("cabin_acc_deg_s2"),
+            ta,
+        );
+        assert_close(
+            case,
+            "coriolis_deg_s2",
+            t,
+            &deg(|o| o.coriolis_rad_s2),
+            c.col("coriolis_deg_s2"),
+            tr,
+        );
+        if platform == "desdemona" {
+            let guarded = out
+                .iter()
+                .filter(|o| o.flags & coham_core::flags::TUBE_GUARD != 0)
+                .count();
+            assert!(
+                guarded > 10,
+                "{case}: the case must exercise the tube guard ({guarded} samples)"
+            );
+        }
+    }
+}

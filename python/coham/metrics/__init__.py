@@ -1,5 +1,31 @@
 """Coriolis and alignment measures of cueing runs."""
 
-from coham.metrics.summary import METRIC_KEYS, METRIC_LABELS, compare, find_onsets, summarize
+from coham.metrics.summary import (
+    ACC_BANDWIDTH_HZ,
+    GAP_KEYS,
+    METRIC_KEYS,
+    METRIC_LABELS,
+    band_limited_acc_deg_s2,
+    compare,
+    find_onsets,
+    gap_closed,
+    json_safe,
+    median_or_none,
+    onset_ratios,
+    summarize,
+)
 
-__all__ = ["METRIC_KEYS", "METRIC_LABELS", "compare", "find_onsets", "summarize"]
+__all__ = [
+    "ACC_BANDWIDTH_HZ",
+    "GAP_KEYS",
+    "METRIC_KEYS",
+    "METRIC_LABELS",
+    "band_limited_acc_deg_s2",
+    "compare",
+    "find_onsets",
+    "gap_closed",
+    "json_safe",
+    "median_or_none",
+    "onset_ratios",
+    "summarize",
+]

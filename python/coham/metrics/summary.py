@@ -1,17 +1,27 @@
-"""Run and per-onset summaries of a cueing output: cabin rate and acceleration, the
-cross-coupled product ``Omega*theta_dot`` (paper Eq. holly) and the G-vector mismatch.
+"""Run and per-onset summaries of a cueing output: cabin rate and acceleration, the cross-coupled
+product ``Omega*theta_dot`` (paper Eq. holly) and the G-vector mismatch against the CAZ.
 
 A G onset is a stretch where ``g_sim_g`` rises above ``onset_threshold_g``; its window starts
 ``pad_before_s`` earlier and ends ``pad_after_s`` later, so COHAM's lead before and lag after
 the peak are counted, but stops at the midpoint to a neighbouring onset.
+
+**Acceleration on a stated bandwidth.** The backward-difference acceleration of a path with a
+corner grows without limit as the sample time shrinks (a rate step Δv shows as Δv/dt), so its
+peak says more about the sample rate than about the motion. ``peak_cabin_acc_deg_s2`` is the peak
+of the acceleration below :data:`ACC_BANDWIDTH_HZ` (a first-order low-pass applied forward and
+backward: zero phase, no overshoot): it converges as dt shrinks (tested). Rate discontinuities are reported
+separately: ``max_rate_step_deg_s`` is the largest change of cabin rate from one sample to the
+next, which tends to the largest jump of the rate as dt shrinks and to 0 for a smooth path.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 import pandas as pd
+from scipy import signal
 
 from coham._core import FLAG_NAMES
 from coham.errors import InputError
@@ -21,34 +31,73 @@ METRIC_KEYS: tuple[str, ...] = (
     "peak_cabin_rate_deg_s",
     "rms_cabin_rate_deg_s",
     "peak_cabin_acc_deg_s2",
+    "max_rate_step_deg_s",
     "peak_coriolis_deg_s2",
+    "rms_coriolis_deg_s2",
     "max_abs_mismatch_deg",
     "time_at_caz_limit_s",
+    "time_beyond_caz_s",
 )
 #: Human labels with units, for tables and reports.
 METRIC_LABELS: dict[str, str] = {
     "peak_cabin_rate_deg_s": "peak cabin rate [deg/s]",
     "rms_cabin_rate_deg_s": "RMS cabin rate [deg/s]",
-    "peak_cabin_acc_deg_s2": "peak cabin acceleration [deg/s²]",
+    "peak_cabin_acc_deg_s2": "peak cabin acceleration < 5 Hz [deg/s²]",
+    "max_rate_step_deg_s": "largest rate step [deg/s]",
     "peak_coriolis_deg_s2": "peak |Ω·θ̇| [deg/s²]",
+    "rms_coriolis_deg_s2": "RMS Ω·θ̇ [deg/s²]",
     "max_abs_mismatch_deg": "max |mismatch| [deg]",
     "time_at_caz_limit_s": "time at CAZ limit [s]",
+    "time_beyond_caz_s": "time beyond CAZ [s]",
 }
-REQUIRED = ("t_s", "g_sim_g", "cabin_rate_deg_s", "cabin_acc_deg_s2", "coriolis_deg_s2", "mismatch_deg")
-#: A sample is "at the CAZ limit" when |mismatch| >= caz - this [deg] (rounding of the clamp).
+#: Measures where lower is better and "gap closed" towards a bound means something.
+GAP_KEYS: tuple[str, ...] = (
+    "peak_cabin_rate_deg_s",
+    "rms_cabin_rate_deg_s",
+    "peak_coriolis_deg_s2",
+    "rms_coriolis_deg_s2",
+)
+REQUIRED = ("t_s", "g_sim_g", "cabin_rate_deg_s", "coriolis_deg_s2", "mismatch_deg")
+#: A sample is "at the CAZ limit" when |mismatch| >= caz - this [deg] (rounding of the clamp),
+#: "beyond" it when |mismatch| > caz + this.
 CAZ_LIMIT_TOL_DEG = 0.01
+#: Bandwidth of ``peak_cabin_acc_deg_s2`` [Hz].
+ACC_BANDWIDTH_HZ = 5.0
 
 
-def _metrics(df: pd.DataFrame, dt_s: float, caz_deg: float) -> dict[str, float]:
-    rate = df["cabin_rate_deg_s"].to_numpy(dtype=float)
-    mism = np.abs(df["mismatch_deg"].to_numpy(dtype=float))
+def band_limited_acc_deg_s2(rate_deg_s: np.ndarray, dt_s: float) -> np.ndarray:
+    """Cabin acceleration below :data:`ACC_BANDWIDTH_HZ` [deg/s^2] from the cabin rate.
+
+    The backward-difference acceleration (the run starts at rest), smoothed by a first-order
+    low-pass with its corner at :data:`ACC_BANDWIDTH_HZ` applied forward and backward
+    (``scipy.signal.filtfilt``): zero phase, and a non-negative kernel, so the smoothed peak never
+    overshoots the raw one (a Butterworth would, by a few percent, at every acceleration step).
+    The corner is lowered to 0.4 x the sample rate when the log is sampled too slowly for it.
+    """
+    rate = np.asarray(rate_deg_s, dtype=float)
+    acc = np.diff(rate, prepend=0.0) / dt_s
+    fc = min(ACC_BANDWIDTH_HZ, 0.4 / dt_s)
+    a = math.exp(-2.0 * math.pi * fc * dt_s)
+    if acc.size <= 9:
+        return acc  # too short to filter; such a log has no meaningful acceleration peak
+    # Constant padding: the edge value continues (a run starts and ends in its own state).
+    return signal.filtfilt([1.0 - a], [1.0, -a], acc, padtype="constant")
+
+
+def _metrics(
+    rate: np.ndarray, acc_bl: np.ndarray, cor: np.ndarray, mism: np.ndarray, caz: np.ndarray, dt_s: float
+) -> dict[str, float]:
+    mism = np.abs(mism)
     return {
         "peak_cabin_rate_deg_s": float(np.max(np.abs(rate))),
         "rms_cabin_rate_deg_s": float(np.sqrt(np.mean(rate**2))),
-        "peak_cabin_acc_deg_s2": float(np.max(np.abs(df["cabin_acc_deg_s2"].to_numpy(dtype=float)))),
-        "peak_coriolis_deg_s2": float(np.max(np.abs(df["coriolis_deg_s2"].to_numpy(dtype=float)))),
+        "peak_cabin_acc_deg_s2": float(np.max(np.abs(acc_bl))),
+        "max_rate_step_deg_s": float(np.max(np.abs(np.diff(rate, prepend=rate[0])))),
+        "peak_coriolis_deg_s2": float(np.max(np.abs(cor))),
+        "rms_coriolis_deg_s2": float(np.sqrt(np.mean(cor**2))),
         "max_abs_mismatch_deg": float(np.max(mism)),
-        "time_at_caz_limit_s": float(np.count_nonzero(mism >= caz_deg - CAZ_LIMIT_TOL_DEG) * dt_s),
+        "time_at_caz_limit_s": float(np.count_nonzero(mism >= caz - CAZ_LIMIT_TOL_DEG) * dt_s),
+        "time_beyond_caz_s": float(np.count_nonzero(mism > caz + CAZ_LIMIT_TOL_DEG) * dt_s),
     }
 
 
@@ -91,9 +140,10 @@ def summarize(
     Parameters
     ----------
     df : DataFrame
-        Output of :func:`coham.cue` (or a file it wrote).
+        Output of :func:`coham.cue` (or a file it wrote, or a ``coham bound`` path).
     caz_deg : float
-        CAZ half-width [deg] for ``time_at_caz_limit_s``.
+        CAZ half-width [deg] for the CAZ measures, used only when the run has no ``caz_deg``
+        column (every ``coham cue`` output has one: the CAZ at each sample's G).
     onset_threshold_g : float
         Simulator G-level [G] above which a G onset is counted (default 1.5, 0.1 G above the
         1.4 G baseline).
@@ -117,7 +167,12 @@ def summarize(
     t = df["t_s"].to_numpy(dtype=float)
     dt_s = float((t[-1] - t[0]) / (t.size - 1))
     g = df["g_sim_g"].to_numpy(dtype=float)
-    out: dict[str, Any] = _metrics(df, dt_s, caz_deg)
+    rate = df["cabin_rate_deg_s"].to_numpy(dtype=float)
+    cor = df["coriolis_deg_s2"].to_numpy(dtype=float)
+    mism = df["mismatch_deg"].to_numpy(dtype=float)
+    caz = df["caz_deg"].to_numpy(dtype=float) if "caz_deg" in df else np.full(t.size, float(caz_deg))
+    acc_bl = band_limited_acc_deg_s2(rate, dt_s)
+    out: dict[str, Any] = _metrics(rate, acc_bl, cor, mism, caz, dt_s)
     out["duration_s"] = float(t[-1] - t[0] + dt_s)
     out["samples"] = int(t.size)
     if "status_flags" in df:
@@ -136,12 +191,47 @@ def summarize(
             "t_peak_s": float(t[pk]),
             "peak_g_sim_g": float(g[pk]),
         }
-        o.update(_metrics(df.iloc[lo:hi], dt_s, caz_deg))
+        sl = slice(lo, hi)
+        o.update(_metrics(rate[sl], acc_bl[sl], cor[sl], mism[sl], caz[sl], dt_s))
         onsets.append(o)
     out["onsets"] = onsets
     return out
 
 
-def compare(a: dict[str, Any], b: dict[str, Any]) -> dict[str, float]:
-    """Ratios ``b / a`` of the run metrics (e.g. COHAM over Rocket Man); NaN where ``a`` is 0."""
-    return {k: (b[k] / a[k] if a[k] else float("nan")) for k in METRIC_KEYS}
+def _ratio(b: float, a: float) -> float | None:
+    return b / a if a else None
+
+
+def compare(a: dict[str, Any], b: dict[str, Any]) -> dict[str, float | None]:
+    """Ratios ``b / a`` of the run metrics (e.g. COHAM over Rocket Man); None where ``a`` is 0."""
+    return {k: _ratio(b[k], a[k]) for k in METRIC_KEYS}
+
+
+def gap_closed(reference: float, value: float, bound: float) -> float | None:
+    """How much of the gap from ``reference`` (Rocket Man) to ``bound`` a filter closes:
+    ``(reference - value) / (reference - bound)``; 1 = at the bound, 0 = no better than the
+    reference, None when the bound is not below the reference."""
+    gap = reference - bound
+    return (reference - value) / gap if gap > 1e-12 else None
+
+
+def onset_ratios(a: dict[str, Any], b: dict[str, Any], key: str = "peak_cabin_rate_deg_s") -> list[float]:
+    """Per-onset ratios ``b / a`` of ``key`` over the onsets both runs share (the same log gives
+    the same onsets), skipping onsets where ``a`` is 0."""
+    return [ob[key] / oa[key] for oa, ob in zip(a["onsets"], b["onsets"], strict=False) if oa[key] > 0]
+
+
+def median_or_none(values: list[float]) -> float | None:
+    """Median of a list, None when it is empty."""
+    return float(np.median(values)) if values else None
+
+
+def json_safe(x: Any) -> Any:
+    """``x`` with every NaN or infinity replaced by None (strict JSON)."""
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: json_safe(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [json_safe(v) for v in x]
+    return x

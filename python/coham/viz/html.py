@@ -37,7 +37,7 @@ def _summary_table(s: dict[str, dict[str, Any]]) -> str:
     ratio = compare(s["rm"], s["coham"])
     rows = "".join(
         f"<tr><td>{html.escape(METRIC_LABELS[k])}</td><td>{s['rm'][k]:.2f}</td><td>{s['coham'][k]:.2f}</td>"
-        f"<td>{'–' if math.isnan(ratio[k]) else f'{ratio[k]:.2f}'}</td></tr>"
+        f"<td>{'–' if ratio[k] is None else f'{ratio[k]:.2f}'}</td></tr>"
         for k in METRIC_KEYS
     )
     return (

@@ -214,13 +214,18 @@ impl CohamSmooth {
         self.saturate(1.0 - 2.0 * (g_act_g - g_low) / width)
     }
 
-    /// The nominal deviation from the true angle [rad] for `G_act` = `g_act_g`, the CAZ
-    /// half-width `caz_rad` there, and the present state (its `G_max` and return factor).
+    /// The nominal deviation from the true angle [rad] for `G_act` = `g_act_g`, the lookup's
+    /// upper end `g_max_g`, the CAZ half-width `caz_rad` at `G_act`, and the state's return
+    /// factor.
     #[inline]
-    pub fn nominal_deviation_rad(&self, st: &CohamSmoothState, g_act_g: f64, caz_rad: f64) -> f64 {
-        (caz_rad - self.nominal_margin_rad)
-            * self.lookup_norm(g_act_g, st.coham.lp2.x[0])
-            * st.return_factor
+    pub fn nominal_deviation_rad(
+        &self,
+        st: &CohamSmoothState,
+        g_act_g: f64,
+        g_max_g: f64,
+        caz_rad: f64,
+    ) -> f64 {
+        (caz_rad - self.nominal_margin_rad) * self.lookup_norm(g_act_g, g_max_g) * st.return_factor
     }
 }
 
@@ -324,8 +329,8 @@ impl Filter for CohamSmooth {
         } else {
             (st.return_factor + self.restore_step).min(1.0)
         };
-        let theta_nominal =
-            input.theta_true_rad + self.nominal_deviation_rad(st, input.g_act_g, input.caz_rad);
+        let theta_nominal = input.theta_true_rad
+            + self.nominal_deviation_rad(st, input.g_act_g, g_max_filt_g, input.caz_rad);
         let nominal_prev = core::mem::replace(&mut st.nominal_prev_rad, theta_nominal);
         let out = |theta_cmd_rad, flags| FilterOutput {
             theta_cmd_rad,

@@ -326,9 +326,11 @@ impl Predictive {
             pb.dtheta_deg[j] = (prev - f.theta_true_rad[j]) * DEG_PER_RAD;
             prev = f.theta_true_rad[j];
             pb.caz_deg[j] = (f.caz_rad[j] * DEG_PER_RAD - self.tube_margin_deg).max(0.05);
+            // The lookup's upper end: coham-smooth's G_max for the next sample.
+            let g_max_g = st.smooth.coham.lp2.x[0];
             pb.u_pref_deg[j] =
                 self.smooth
-                    .nominal_deviation_rad(&st.smooth, f.g_act_g[j], f.caz_rad[j])
+                    .nominal_deviation_rad(&st.smooth, f.g_act_g[j], g_max_g, f.caz_rad[j])
                     * DEG_PER_RAD;
         }
         let mut ws = Workspace::new();
@@ -525,11 +527,7 @@ impl Filter for Predictive {
         st.plan.age += 1;
         let target = self.plan_angle_rad(&st.plan, st.plan.age as f64 * self.dt_s);
         let proposed = (target - input.cabin.x) / self.dt_s;
-        let (v, changed) = if option_env!("COHAM_NO_GUARD").is_some() {
-            (proposed, false)
-        } else {
-            self.guard.clamp_rate(input, proposed)
-        };
+        let (v, changed) = self.guard.clamp_rate(input, proposed);
         if changed {
             fl |= flags::TUBE_GUARD;
             return out(input.cabin.x + v * self.dt_s, fl);
