@@ -6,7 +6,8 @@ Desdemona's limits, and the bound is solved for ``peak-rate`` and ``rms-rate`` (
 objective runs in a fresh process, so its peak RSS (``resource.getrusage``) is its own; the RSS
 before the solve (the log, the cued run, the imports) is printed beside it. If a canyon round
 from ``coham simulate`` exists at ``/tmp/b/canyon.parquet`` (``--canyon PATH``), it is bounded
-too. Run: ``.venv/bin/python benchmarks/bench_bound.py`` (writes nothing).
+too (its RM run), and with ``--whole`` also without decomposition, for comparison.
+Run: ``.venv/bin/python benchmarks/bench_bound.py [--whole]`` (writes nothing).
 """
 
 from __future__ import annotations
@@ -104,7 +105,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--one", help=argparse.SUPPRESS)
     ap.add_argument("--source", default="hour", help=argparse.SUPPRESS)
-    ap.add_argument("--whole", action="store_true", help="also solve rms-rate without decomposition")
+    ap.add_argument(
+        "--whole", action="store_true", help="also solve the canyon round without decomposition (slow)"
+    )
     ap.add_argument("--canyon", default="/tmp/b/canyon.parquet", help="a `coham simulate` run to bound too")
     args = ap.parse_args()
     if args.one:
@@ -112,10 +115,10 @@ def main() -> None:
         print(json.dumps(one(args.one.split(":")[0], args.source, decompose)))
         return
     cases = [(obj, "hour") for obj in OBJECTIVES]
-    if args.whole:
-        cases.append(("rms-rate:whole", "hour"))
     if Path(args.canyon).exists():
         cases += [(obj, args.canyon) for obj in OBJECTIVES]
+        if args.whole:
+            cases += [(f"{obj}:whole", args.canyon) for obj in OBJECTIVES]
     print(f"coham.bound benchmark, {date.today().isoformat()}, {platform.node()}, {platform.processor()}")
     for obj, source in cases:
         res = subprocess.run(

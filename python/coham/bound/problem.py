@@ -159,6 +159,8 @@ def caz_spec(caz: float | Sequence | Mapping) -> Caz:
     ConfigError
         Malformed table or a value out of range.
     """
+    if isinstance(caz, bool):
+        raise ConfigError(f"caz: expected a half-width [deg] or a table, got {caz!r}")
     if isinstance(caz, int | float | np.floating | np.integer):
         c = float(caz)
         if not (math.isfinite(c) and c > 0.0):
@@ -239,11 +241,8 @@ def run_data(run: pd.DataFrame) -> RunData:
         raise InputError(f"bound: expected a DataFrame of a cued run, got {type(run).__name__}")
     missing = [c for c in REQUIRED_COLUMNS if c not in run.columns]
     if missing:
-        hint = (
-            " (a `coham simulate` run? use run_from_simulation first)"
-            if "rm_t_s" in run or any(str(c).startswith(("rm_", "coham_")) for c in run.columns)
-            else ""
-        )
+        prefixed = any(str(c).startswith(("rm_", "coham_")) for c in run.columns)
+        hint = " (a `coham simulate` run? take one filter with run_from_simulation first)" if prefixed else ""
         raise InputError(
             f"bound: missing column(s) {', '.join(missing)}; expected the output of `coham cue`{hint}"
         )

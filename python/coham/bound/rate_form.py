@@ -105,7 +105,8 @@ def peak_rate_bound_rate_form(
     q[-1] = 1.0
     settings = clarabel.DefaultSettings()
     settings.verbose = False
-    settings.max_threads = 1
+    if hasattr(settings, "max_threads"):  # clarabel >= 0.10
+        settings.max_threads = 1
     settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-9
     solver = clarabel.DefaultSolver(
         sparse.csc_matrix((nv + 2, nv + 2)), q, a_mat, b, [clarabel.NonnegativeConeT(int(b.size))], settings

@@ -352,7 +352,7 @@ def solve_bound(
     quiet_s: float = 2.0,
     quiet_tol_deg: float = 0.5,
     max_segment_s: float = 120.0,
-    lookahead_s: float = 3.0,
+    lookahead_s: float = 6.0,
     peak_rel_tol: float = 1e-6,
     onsets: bool = True,
     onset_threshold_g: float = 1.5,

@@ -54,8 +54,7 @@ class Result:
 
 
 class HighsLP:
-    """min ``c @ x`` over ``col_lo <= x <= col_hi``, ``row_lo <= A x <= row_hi``; re-solvable
-    after changing column bounds (the dual simplex restarts from the previous basis)."""
+    """min ``c @ x`` over ``col_lo <= x <= col_hi``, ``row_lo <= A x <= row_hi``."""
 
     def __init__(self, c, a_matrix, row_lo, row_hi, col_lo, col_hi):
         a = sparse.csc_matrix(a_matrix)
@@ -81,12 +80,6 @@ class HighsLP:
         if status == highspy.HighsStatus.kError:  # pragma: no cover - a malformed model is a bug here
             raise RuntimeError("HiGHS refused the LP model")
         self._h = h
-
-    def set_col_bounds(self, idx, lo, hi) -> None:
-        idx = np.asarray(idx, dtype=np.int32)
-        self._h.changeColsBounds(
-            int(idx.size), idx, np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
-        )
 
     def solve(self) -> Result:
         h = self._h
@@ -125,7 +118,8 @@ def clarabel_qp(p_diag, a_eq, b_eq, col_lo, col_hi, tol: float = 1e-9) -> Result
     settings.tol_gap_abs = tol
     settings.tol_gap_rel = tol
     settings.tol_feas = tol
-    settings.max_threads = 1
+    if hasattr(settings, "max_threads"):  # clarabel >= 0.10
+        settings.max_threads = 1
     p_mat = sparse.diags(np.asarray(p_diag, dtype=float), format="csc")
     cones = [clarabel.ZeroConeT(int(np.size(b_eq))), clarabel.NonnegativeConeT(int(rows.size))]
     solver = clarabel.DefaultSolver(p_mat, np.zeros(n), a_all, b, cones, settings)
