@@ -202,7 +202,7 @@ dt_s = 0.02
 smooth_tolerance_deg = 1e-9
 smooth_tolerance_deg_s = 1e-7
 smooth_tolerance_deg_s2 = 1e-4
-# predictive: two solvers agree on each plan to ~1e-6 deg (interior-point tolerances 1e-7 and
+# predictive: two solvers agree on each plan to ~1e-5 deg (interior-point tolerances 1e-9 and
 # 1e-10); the command inherits that, its differences ~1e-5 deg/s and ~1e-3 deg/s^2.
 predictive_tolerance_deg = 1e-4
 predictive_tolerance_deg_s = 1e-3

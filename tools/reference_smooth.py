@@ -21,6 +21,7 @@ SMOOTH = {
     "lp2_damping": 1.0,
     "lp2_natural_freq_rad_s": 3.0,
     "soft_clamp_width_norm": 0.3,
+    "deviation_filter_freq_rad_s": 10.0,
     "nominal_margin_deg": 0.4,
     "guard_margin_deg": 0.05,
     "acc_reserve_norm": 0.15,
@@ -142,7 +143,9 @@ def cue_smooth(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0, smooth=None):
     yaw_acc = r(plat["yaw_acc_max_deg_s2"])
 
     n = nz.size
-    nominal = theta_true + c_nom * np.array([lookup_norm(g_act[k], g_max[k], p) for k in range(n)])
+    u_raw = c_nom * np.array([lookup_norm(g_act[k], g_max[k], p) for k in range(n)])
+    # The deviation's critically damped low-pass (dlsim: y[k] is the state before the update).
+    nominal = theta_true + ref.lp2_filter(u_raw, 1.0, p["deviation_filter_freq_rad_s"], dt_s)
     cmd = np.empty(n)
     if not math.isfinite(a_max):
         cmd[:] = nominal

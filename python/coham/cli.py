@@ -331,7 +331,7 @@ def bound_cmd(
     console.print(
         f"wrote {escape(str(output))}: {objective} bound {info['bound']:.3f} (path achieves "
         f"{info['achieved']:.3f}), tube violation {info['tube_violation_deg']:.3g} deg, "
-        f"{info['segments']} segments, {info['solve_time_s']:.1f} s"
+        f"{info['n_segments']} segments, {info['solve_time_s']:.1f} s"
     )
 
 

@@ -116,6 +116,20 @@ impl Limiter {
         })
     }
 
+    /// The largest speed [unit/s] towards a range end `distance` away from which the follower
+    /// can still stop before it: `-a dt + sqrt((a dt)^2 + 2 a d)` (`d / dt` without an
+    /// acceleration limit, 0 at or beyond the end).
+    #[inline]
+    fn braking(&self, distance: f64) -> f64 {
+        if !(distance > 0.0) {
+            0.0
+        } else if self.limits.acc_max.is_finite() {
+            -self.acc_dt + sqrt(self.acc_dt * self.acc_dt + 2.0 * self.limits.acc_max * distance)
+        } else {
+            distance * self.inv_dt
+        }
+    }
+
     /// The limits this follower enforces.
     pub fn limits(&self) -> &Limits {
         &self.limits
@@ -136,9 +150,21 @@ impl Limiter {
         let range_limited = cmd_c != cmd;
         let e = cmd_c - st.x;
         let v_req = e * self.inv_dt;
+        // The fastest motion towards each end of the range from which the follower can still
+        // stop inside it (the same discrete braking law): the range is a constraint the follower
+        // plans for, so the acceleration limit holds up to the range's ends.
+        let (up, down) = (
+            self.braking(self.limits.max - st.x),
+            self.braking(st.x - self.limits.min),
+        );
         // Fast path, identical to the general law below when the follower is on track
         // (x == previous command) and the command's own rate and acceleration are feasible.
-        if st.x == st.cmd_prev && v_req.abs() <= rate_max && (v_req - st.v).abs() <= self.acc_dt {
+        if st.x == st.cmd_prev
+            && v_req.abs() <= rate_max
+            && (v_req - st.v).abs() <= self.acc_dt
+            && v_req <= up
+            && -v_req <= down
+        {
             let a = (v_req - st.v) * self.inv_dt;
             *st = LimiterState {
                 x: cmd_c,
@@ -173,7 +199,7 @@ impl Limiter {
             one_step
         };
         let v_des = if e_rel >= 0.0 { v_ff + w } else { v_ff - w };
-        let v_rate = clip(v_des, -rate_max, rate_max);
+        let v_rate = clip(clip(v_des, -rate_max, rate_max), -down, up);
         let rate_limited = v_rate != v_des;
         let v_lo = st.v - self.acc_dt;
         let v_hi = st.v + self.acc_dt;
@@ -186,7 +212,8 @@ impl Limiter {
         };
         let x_clamped = self.clamp(x_new);
         if x_clamped != x_new {
-            // Safety net; the braking law keeps the position on the near side of the command.
+            // Safety net for rounding only: the braking towards the range's ends keeps the
+            // position inside it.
             x_new = x_clamped;
             v_new = (x_new - st.x) * self.inv_dt;
         }
@@ -264,6 +291,30 @@ mod tests {
         let mut st = LimiterState::at_rest(&l, 0.0);
         assert_eq!(l.step(&mut st, 4.0).x, 4.0);
         assert_eq!(l.step(&mut st, 12.0).x, 10.0, "clamped to the range");
+    }
+
+    #[test]
+    fn brakes_ahead_of_the_range_limit_within_the_acceleration_limit() {
+        // A command ramping past the range's end at the rate limit: the follower decelerates in
+        // time and stops on the end, never exceeding the acceleration limit (it used to clamp
+        // the position there and break it).
+        let l = lim(2.0, 5.0);
+        let mut st = LimiterState::at_rest(&l, 0.0);
+        for k in 0..2000 {
+            let out = l.step(&mut st, 0.02 * k as f64);
+            assert!(out.x <= 10.0, "inside the range");
+            assert!(
+                out.a.abs() <= 5.0 * (1.0 + 1e-9),
+                "step {k}: acceleration {}",
+                out.a
+            );
+        }
+        assert!(
+            (st.x - 10.0).abs() < 1e-9 && st.v.abs() < 1e-9,
+            "stopped on the end: {} {}",
+            st.x,
+            st.v
+        );
     }
 
     #[test]

@@ -208,3 +208,71 @@ proptest! {
         }
     }
 }
+
+/// A random valid configuration: any preset, then its drive limits, tilt range, arm, CAZ table
+/// and sample time redrawn within the accepted ranges (limits finite or `inf`).
+fn any_config() -> impl Strategy<Value = (CueConfig, f64)> {
+    let limit = |lo: f64, hi: f64| prop_oneof![1 => Just(f64::INFINITY), 4 => lo..hi];
+    (
+        0usize..PlatformConfig::PRESETS.len(),
+        0usize..4,
+        (
+            limit(10.0, 200.0),
+            limit(10.0, 300.0),
+            limit(5.0, 100.0),
+            limit(20.0, 500.0),
+        ),
+        (-180.0f64..30.0, 20.0f64..200.0, 2.0f64..10.0),
+        (2.0f64..8.0, 2.0f64..8.0),
+        prop_oneof![Just(0.001), Just(0.01), Just(1.0 / 120.0), Just(0.02)],
+    )
+        .prop_map(
+            |(preset, filter, (tr, ta, ya, yj), (tmin, span, r), (c1, c2), dt)| {
+                let mut cfg =
+                    CueConfig::preset(PlatformConfig::PRESETS[preset], FilterKind::ALL[filter])
+                        .unwrap();
+                let p = &mut cfg.platform;
+                (p.tilt_rate_max_deg_s, p.tilt_acc_max_deg_s2) = (tr, ta);
+                (p.yaw_acc_max_deg_s2, p.yaw_jerk_max_deg_s3) = (ya, yj);
+                (p.tilt_min_deg, p.tilt_max_deg) = (tmin, (tmin + span).min(180.0));
+                p.arm_radius_m = r;
+                cfg.caz.table = coham_core::Table::try_new(&[1.0, 3.0], &[c1, c2], "caz").unwrap();
+                (cfg, dt)
+            },
+        )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+    /// Every valid configuration, every filter, any input: finite outputs, and the drives never
+    /// leave their limits (tilt range, rate, acceleration; yaw rate, acceleration, jerk),
+    /// including at the ends of the tilt range.
+    #[test]
+    fn every_valid_config_keeps_every_limit((cfg, dt) in any_config(),
+                                           inputs in proptest::collection::vec(any_input(), 1..300)) {
+        let c = Cue::try_build(&cfg, dt).unwrap();
+        let p = cfg.platform;
+        let slack = 1.0 + 1e-9;
+        let mut st = CueState::trimmed(&c, inputs[0]);
+        let mut omega_dot_prev = st.yaw.v;
+        for i in &inputs {
+            let o = c.step(&mut st, *i);
+            let fields = [o.g_demand_g, o.g_act_g, o.g_sim_g, o.omega_centrifuge_rad_s, o.omega_dot_centrifuge_rad_s2,
+                o.theta_true_rad, o.theta_cmd_rad, o.theta_cabin_rad, o.mismatch_rad, o.cabin_rate_rad_s,
+                o.cabin_acc_rad_s2, o.a_t_misalignment_rad, o.alpha_x_rad_s2, o.alpha_y_rad_s2, o.alpha_z_rad_s2,
+                o.coriolis_rad_s2, o.g_lead_g, o.g_max_unf_g, o.g_max_filt_g, o.u_cmd_rad, o.caz_rad];
+            prop_assert!(fields.iter().all(|x| x.is_finite()), "non-finite output {:?}", o);
+            let th = o.theta_cabin_rad * DEG_PER_RAD;
+            prop_assert!(th >= p.tilt_min_deg - 1e-9 && th <= p.tilt_max_deg + 1e-9, "tilt {th}");
+            prop_assert!(o.cabin_rate_rad_s.abs() <= p.tilt_rate_max_deg_s * RAD_PER_DEG * slack);
+            prop_assert!(o.cabin_acc_rad_s2.abs() <= p.tilt_acc_max_deg_s2 * RAD_PER_DEG * slack,
+                "{}: tilt acc {} > {}", cfg.filter.name(), o.cabin_acc_rad_s2 * DEG_PER_RAD, p.tilt_acc_max_deg_s2);
+            prop_assert!(o.omega_centrifuge_rad_s <= p.yaw_rate_max_deg_s * RAD_PER_DEG * slack);
+            prop_assert!(o.omega_dot_centrifuge_rad_s2.abs() <= p.yaw_acc_max_deg_s2 * RAD_PER_DEG * slack);
+            let jerk = (o.omega_dot_centrifuge_rad_s2 - omega_dot_prev) / dt;
+            prop_assert!(jerk.abs() <= p.yaw_jerk_max_deg_s3 * RAD_PER_DEG * slack, "yaw jerk {}", jerk * DEG_PER_RAD);
+            omega_dot_prev = o.omega_dot_centrifuge_rad_s2;
+        }
+    }
+}

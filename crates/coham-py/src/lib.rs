@@ -597,7 +597,7 @@ fn f64s(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
 
 /// Solve one horizon problem (a dict as `predictive_trace` gives) with the core's solver.
 #[pyfunction]
-#[pyo3(signature = (problem, max_iterations = 40, tolerance = 1e-7))]
+#[pyo3(signature = (problem, max_iterations = 40, tolerance = 1e-9))]
 fn solve_horizon<'py>(
     py: Python<'py>,
     problem: &Bound<'py, PyDict>,
@@ -657,7 +657,7 @@ fn solve_horizon<'py>(
     let mut ws = qp::Workspace::new();
     let set = qp::Settings {
         max_iterations,
-        ..qp::Settings::default()
+        tolerance,
     };
     let out = qp::solve(&pb, &set, &mut it, &mut ws);
     problem_to_dict(py, &pb, Some(&it), &out)

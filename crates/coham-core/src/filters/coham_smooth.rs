@@ -5,12 +5,16 @@
 //! `[coham]`, with a faster LP2 by default, 3 rad/s: at the paper's 1 rad/s `G_max` lags the
 //! 1-1.5 s onsets of our logs and the lookup saturates early), and changes three things:
 //!
-//! 1. **A C1 lookup.** The paper clamps the interpolation, which leaves corners in the cabin
+//! 1. **A C1 lookup, smoothed.** The paper clamps the interpolation, which leaves corners in the cabin
 //!    angle, hence acceleration spikes. Here the normalised lookup `x = 1 - 2 f`,
 //!    `f = (G_act - g_low) / (G_max - g_low)`, goes through a C1 saturation: `s(x) = k x` for
 //!    `|x| <= 1 - w`, `sign(x) (1 - k (1 - |x|)^2 / (2 w))` for `1 - w < |x| < 1`, `sign(x)`
 //!    beyond, with `k = 2 / (2 - w)` so that `s` reaches `+-1` exactly at `x = +-1` (the
-//!    baseline and the predicted peak, as in the paper) with zero slope.
+//!    baseline and the predicted peak, as in the paper) with zero slope. The deviation then
+//!    passes a critically damped second-order low-pass (10 rad/s): its impulse response is
+//!    non-negative, so it never leaves `[-c, c]`, and it removes the fast part of the lookup's
+//!    motion (the stick's tremor through `G_lead`, fast onsets through the saturation), so the
+//!    command's acceleration stays below Rocket Man's on an ideal platform.
 //! 2. **Drive-aware shaping.** The filter plans the cabin's motion itself with the tilt drive's
 //!    rate and acceleration limits, so the drive can follow the command exactly. Each sample it
 //!    proposes the limit-respecting approach to the nominal command (the follower law of
@@ -32,6 +36,7 @@ use super::{Filter, FilterInput, FilterOutput};
 use crate::error::{finite, positive, ConfigError};
 use crate::flags;
 use crate::limiter::{Limiter, Limits};
+use crate::lowpass::{Lp2, Lp2Config, Lp2State};
 use crate::schema::{number, Visitor};
 use crate::{CueConfig, RAD_PER_DEG};
 
@@ -43,6 +48,8 @@ pub struct CohamSmoothConfig {
     pub coham: CohamConfig,
     /// Width `w` of the C1 saturation of the normalised lookup [-] (0 < w <= 1).
     pub soft_clamp_width_norm: f64,
+    /// Natural frequency of the critically damped low-pass on the deviation [rad/s].
+    pub deviation_filter_freq_rad_s: f64,
     /// The nominal deviation stays this far inside the CAZ [deg].
     pub nominal_margin_deg: f64,
     /// The braking envelope keeps the cabin this far inside the CAZ [deg].
@@ -68,6 +75,7 @@ impl Default for CohamSmoothConfig {
                 ..CohamConfig::default()
             },
             soft_clamp_width_norm: 0.3,
+            deviation_filter_freq_rad_s: 10.0,
             nominal_margin_deg: 0.4,
             guard_margin_deg: 0.05,
             acc_reserve_norm: 0.15,
@@ -91,6 +99,14 @@ impl CohamSmoothConfig {
             "-",
             "Width of the C1 saturation of the normalised lookup (0-1].",
             &mut self.soft_clamp_width_norm,
+        )?;
+        number(
+            v,
+            S,
+            "deviation_filter_freq_rad_s",
+            "rad/s",
+            "Natural frequency of the critically damped low-pass on the deviation.",
+            &mut self.deviation_filter_freq_rad_s,
         )?;
         number(
             v,
@@ -160,6 +176,8 @@ pub struct CohamSmooth {
     sat_q: f64,
     sat_lin: f64,
     nominal_margin_rad: f64,
+    /// Critically damped low-pass on the deviation.
+    deviation_lp: Lp2,
     /// Approach follower (tilt rate limit, acceleration limit less the reserve).
     approach: Limiter,
     guard: TubeGuard,
@@ -182,6 +200,8 @@ pub struct CohamSmoothState {
     pub return_factor: f64,
     /// The previous nominal command [rad], for its own rate in the approach.
     pub nominal_prev_rad: f64,
+    /// The deviation's low-pass `[U, dU/dt]` [rad, rad/s].
+    pub deviation: Lp2State,
 }
 
 impl CohamSmooth {
@@ -283,10 +303,23 @@ impl Filter for CohamSmooth {
                 "platform.tilt_acc_max_deg_s2",
             ],
         )?;
-        // The return factor moves the deviation at return_rate deg/s relative to the CAZ.
-        let return_step = return_rate / caz_min_deg * dt_s;
+        // The return factor moves the baseline deviation (the narrowest CAZ less the nominal
+        // margin) at return_rate deg/s.
+        let return_step = return_rate / (caz_min_deg - nominal) * dt_s;
+        let deviation_lp = Lp2::try_build_named(
+            &Lp2Config {
+                damping: 1.0,
+                natural_freq_rad_s: c.deviation_filter_freq_rad_s,
+            },
+            dt_s,
+            [
+                "coham_smooth.deviation_filter_freq_rad_s",
+                "coham_smooth.deviation_filter_freq_rad_s",
+            ],
+        )?;
         Ok(CohamSmooth {
             coham,
+            deviation_lp,
             sat_k: 2.0 / (2.0 - w),
             sat_q: 2.0 / (2.0 - w) / (2.0 * w),
             sat_lin: 1.0 - w,
@@ -311,6 +344,7 @@ impl Filter for CohamSmooth {
             steady_s: 0.0,
             return_factor: 1.0,
             nominal_prev_rad: cmd,
+            deviation: Lp2State::steady(u),
         };
         (st, cmd)
     }
@@ -329,8 +363,8 @@ impl Filter for CohamSmooth {
         } else {
             (st.return_factor + self.restore_step).min(1.0)
         };
-        let theta_nominal = input.theta_true_rad
-            + self.nominal_deviation_rad(st, input.g_act_g, g_max_filt_g, input.caz_rad);
+        let u = self.nominal_deviation_rad(st, input.g_act_g, g_max_filt_g, input.caz_rad);
+        let theta_nominal = input.theta_true_rad + self.deviation_lp.step(&mut st.deviation, u);
         let nominal_prev = core::mem::replace(&mut st.nominal_prev_rad, theta_nominal);
         let out = |theta_cmd_rad, flags| FilterOutput {
             theta_cmd_rad,

@@ -142,14 +142,17 @@ macro_rules! filter_set {
             }
         }
 
-        /// A built filter of any kind.
+        /// A built filter of any kind. (As large as the largest filter: no heap in the core, so
+        /// no boxing; a host allocates one fixed-size instance.)
         #[derive(Clone, Copy, Debug, PartialEq)]
+        #[allow(clippy::large_enum_variant)]
         pub enum AnyFilter {
             $(#[doc = $doc] $variant($ty),)+
         }
 
-        /// The state of an [`AnyFilter`].
+        /// The state of an [`AnyFilter`] (as large as the largest filter's, see above).
         #[derive(Clone, Copy, Debug, PartialEq)]
+        #[allow(clippy::large_enum_variant)]
         pub enum AnyFilterState {
             $(#[doc = $doc] $variant(<$ty as Filter>::State),)+
         }

@@ -35,6 +35,9 @@
 //! and is handled by bordering: the step is affine in `dp`, computed by two linear passes of the
 //! same Riccati factorisation, and `dp` then solves one scalar equation.
 
+// Index loops over several parallel per-knot arrays read more plainly than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 /// Most knots a horizon holds.
 pub const MAX_KNOTS: usize = 40;
 /// Inequality rows per knot.
@@ -124,7 +127,7 @@ impl Default for Settings {
     fn default() -> Self {
         Settings {
             max_iterations: 40,
-            tolerance: 1e-7,
+            tolerance: 1e-9,
         }
     }
 }
