@@ -9,7 +9,7 @@ RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml C
 CC ?= cc
 SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
 
-.PHONY: all install browser demo test rust-test c-example py-test lint fmt bench bench-rust bench-py bench-sim golden header clean
+.PHONY: all install browser demo test rust-test c-example py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions golden header clean
 
 all: test
 
@@ -60,10 +60,29 @@ fmt: install
 	$(BIN)/ruff format python tests tools benchmarks
 	$(BIN)/ruff check --fix python tests tools benchmarks
 
-bench: bench-rust bench-py bench-sim
+bench: bench-rust bench-latency bench-py bench-sim bench-filters bench-bound
 
 bench-rust:
 	cargo bench -p coham-core --bench step
+
+# Per-step latency percentiles of every filter, core and C ABI, at 100 Hz and 1 kHz.
+bench-latency:
+	cargo bench -p coham-capi --bench latency
+
+# Instruction counts of 200 000 steps per filter (deterministic, unlike timings on a shared VM).
+bench-instructions:
+	cargo build --release -p coham-core --example steps
+	@for f in rocketman coham coham-smooth predictive; do \
+	  valgrind --tool=callgrind --callgrind-out-file=/dev/null target/release/examples/steps $$f 2>&1 \
+	    | awk -v f=$$f '/Collected/ {printf "%-13s %8.0f instructions/step\n", f, $$4 / 200000}'; done
+
+# Every filter and the acausal bound on five flights, ideal and Desdemona (BENCHMARKS.md).
+bench-filters: install
+	$(BIN)/python benchmarks/bench_filters.py
+
+# The bound on a 1 h log at 100 Hz: time and memory.
+bench-bound: install
+	$(BIN)/python benchmarks/bench_bound.py
 
 bench-sim: install
 	$(BIN)/python benchmarks/bench_sim.py

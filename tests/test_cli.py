@@ -155,3 +155,72 @@ def test_demo_log_writes_both_platforms(tmp_path):
         for f in ("rocketman", "coham"):
             assert (tmp_path / f"{p}_{f}.csv").exists()
     assert "Rocket Man vs COHAM" in r.output
+
+
+def test_every_filter_bound_and_compare_with_gap_closed(tmp_path, log_csv):
+    """cue with each filter, the bound, then compare them all: labels from provenance, the
+    bound at or below every filter on its own measure, gap closed between 0 and 1 for a filter
+    that beats Rocket Man, strict JSON."""
+    paths = []
+    for f in ("rm", "coham", "coham-smooth", "predictive"):
+        p = tmp_path / f"{f}.parquet"
+        r = run("cue", log_csv, "-o", p, "--filter", f)
+        assert r.exit_code == 0, r.output
+        paths.append(p)
+    b = tmp_path / "bound.csv"
+    r = run("bound", log_csv, "-o", b, "--objective", "peak-rate")
+    assert r.exit_code == 0, r.output
+    meta = json.loads((tmp_path / "bound.csv.json").read_text())
+    assert meta["filter"] == "bound-peak-rate" and meta["input"]["sha256"]
+    assert meta["bound"]["bound"] <= meta["bound"]["achieved"] * (1 + 1e-9)
+    r = run("compare", *paths, b, "--json")
+    assert r.exit_code == 0, r.output
+    assert "NaN" not in r.output
+    c = json.loads(r.output)
+    assert set(c["runs"]) == {"rocketman", "coham", "coham-smooth", "predictive", "bound-peak-rate"}
+    assert c["reference"] == "rocketman" and c["bound"] == "bound-peak-rate"
+    peak = {k: s["peak_cabin_rate_deg_s"] for k, s in c["runs"].items()}
+    assert peak["bound-peak-rate"] <= min(peak.values()) + 1e-6
+    g = c["gap_closed"]["predictive"]["whole_run"]["peak_cabin_rate_deg_s"]
+    assert 0.0 < g < 1.0
+    table = run("compare", *paths, b)
+    words = table.output.replace("│", " ").split()
+    assert table.exit_code == 0 and "closed," in words and "[deg/s]" in words, "units in brackets survive"
+
+
+def test_compare_refuses_runs_of_different_logs(tmp_path, log_csv, pull_log):
+    a, b = tmp_path / "a.parquet", tmp_path / "b.parquet"
+    other = tmp_path / "other.csv"
+    pull_log.assign(nz_g=pull_log.nz_g * 1.1).to_csv(other, index=False)
+    assert run("cue", log_csv, "-o", a).exit_code == 0
+    assert run("cue", other, "-o", b, "--filter", "rm").exit_code == 0
+    r = run("compare", a, b)
+    assert r.exit_code == 2 and "different input files" in r.output
+
+
+def test_config_precedence_cli_over_file_over_preset(tmp_path, log_csv):
+    """Explicit CLI flags > the file's fields > the preset the file names > Desdemona; the run
+    records what ran."""
+    cfg = tmp_path / "n.toml"
+    cfg.write_text('preset = "nastar"\nfilter = "coham-smooth"\n[platform]\ntilt_acc_max_deg_s2 = 50.0\n')
+    out = tmp_path / "o.parquet"
+    assert run("cue", log_csv, "-o", out, "--config", cfg).exit_code == 0
+    from coham.io import read_run
+
+    df, meta = read_run(out)
+    assert meta["filter"] == "coham-smooth" and meta["platform"]["name"] == "nastar"
+    assert meta["platform"]["arm_radius_m"] == 7.6, "the file's preset"
+    assert meta["platform"]["tilt_acc_max_deg_s2"] == 50.0, "the file's field over its preset"
+    assert df.cabin_acc_deg_s2.abs().max() <= 50.0 * (1 + 1e-9)
+    assert (
+        run("cue", log_csv, "-o", out, "--config", cfg, "--platform", "ideal", "--filter", "rm").exit_code
+        == 0
+    )
+    _, meta = read_run(out)
+    assert meta["filter"] == "rocketman" and meta["platform"]["name"] == "ideal", "CLI over the file"
+    assert meta["platform"]["tilt_acc_max_deg_s2"] == 50.0, "the file's fields still apply"
+
+
+def test_cue_refuses_to_write_onto_its_input(log_csv):
+    r = run("cue", log_csv, "-o", log_csv)
+    assert r.exit_code == 2 and "onto the input" in r.output

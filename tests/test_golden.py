@@ -61,7 +61,7 @@ def test_kinematics_grid_through_binding():
         assert _core.omega_for_g_rad_s(row.g_level_g, row.radius_m) == pytest.approx(
             row.omega_rad_s, abs=1e-12
         )
-    # DOMAIN.md §1 check values (quoted to 4 digits).
+    # docs/physics.md §1 check values (quoted to 4 digits).
     assert _core.omega_for_g_rad_s(1.4, 4.0) == pytest.approx(1.550, abs=5e-4)
     assert _core.omega_for_g_rad_s(2.0, 4.0) == pytest.approx(2.061, abs=5e-4)
     assert np.degrees(_core.theta_true_from_g_rad(1.4)) == pytest.approx(44.42, abs=5e-3)

@@ -33,7 +33,7 @@ def doublet_nz_range(patched: bool) -> float:
 
 
 def test_flaperon_fix_decouples_roll_from_nz():
-    assert doublet_nz_range(patched=False) > 2.0, "the stock model shows the bug (DOMAIN.md §4)"
+    assert doublet_nz_range(patched=False) > 2.0, "the stock model shows the bug (docs/physics.md §4)"
     assert doublet_nz_range(patched=True) < 0.1
 
 

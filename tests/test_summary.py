@@ -56,3 +56,50 @@ def test_compare_ratios():
     a = summarize(synthetic_output())
     b = dict(a, peak_cabin_rate_deg_s=5.0)
     assert compare(a, b)["peak_cabin_rate_deg_s"] == pytest.approx(0.5, abs=1e-3)
+
+
+def test_peak_acceleration_converges_as_the_sample_time_shrinks():
+    """A rate step of 10 deg/s: the raw backward-difference acceleration grows as 1/dt; the
+    summary's band-limited one converges (to 10 x 2 pi x 5 Hz / 2 = 157.1 deg/s^2, the peak of
+    the symmetric exponential kernel), and the rate step shows as the 10 deg/s discontinuity."""
+    from coham.metrics import band_limited_acc_deg_s2
+
+    peaks = []
+    for dt in (0.02, 0.01, 0.001, 0.0002):
+        t = np.arange(0, 3, dt)
+        rate = np.where(t >= 1.0, 10.0, 0.0)
+        df = pd.DataFrame(
+            {
+                "t_s": t,
+                "g_sim_g": np.full(t.size, 1.4),
+                "cabin_rate_deg_s": rate,
+                "coriolis_deg_s2": rate,
+                "mismatch_deg": np.zeros(t.size),
+            }
+        )
+        s = summarize(df)
+        peaks.append(s["peak_cabin_acc_deg_s2"])
+        assert s["max_rate_step_deg_s"] == pytest.approx(10.0)
+        assert np.abs(np.diff(rate)).max() / dt == pytest.approx(10.0 / dt), "raw grows as 1/dt"
+        assert band_limited_acc_deg_s2(rate, dt).max() == s["peak_cabin_acc_deg_s2"]
+    assert peaks[-1] == pytest.approx(10 * 2 * np.pi * 5 / 2, rel=2e-3)
+    assert abs(peaks[-2] - peaks[-1]) < abs(peaks[0] - peaks[-1]), "converging"
+
+
+def test_caz_measures_use_the_per_sample_caz():
+    """With a caz_deg column (every cue output has one), time at and beyond the CAZ follow it."""
+    dt = 0.01
+    t = np.arange(0, 10, dt)
+    df = pd.DataFrame(
+        {
+            "t_s": t,
+            "g_sim_g": np.full(t.size, 1.4),
+            "cabin_rate_deg_s": np.zeros(t.size),
+            "coriolis_deg_s2": np.zeros(t.size),
+            "mismatch_deg": np.full(t.size, 3.0),
+            "caz_deg": np.where(t < 5, 3.0, 2.0),
+        }
+    )
+    s = summarize(df, caz_deg=99.0)
+    assert s["time_at_caz_limit_s"] == pytest.approx(10.0)
+    assert s["time_beyond_caz_s"] == pytest.approx(5.0)

@@ -1,6 +1,6 @@
 """Independent numpy/scipy reference of the paper's cueing, on an ideal (unlimited) platform.
 
-Written from the paper and DOMAIN.md, not from the Rust code: vectorised numpy, ``np.interp``
+Written from the paper and docs/physics.md, not from the Rust code: vectorised numpy, ``np.interp``
 for the tables and lookup, ``scipy.signal.cont2discrete`` + ``dlsim`` for LP2. Used to build the
 golden vectors (``gen_golden.py``) and as the numpy/scipy pipeline in the throughput benchmark.
 

@@ -2,7 +2,7 @@
 
 The stick force for a target G inverts the default stick law (2 lbf breakout, 30 lbf for +8 G);
 the aircraft is a second-order lag (wn 4 rad/s, damping 0.8: Nz t63 ~0.45 s, as measured for the
-JSBSim F-16 with an Nz law, DOMAIN.md §4) from the commanded Nz, so the stick leads Nz as in the
+JSBSim F-16 with an Nz law, docs/physics.md §4) from the commanded Nz, so the stick leads Nz as in the
 paper. Used for the golden vectors (no noise) and the shipped example log (seeded tremor).
 """
 

@@ -1,5 +1,7 @@
-//! Criterion benchmarks: one `Cue::step`, and a 1 kHz x 1 h block (3.6 M samples), as ns/sample.
-//! Fixed, deterministic input: a repeating 3-7 G pull pattern (no random numbers).
+//! Criterion benchmarks: one `Cue::step`, and a 1 kHz block (1 h = 3.6 M samples for Rocket Man
+//! and COHAM; 10 min for coham-smooth and predictive), as ns/sample. Fixed, deterministic input: a
+//! repeating 3-7 G pull pattern (no random numbers). Per-step latency percentiles (p99) are in
+//! `crates/coham-capi/benches/latency.rs`.
 
 use coham_core::{Cue, CueConfig, CueInput, CueOutput, CueState, FilterKind};
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
@@ -22,7 +24,7 @@ fn pull_pattern(n: usize, dt_s: f64) -> Vec<CueInput> {
 
 fn bench(c: &mut Criterion) {
     let dt_s = 1e-3;
-    for filter in [FilterKind::RocketMan, FilterKind::Coham] {
+    for &filter in FilterKind::ALL {
         let cue = Cue::try_build(
             &CueConfig {
                 filter,
@@ -31,7 +33,11 @@ fn bench(c: &mut Criterion) {
             dt_s,
         )
         .unwrap();
-        let inputs = pull_pattern(3_600_000, dt_s);
+        let n = match filter {
+            FilterKind::RocketMan | FilterKind::Coham => 3_600_000,
+            _ => 600_000,
+        };
+        let inputs = pull_pattern(n, dt_s);
 
         let mut g = c.benchmark_group(format!("{}_step", filter.name()));
         g.throughput(Throughput::Elements(1));
@@ -48,11 +54,11 @@ fn bench(c: &mut Criterion) {
         });
         g.finish();
 
-        let mut g = c.benchmark_group(format!("{}_block_1khz_1h", filter.name()));
+        let mut g = c.benchmark_group(format!("{}_block_1khz", filter.name()));
         g.throughput(Throughput::Elements(inputs.len() as u64));
         g.sample_size(10);
         let mut outputs = vec![CueOutput::default(); inputs.len()];
-        g.bench_function("3.6M_samples", |b| {
+        g.bench_function(format!("{n}_samples"), |b| {
             b.iter_batched(
                 || CueState::baseline(&cue),
                 |mut st| {

@@ -60,8 +60,11 @@ impl CazConfig {
         for (r, &y) in rad.iter_mut().zip(ys) {
             *r = y * RAD_PER_DEG;
         }
+        let table = Table::try_new(self.table.xs(), &rad[..ys.len()], "caz.half_width_deg")?;
+        let first = table.ys()[0];
         Ok(Caz {
-            table: Table::try_new(self.table.xs(), &rad[..ys.len()], "caz.half_width_deg")?,
+            table,
+            constant: table.ys().iter().all(|&y| y == first).then_some(first),
         })
     }
 }
@@ -70,12 +73,17 @@ impl CazConfig {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Caz {
     table: Table,
+    /// The half-width when the table is flat (the paper's static CAZ): no lookup per sample.
+    constant: Option<f64>,
 }
 
 impl Caz {
     /// Half-width [rad] at the simulator G-level `g_sim_g`.
     #[inline]
     pub fn half_width_rad(&self, g_sim_g: f64) -> f64 {
-        self.table.eval(g_sim_g)
+        match self.constant {
+            Some(c) => c,
+            None => self.table.eval(g_sim_g),
+        }
     }
 }

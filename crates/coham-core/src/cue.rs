@@ -201,8 +201,7 @@ impl Cue {
 
     /// The filter's view of a sample: input, arm state after its drive, cabin state before.
     /// The kinematics are those of `kinematics` (paper Eqs. GIA, centripetal, thtrue), fused to
-    /// share one square root: |(a_R, g)| = hypot; G_act = hypot/g; theta_true = atan(a_R/g);
-    /// d theta_true/dt = (2 R Omega dOmega/dt / g) / (1 + (a_R/g)^2).
+    /// share one square root: |(a_R, g)| = hypot; G_act = hypot/g; theta_true = atan(a_R/g).
     #[inline]
     fn filter_input(
         &self,
@@ -216,8 +215,6 @@ impl Cue {
         let hyp_over_g = libm::sqrt(a_r_over_g * a_r_over_g + 1.0);
         let g_act_g = hyp_over_g;
         let theta_true = libm::atan(a_r_over_g);
-        let theta_true_rate =
-            2.0 * self.r_over_g_s2 * omega * omega_dot / (1.0 + a_r_over_g * a_r_over_g);
         let fi = FilterInput {
             nz_g: input.nz_g,
             stick_pitch_lbf: input.stick_pitch_lbf,
@@ -227,7 +224,6 @@ impl Cue {
             omega_rad_s: omega,
             omega_dot_rad_s2: omega_dot,
             theta_true_rad: theta_true,
-            theta_true_rate_rad_s: theta_true_rate,
             caz_rad: self.caz.half_width_rad(g_act_g),
             yaw,
             cabin,

@@ -84,7 +84,7 @@ mod tests {
     use super::*;
     use crate::DEG_PER_RAD;
 
-    // DOMAIN.md §1 check values at R_c = 4 m; tolerances are the rounding of the quoted digits.
+    // docs/physics.md §1 check values at R_c = 4 m; tolerances are the rounding of the quoted digits.
     #[test]
     fn domain_check_values_at_4_m() {
         let cases = [(1.4, 44.42, 1.550), (2.0, 60.0, 2.061), (3.0, 70.53, 2.633)];

@@ -46,6 +46,12 @@ pub struct Limiter {
     dt_s: f64,
     inv_dt: f64,
     acc_dt: f64,
+    /// `1 / (2 a)` (0 without an acceleration limit).
+    inv_two_acc: f64,
+    /// Inside `[clear_lo, clear_hi]` the follower can stop before either end from any rate it
+    /// may have (empty when the rate is unlimited).
+    clear_lo: f64,
+    clear_hi: f64,
 }
 
 /// Follower state.
@@ -108,12 +114,34 @@ impl Limiter {
         }
         positive_or_inf(limits.rate_max, f_rate)?;
         positive_or_inf(limits.acc_max, f_acc)?;
+        // Distance needed to stop from the rate limit (with a sample's travel to spare); NaN or
+        // inf when the rate is unlimited, which leaves the clear zone empty.
+        let r = limits.rate_max;
+        let stop_margin = r * r * (0.5 / limits.acc_max) + 2.0 * r * dt_s;
+        let stop_margin = if stop_margin.is_finite() {
+            stop_margin
+        } else {
+            f64::INFINITY
+        };
         Ok(Limiter {
             limits,
             dt_s,
             inv_dt: 1.0 / dt_s,
             acc_dt: limits.acc_max * dt_s,
+            inv_two_acc: 0.5 / limits.acc_max,
+            clear_lo: limits.min + stop_margin,
+            clear_hi: limits.max - stop_margin,
         })
+    }
+
+    /// Can the follower, moving at `v` towards a range end `distance` away, still stop before it?
+    /// (`v <= braking(distance)` without the square root: `v (v + 2 a dt) <= 2 a d`.)
+    /// Divided by `2 a`, branch-free: `v^2 / (2 a) + v dt <= d` (`1 / (2 a)` is 0 without an
+    /// acceleration limit).
+    #[inline]
+    fn can_stop(&self, v: f64, distance: f64) -> bool {
+        let v = if v > 0.0 { v } else { 0.0 };
+        v * (v * self.inv_two_acc + self.dt_s) <= distance
     }
 
     /// The largest speed [unit/s] towards a range end `distance` away from which the follower
@@ -153,17 +181,16 @@ impl Limiter {
         // The fastest motion towards each end of the range from which the follower can still
         // stop inside it (the same discrete braking law): the range is a constraint the follower
         // plans for, so the acceleration limit holds up to the range's ends.
-        let (up, down) = (
-            self.braking(self.limits.max - st.x),
-            self.braking(st.x - self.limits.min),
-        );
+        let (d_up, d_down) = (self.limits.max - st.x, st.x - self.limits.min);
         // Fast path, identical to the general law below when the follower is on track
-        // (x == previous command) and the command's own rate and acceleration are feasible.
+        // (x == previous command), the command's own rate and acceleration are feasible and
+        // it can still stop before the end of the range it moves towards (always so far from
+        // the ends: then no test).
+        let clear = st.x >= self.clear_lo && st.x <= self.clear_hi;
         if st.x == st.cmd_prev
             && v_req.abs() <= rate_max
             && (v_req - st.v).abs() <= self.acc_dt
-            && v_req <= up
-            && -v_req <= down
+            && (clear || self.can_stop(v_req, d_up) && self.can_stop(-v_req, d_down))
         {
             let a = (v_req - st.v) * self.inv_dt;
             *st = LimiterState {
@@ -199,7 +226,13 @@ impl Limiter {
             one_step
         };
         let v_des = if e_rel >= 0.0 { v_ff + w } else { v_ff - w };
-        let v_rate = clip(clip(v_des, -rate_max, rate_max), -down, up);
+        let mut v_rate = clip(v_des, -rate_max, rate_max);
+        // Brake ahead of the range's ends (the square roots only when one is near).
+        if !self.can_stop(v_rate, d_up) {
+            v_rate = self.braking(d_up);
+        } else if !self.can_stop(-v_rate, d_down) {
+            v_rate = -self.braking(d_down);
+        }
         let rate_limited = v_rate != v_des;
         let v_lo = st.v - self.acc_dt;
         let v_hi = st.v + self.acc_dt;

@@ -133,7 +133,7 @@ impl PlatformConfig {
     ///
     /// Measured/published: arm 4 m (paper), 0-3 G sustained, yaw rate "as high as 150 deg/s",
     /// gimbal with unlimited rotation (Wentink et al. ~2005). **Assumed** (no primary source
-    /// found, DOMAIN.md §2): yaw rate limit 155 deg/s, yaw acceleration 45 deg/s^2, cabin tilt
+    /// found, docs/physics.md §2): yaw rate limit 155 deg/s, yaw acceleration 45 deg/s^2, cabin tilt
     /// rate 90 deg/s and acceleration 90 deg/s^2; no yaw jerk limit; tilt range +-180 deg.
     pub const fn desdemona() -> Self {
         PlatformConfig {
@@ -166,7 +166,7 @@ impl PlatformConfig {
     }
 
     /// NASTAR Phoenix STS-400 (Southampton, PA). Published: 7.6 m arm, 2-axis gimbal gondola,
-    /// ~6 G training maximum (DOMAIN.md §2). **Derived**: yaw-rate limit 160 deg/s, just above
+    /// ~6 G training maximum (docs/physics.md §2). **Derived**: yaw-rate limit 160 deg/s, just above
     /// the 158 deg/s that 6 G needs at 7.6 m. **Assumed**: yaw acceleration 30 deg/s^2, gimbal
     /// rate 60 deg/s and acceleration 60 deg/s^2.
     pub const fn nastar() -> Self {

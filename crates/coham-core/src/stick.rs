@@ -3,7 +3,7 @@
 //!
 //! The F-16 flight control law commands normal acceleration, so the stick leads `Nz` (~1 s in
 //! the paper's recordings). The default stick law is **ours** (public models disagree; see
-//! DOMAIN.md §4, TP-1538 lineage): piecewise linear, aft 0 G at the 2 lbf breakout rising to
+//! docs/physics.md §4, TP-1538 lineage): piecewise linear, aft 0 G at the 2 lbf breakout rising to
 //! +8 G incremental at 32 lbf; forward 0 G at -1 lbf to -4 G incremental at -17 lbf; clamped to
 //! +8/-4 G incremental. The same table drives the aircraft's control law (closed-loop simulation),
 //! so cueing and aircraft can never disagree on what the stick commands.

@@ -20,7 +20,7 @@ fn cue(filter: FilterKind, platform: PlatformConfig) -> Cue {
 
 #[test]
 fn baseline_rm_44_4_deg_and_coham_49_4_deg_with_zero_rate() {
-    // DOMAIN.md §3: at the 1.4 G baseline RM sits at 44.42 deg and COHAM 5 deg beyond, 49.4 deg.
+    // docs/physics.md §3: at the 1.4 G baseline RM sits at 44.42 deg and COHAM 5 deg beyond, 49.4 deg.
     for (filter, theta) in [(FilterKind::RocketMan, 44.415), (FilterKind::Coham, 49.415)] {
         let c = cue(filter, PlatformConfig::desdemona());
         let mut st = CueState::baseline(&c);

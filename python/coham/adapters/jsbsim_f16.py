@@ -105,7 +105,7 @@ def patched_root(cache: Path | None = None) -> Path:
     if xml.count(_SUMMER_OLD) != 1 or xml.count(_GAIN_OLD) != 1:
         raise AircraftError(
             f"jsbsim {jsbsim.__version__}: f16.xml does not have the expected flaperon summer; "
-            "the patch does not apply (was the model fixed upstream? check DOMAIN.md §4)"
+            "the patch does not apply (was the model fixed upstream? check docs/physics.md §4)"
         )
     xml = xml.replace(_SUMMER_OLD, _SUMMER_NEW).replace(_GAIN_OLD, _GAIN_NEW)
     root.parent.mkdir(parents=True, exist_ok=True)

@@ -5,7 +5,7 @@ Stick force [lbf] -> commanded Nz through the **core's stick table** (the one CO
 uses, so cueing and aircraft can never disagree) -> +9/-3 G limits -> first-order command
 prefilter -> PI on the Nz error plus pitch-rate damping, gain-scheduled on dynamic pressure
 (1/qbar), with an angle-of-attack limiter -> elevator (FBW override). Roll: a roll-rate command
-from the roll stick (3 lbf breakout, 20 deg/s at 25 lbf, 300 deg/s at 75 lbf; DOMAIN.md §4),
+from the roll stick (3 lbf breakout, 20 deg/s at 25 lbf, 300 deg/s at 75 lbf; docs/physics.md §4),
 closed with proportional feedback on roll rate.
 """
 

@@ -128,8 +128,10 @@ impl TubeGuard {
             let v = clip(proposed, lo, hi);
             return (v, v != proposed);
         }
-        let w_now = input.theta_true_rate_rad_s;
-        let jump = self.dtheta_domega_s(input.omega_rad_s) * self.yaw_acc_max;
+        // d theta_true/dt = theta'(Omega) dOmega/dt, exact from the arm's state.
+        let slope = self.dtheta_domega_s(input.omega_rad_s);
+        let w_now = slope * input.omega_dot_rad_s2;
+        let jump = slope * self.yaw_acc_max;
         let (mut w_lo, mut w_hi) = (w_now.min(0.0), w_now.max(0.0));
         if jump.is_finite() {
             let lead_g = input.g_lead_g - input.g_act_g;

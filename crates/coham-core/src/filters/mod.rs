@@ -51,8 +51,6 @@ pub struct FilterInput {
     pub omega_dot_rad_s2: f64,
     /// True alignment angle `atan(a_R / g)` [rad].
     pub theta_true_rad: f64,
-    /// Its time derivative `d theta_true / dt` from `Omega` and `dOmega/dt` [rad/s].
-    pub theta_true_rate_rad_s: f64,
     /// CAZ half-width at `G_act` [rad].
     pub caz_rad: f64,
     /// The yaw follower's state after this sample (`x` = `Omega`, `v` = `dOmega/dt`).
