@@ -9,7 +9,7 @@ RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml C
 CC ?= cc
 SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
 
-.PHONY: all install browser demo test rust-test c-example py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions golden header clean
+.PHONY: all install browser demo test rust-test c-example py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers golden header clean
 
 all: test
 
@@ -79,6 +79,11 @@ bench-instructions:
 # Every filter and the acausal bound on five flights, ideal and Desdemona (BENCHMARKS.md).
 bench-filters: install
 	$(BIN)/python benchmarks/bench_filters.py
+
+# predictive's horizon solver against the Clarabel crate on the same problems (a stand-alone
+# crate outside the workspace, so that CI does not build Clarabel).
+bench-solvers:
+	cd benchmarks/solver_compare && cargo run --release
 
 # The bound on a 1 h log at 100 Hz: time and memory.
 bench-bound: install

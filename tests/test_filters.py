@@ -182,3 +182,28 @@ def test_return_to_true_alignment_in_steady_flight():
     # 4.6 deg at 0.3 deg/s: back at alignment ~15.3 s later.
     assert abs(u[int(30 / 0.01)]) < 1e-9
     assert np.abs(np.diff(u)).max() / 0.01 <= 0.3 * (1 + 1e-9), "at the return rate, 0.3 deg/s"
+
+
+@pytest.mark.parametrize("platform", ["desdemona", "ideal"])
+def test_no_filter_beats_the_bound(platform):
+    """The bound is at or below every filter that stays inside the CAZ, on the measure it
+    optimises, whole run and per onset (per-onset window optima)."""
+    from coham.bound import solve_bound
+
+    log = flight_like_log(3, 0.01, 3, (1.0, 1.5))
+    rm = coham.cue(log, filter="rocketman", platform=platform)
+    cfg = coham.default_config(platform)
+    for objective, key in (("peak-rate", "peak_cabin_rate_deg_s"), ("peak-coriolis", "peak_coriolis_deg_s2")):
+        _, info = solve_bound(rm, objective, tilt=cfg.platform, caz=5.0)
+        checked = 0
+        for f in coham.config.FILTERS:
+            out = coham.cue(log, filter=f, platform=platform)
+            if out.mismatch_deg.abs().max() > 5.0 + 1e-9:
+                continue  # outside the tube: not a path the bound optimises over
+            s = coham.summarize(out)
+            # 1e-6 relative: the solvers' tolerances (HiGHS 1e-7 absolute).
+            assert info["bound"] <= s[key] * (1 + 1e-6) + 1e-7, (objective, f)
+            for o, b in zip(s["onsets"], info["onsets"], strict=True):
+                assert b["bound"] <= o[key] * (1 + 1e-6) + 1e-7, (objective, f, o["t_peak_s"])
+            checked += 1
+        assert checked >= 3, "RM, coham-smooth and predictive are inside the tube here"

@@ -246,15 +246,10 @@ def cue_predictive(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0):
         rr = tau - t_acc
         target = px + pv * rr + 0.5 * pa[j] * rr * rr
         proposed = (target - x0) / dt_s
-        # The tube guard (as in coham-smooth).
+        # The tube guard, without anticipation (the plan has its own forecast): the true angle
+        # keeps its present rate.
         w_now = theta_rate[k]
-        jump = 2.0 * k_s2 * omega[k] / (1.0 + xr[k] ** 2) * yaw_acc
-        w_lo, w_hi = min(w_now, 0.0), max(w_now, 0.0)
-        lead = g_lead[k] - g_act[k]
-        if lead > sm["lead_threshold_g"]:
-            w_hi = max(w_hi, jump)
-        elif lead < -sm["lead_threshold_g"]:
-            w_lo = min(w_lo, -jump)
+        w_lo, w_hi = w_now, w_now
         c_guard = caz - r(sm["guard_margin_deg"])
         lo, hi = rs.envelope(x0, theta_true[k], c_guard, w_lo, w_hi, a_brake, dt_s)
         if lo > hi:

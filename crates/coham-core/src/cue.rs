@@ -237,7 +237,7 @@ impl Cue {
         let (input, mut fl) = self.screen(st, input);
 
         // Calc Gact and the centrifuge drive: Omega = sqrt(g/R sqrt(G^2 - 1)).
-        let g_demand_g = gscale::g_act_g(&self.g_scale, input.nz_g);
+        let g_demand_g = gscale::g_demand_g(&self.g_scale, input.nz_g);
         let omega_cmd =
             libm::sqrt(self.g_over_r_s2 * libm::sqrt((g_demand_g * g_demand_g - 1.0).max(0.0)));
         let yaw = self.yaw.step(&mut st.yaw, omega_cmd);
@@ -313,7 +313,7 @@ impl CueState {
         } else {
             CueInput::SAFE
         };
-        let g_demand_g = gscale::g_act_g(&cue.g_scale, input.nz_g);
+        let g_demand_g = gscale::g_demand_g(&cue.g_scale, input.nz_g);
         let yaw = LimiterState::at_rest(&cue.yaw, kin::omega_for_g_rad_s(g_demand_g, cue.radius_m));
         let rest = LimiterState::at_rest(&cue.tilt, 0.0);
         let (fi, _) = cue.filter_input(input, g_demand_g, yaw, rest);

@@ -14,9 +14,10 @@ pub fn default_table() -> Table {
     Table::from_points([(1.0, 1.4), (9.0, 3.0)], FIELD)
 }
 
-/// Map aircraft `nz_g` to the simulator G-level through `table` (clamped).
+/// The simulator G-level the aircraft's `nz_g` asks for, through `table` (clamped): what
+/// the output calls `g_demand_g`. The arm's drive turns it into the `G_act` it achieves.
 #[inline]
-pub fn g_act_g(table: &Table, nz_g: f64) -> f64 {
+pub fn g_demand_g(table: &Table, nz_g: f64) -> f64 {
     table.eval(nz_g)
 }
 
@@ -27,10 +28,14 @@ mod tests {
     #[test]
     fn default_maps_the_papers_ranges() {
         let t = default_table();
-        assert_eq!(g_act_g(&t, 1.0), 1.4);
-        assert_eq!(g_act_g(&t, 9.0), 3.0);
-        assert_eq!(g_act_g(&t, 5.0), 2.2);
-        assert_eq!(g_act_g(&t, -2.0), 1.4, "below 1 G stays at the baseline");
-        assert_eq!(g_act_g(&t, 12.0), 3.0, "clamped at the simulator maximum");
+        assert_eq!(g_demand_g(&t, 1.0), 1.4);
+        assert_eq!(g_demand_g(&t, 9.0), 3.0);
+        assert_eq!(g_demand_g(&t, 5.0), 2.2);
+        assert_eq!(g_demand_g(&t, -2.0), 1.4, "below 1 G stays at the baseline");
+        assert_eq!(
+            g_demand_g(&t, 12.0),
+            3.0,
+            "clamped at the simulator maximum"
+        );
     }
 }

@@ -34,7 +34,7 @@ pub fn nz_command_g(stick_law: &Table, stick_pitch_lbf: f64) -> f64 {
 /// `G_lead` [G]: the simulator G-level the stick asks for, through the same Calc Gact scaling.
 #[inline]
 pub fn g_lead_g(stick_law: &Table, g_scale: &Table, stick_pitch_lbf: f64) -> f64 {
-    gscale::g_act_g(g_scale, nz_command_g(stick_law, stick_pitch_lbf))
+    gscale::g_demand_g(g_scale, nz_command_g(stick_law, stick_pitch_lbf))
 }
 
 #[cfg(test)]

@@ -325,7 +325,7 @@ impl Filter for CohamSmooth {
             sat_lin: 1.0 - w,
             nominal_margin_rad: nominal * RAD_PER_DEG,
             approach,
-            guard: TubeGuard::new(p, guard, reserve, lead_threshold_g, dt_s),
+            guard: TubeGuard::new(p, guard, reserve, lead_threshold_g, true, dt_s),
             lead_threshold_g,
             return_after_s: c.return_after_s,
             return_step: return_step.min(1.0),

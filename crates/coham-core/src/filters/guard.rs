@@ -44,17 +44,22 @@ pub struct TubeGuard {
     k_s2: f64,
     lead_threshold_g: f64,
     margin_rad: f64,
+    anticipate: bool,
     dt_s: f64,
 }
 
 impl TubeGuard {
     /// For `platform`, keeping the cabin `margin_deg` inside the CAZ; `acc_reserve_norm` is the
-    /// fraction of the tilt acceleration the filter does not use to approach its command.
+    /// fraction of the tilt acceleration the filter does not use to approach its command;
+    /// `anticipate`: also guard against the arm stopping, and against the jumps the stick
+    /// announces (a filter without a forecast of its own); else only against the true angle
+    /// keeping its present rate (a filter that plans on a forecast).
     pub fn new(
         platform: &PlatformConfig,
         margin_deg: f64,
         acc_reserve_norm: f64,
         lead_threshold_g: f64,
+        anticipate: bool,
         dt_s: f64,
     ) -> Self {
         let acc_max = platform.tilt_acc_max_deg_s2 * RAD_PER_DEG;
@@ -66,6 +71,7 @@ impl TubeGuard {
             k_s2: platform.arm_radius_m / G0_M_S2,
             lead_threshold_g,
             margin_rad: margin_deg * RAD_PER_DEG,
+            anticipate,
             dt_s,
         }
     }
@@ -132,8 +138,12 @@ impl TubeGuard {
         let slope = self.dtheta_domega_s(input.omega_rad_s);
         let w_now = slope * input.omega_dot_rad_s2;
         let jump = slope * self.yaw_acc_max;
-        let (mut w_lo, mut w_hi) = (w_now.min(0.0), w_now.max(0.0));
-        if jump.is_finite() {
+        let (mut w_lo, mut w_hi) = if self.anticipate {
+            (w_now.min(0.0), w_now.max(0.0))
+        } else {
+            (w_now, w_now)
+        };
+        if self.anticipate && jump.is_finite() {
             let lead_g = input.g_lead_g - input.g_act_g;
             if lead_g > self.lead_threshold_g {
                 w_hi = w_hi.max(jump);
@@ -166,7 +176,7 @@ mod tests {
 
     #[test]
     fn envelope_brakes_before_the_edge() {
-        let g = TubeGuard::new(&PlatformConfig::desdemona(), 0.0, 0.0, 0.05, 0.01);
+        let g = TubeGuard::new(&PlatformConfig::desdemona(), 0.0, 0.0, 0.05, true, 0.01);
         // Cabin on the true angle, true angle at rest: the cabin may approach an edge 2 deg away
         // only as fast as it can still stop on it.
         let c = 2.0 * RAD_PER_DEG;

@@ -167,7 +167,7 @@ impl Forecaster {
             for _ in 0..self.sub_steps {
                 nz_rate += hs * (wn * wn * (nz_cmd - nz) - 2.0 * z * wn * nz_rate);
                 nz += hs * nz_rate;
-                let g = gscale::g_act_g(&self.g_scale, nz);
+                let g = gscale::g_demand_g(&self.g_scale, nz);
                 let omega_cmd = sqrt(self.g_over_r_s2 * sqrt((g * g - 1.0).max(0.0)));
                 self.yaw.step(&mut arm, omega_cmd);
             }

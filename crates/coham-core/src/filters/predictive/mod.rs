@@ -454,7 +454,14 @@ impl Filter for Predictive {
         let s = &config.coham_smooth;
         Ok(Predictive {
             smooth,
-            guard: TubeGuard::new(p, s.guard_margin_deg, reserve, s.lead_threshold_g, dt_s),
+            guard: TubeGuard::new(
+                p,
+                s.guard_margin_deg,
+                reserve,
+                s.lead_threshold_g,
+                false,
+                dt_s,
+            ),
             forecaster,
             settings: Settings {
                 max_iterations: iters as u32,
