@@ -424,3 +424,27 @@ def test_pull_phases_read_as_before():
     explicit = scenario_from_dict({**doc, "phase": [{**doc["phase"][0], "kind": "pulls"}]})
     assert plain == explicit and plain.default_seed == 0
     assert plain.round_duration_s() == 2 * 8.0
+
+
+def test_simulate_cues_the_filters_asked_for(tmp_path):
+    """`--filters` cues any set of filters on the same flight, under their prefixes; the bound
+    takes the simulate run as it is."""
+    out = tmp_path / "s.parquet"
+    r = CliRunner().invoke(
+        app, ["simulate", "--scenario", "pulls", "--filters", "rm,coham-smooth,predictive", "-o", str(out)]
+    )
+    assert r.exit_code == 0, r.output
+    df = pd.read_parquet(out)
+    for prefix in ("rm", "smooth", "predictive"):
+        assert f"{prefix}_theta_cabin_deg" in df
+    assert "coham_theta_cabin_deg" not in df
+    summary = json.loads(out.with_suffix(".json").read_text())
+    assert set(summary) >= {"rm", "smooth", "predictive"}
+    assert summary["predictive"]["peak_coriolis_deg_s2"] < summary["rm"]["peak_coriolis_deg_s2"]
+    b = tmp_path / "b.parquet"
+    r = CliRunner().invoke(app, ["bound", str(out), "-o", str(b)])
+    assert r.exit_code == 0, r.output
+    bad = CliRunner().invoke(
+        app, ["simulate", "--scenario", "pulls", "--filters", "rm,washout", "-o", str(out)]
+    )
+    assert bad.exit_code == 2 and "washout" in bad.output

@@ -343,8 +343,9 @@ def _bound_input(df: Any, cfg: CueConfig) -> Any:
 
     if all(c in df.columns for c in REQUIRED_COLUMNS):
         return df
-    if "rm_theta_true_deg" in df.columns:
-        return run_from_simulation(df, "rm")
+    prefixes = [c[: -len("_theta_true_deg")] for c in df.columns if str(c).endswith("_theta_true_deg")]
+    if prefixes:  # a simulate run: every filter's columns hold the same arm and true angle
+        return run_from_simulation(df, prefixes[0])
     return cue(df, config=cfg.with_filter("rocketman"))
 
 
@@ -393,8 +394,15 @@ def simulate_cmd(
     config: Annotated[
         Path | None, typer.Option("--config", help="TOML overriding the preset's fields.")
     ] = None,
+    filters: Annotated[
+        str,
+        typer.Option(
+            "--filters", help="Comma-separated filters to cue (prefixes rm, coham, smooth, predictive)."
+        ),
+    ] = "rocketman,coham",
 ) -> None:
-    """Fly a scenario with the JSBSim F-16 and a pilot model; cue it with RM and COHAM."""
+    """Fly a scenario with the JSBSim F-16 and a pilot model; cue it with RM and COHAM (or
+    ``--filters``)."""
     from coham.sim import load_scenario, simulate
 
     try:
@@ -402,8 +410,9 @@ def simulate_cmd(
         cfg, platform = _config(None, platform, config)
         bar, update = _progress_runner(f"flying {sc.name} x{rounds}")
         with bar:
+            names = tuple(f.strip() for f in filters.split(",") if f.strip())
             df, summary = simulate(
-                sc, rounds=rounds, seed=seed, platform=platform, config=cfg, progress=update
+                sc, rounds=rounds, seed=seed, platform=platform, config=cfg, progress=update, filters=names
             )
         meta = provenance.make(
             "simulate",
@@ -414,7 +423,7 @@ def simulate_cmd(
             scenario=sc.name,
             seed=seed,
             rounds=rounds,
-            filters=["rocketman", "coham"],
+            filters=list(names),
         )
         write_table(df, output, meta)
         json_path = output.with_suffix(".json")
@@ -426,7 +435,8 @@ def simulate_cmd(
         f"{summary['realtime_factor']:.0f}x real time) and {json_path}"
     )
     console.print(f"aircraft G peaks above 2 G: {', '.join(f'{g:.1f}' for g in summary['g_peaks_g'])}")
-    console.print(_comparison({platform: (summary["rm"], summary["coham"])}))
+    if "rm" in summary and "coham" in summary:
+        console.print(_comparison({platform: (summary["rm"], summary["coham"])}))
 
 
 @app.command("figures")

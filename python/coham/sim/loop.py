@@ -44,8 +44,10 @@ FLIGHT_COLUMNS = (
     "lat_deg",
     "lon_deg",
 )
-#: The filters a simulation cues, under their column prefixes.
-SIM_FILTERS = (("rm", "rocketman"), ("coham", "coham"))
+#: Column prefix of each filter in a simulation run (``rm_theta_cabin_deg``, ...).
+PREFIXES = {"rocketman": "rm", "coham": "coham", "coham-smooth": "smooth", "predictive": "predictive"}
+#: The filters a simulation cues by default (the paper's two; the figures and report show them).
+DEFAULT_FILTERS = ("rocketman", "coham")
 
 
 def cue_columns(filter: str) -> tuple[str, ...]:
@@ -72,13 +74,22 @@ def simulate(
     config: CueConfig | None = None,
     dt_s: float = 1 / 120,
     progress: Callable[[int, int], None] | None = None,
+    filters: tuple[str, ...] = DEFAULT_FILTERS,
 ) -> tuple[pd.DataFrame, dict[str, Any]]:
-    """Fly ``scenario`` and cue it with both filters. Returns the run and its summary.
+    """Fly ``scenario`` and cue it with ``filters`` (Rocket Man and COHAM by default; any of
+    rocketman, coham, coham-smooth, predictive, each under its :data:`PREFIXES` column prefix).
+    Returns the run and its summary.
 
-    The summary holds ``rm`` and ``coham`` (the ``coham summary`` keys), ``g_peaks_g`` (the
-    aircraft's Nz peaks above 2 G, in order) and ``realtime_factor``. The same seed gives the
-    same run, sample for sample.
+    The summary holds one entry per prefix (``rm``, ``coham``, ...: the ``coham summary``
+    keys), ``g_peaks_g`` (the aircraft's Nz peaks above 2 G, in order) and ``realtime_factor``.
+    The same seed gives the same run, sample for sample.
     """
+    filters = tuple("rocketman" if f == "rm" else f for f in filters)
+    unknown = [f for f in filters if f not in PREFIXES]
+    if unknown or not filters or len(set(filters)) != len(filters):
+        got = ", ".join(filters) or "none"
+        raise AircraftError(f"filters: expected distinct names among {', '.join(PREFIXES)}, got {got}")
+    sim_filters = tuple((PREFIXES[f], f) for f in filters)
     if rounds < 1:
         raise AircraftError(f"rounds: expected at least 1, got {rounds}")
     cfg = config or default_config(platform)
@@ -92,14 +103,14 @@ def simulate(
     pilot = Pilot(cfg, dt_s, scenario.airspeed_kt, scenario.altitude_ft, ac.trim_throttle_norm, gains, seed)
     cues = {
         name: _core.Cueing(cfg.with_filter(flt).to_dict(), dt_s, s["nz_pilot_g"], 0.0)
-        for name, flt in SIM_FILTERS
+        for name, flt in sim_filters
     }
     flight = {c: np.empty(n) for c in FLIGHT_COLUMNS}
-    cued = {f"{name}_{c}": np.empty(n) for name, flt in SIM_FILTERS for c in cue_columns(flt)}
+    cued = {f"{name}_{c}": np.empty(n) for name, flt in sim_filters for c in cue_columns(flt)}
     # Set-up, not per step: the adapter's fields to log, and each filter's (output column,
     # destination array) pairs.
     state_columns = [(c, flight[c]) for c in FLIGHT_COLUMNS if c in ADAPTER_FIELDS]
-    targets = {name: [(c, cued[f"{name}_{c}"]) for c in cue_columns(flt)] for name, flt in SIM_FILTERS}
+    targets = {name: [(c, cued[f"{name}_{c}"]) for c in cue_columns(flt)] for name, flt in sim_filters}
     report_every = max(1, n // 200)
     for k in range(n):
         sp, sr, thr = pilot.step(float(nz_target[k]), float(turn[k]), s)
@@ -133,13 +144,11 @@ def simulate(
     if progress is not None:
         progress(n, n)
     df = pd.DataFrame({**flight, "phase": phase.astype(str), **cued}, copy=False)
-    df["rm_status_flags"] = df["rm_status_flags"].astype(np.uint32)
-    df["coham_status_flags"] = df["coham_status_flags"].astype(np.uint32)
+    for name, _ in sim_filters:
+        df[f"{name}_status_flags"] = df[f"{name}_status_flags"].astype(np.uint32)
     summary: dict[str, Any] = {}
-    for name in cues:
-        view = df[["t_s"]].assign(
-            **{c[len(name) + 1 :]: df[c] for c in df.columns if c.startswith(f"{name}_")}
-        )
+    for name, flt in sim_filters:
+        view = df[["t_s"]].assign(**{c: df[f"{name}_{c}"] for c in cue_columns(flt)})
         summary[name] = summarize(view)
     summary["g_peaks_g"] = g_peaks(df["nz_cg_g"].to_numpy())
     summary["realtime_factor"] = float(t[-1] / wall) if wall > 0 else float("inf")
