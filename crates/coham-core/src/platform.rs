@@ -239,7 +239,13 @@ impl PlatformConfig {
     /// (position `theta` [rad]) for `dt_s`.
     pub fn try_build(&self, dt_s: f64) -> Result<(Limiter, Limiter), ConfigError> {
         positive(self.arm_radius_m, "platform.arm_radius_m")?;
-        let yaw = Limiter::try_build(
+        Ok((self.yaw_limiter(dt_s)?, self.tilt_limiter(dt_s, 1.0)?))
+    }
+
+    /// The yaw-rate follower for `dt_s`: position `Omega` [rad/s] in `[0, yaw_rate_max]`, rate
+    /// limited by the yaw acceleration, acceleration by the yaw jerk.
+    pub fn yaw_limiter(&self, dt_s: f64) -> Result<Limiter, ConfigError> {
+        Limiter::try_build(
             Limits {
                 min: 0.0,
                 max: self.yaw_rate_max_deg_s * RAD_PER_DEG,
@@ -253,13 +259,18 @@ impl PlatformConfig {
                 "platform.yaw_acc_max_deg_s2",
                 "platform.yaw_jerk_max_deg_s3",
             ],
-        )?;
-        let tilt = Limiter::try_build(
+        )
+    }
+
+    /// The cabin-tilt follower for `dt_s` (position `theta` [rad]), its acceleration limit
+    /// scaled by `acc_scale` (1 for the drive itself; less for a filter that keeps a reserve).
+    pub fn tilt_limiter(&self, dt_s: f64, acc_scale: f64) -> Result<Limiter, ConfigError> {
+        Limiter::try_build(
             Limits {
                 min: self.tilt_min_deg * RAD_PER_DEG,
                 max: self.tilt_max_deg * RAD_PER_DEG,
                 rate_max: self.tilt_rate_max_deg_s * RAD_PER_DEG,
-                acc_max: self.tilt_acc_max_deg_s2 * RAD_PER_DEG,
+                acc_max: self.tilt_acc_max_deg_s2 * RAD_PER_DEG * acc_scale,
             },
             dt_s,
             [
@@ -268,8 +279,7 @@ impl PlatformConfig {
                 "platform.tilt_rate_max_deg_s",
                 "platform.tilt_acc_max_deg_s2",
             ],
-        )?;
-        Ok((yaw, tilt))
+        )
     }
 }
 

@@ -2,7 +2,7 @@
 
 use coham_core::filters::FilterKind;
 use coham_core::{
-    flags, Cue, CueConfig, CueInput, CueState, PlatformConfig, DEG_PER_RAD, RAD_PER_DEG,
+    flags, Cue, CueConfig, CueInput, CueState, PlatformConfig, COLUMNS, DEG_PER_RAD, RAD_PER_DEG,
 };
 use proptest::prelude::*;
 
@@ -183,10 +183,7 @@ proptest! {
         let mut st = CueState::trimmed(&c, inputs[0]);
         for i in &inputs {
             let o = c.step(&mut st, *i);
-            let fields = [o.g_demand_g, o.g_act_g, o.g_sim_g, o.omega_centrifuge_rad_s, o.omega_dot_centrifuge_rad_s2,
-                o.theta_true_rad, o.theta_cmd_rad, o.theta_cabin_rad, o.mismatch_rad, o.cabin_rate_rad_s,
-                o.cabin_acc_rad_s2, o.a_t_misalignment_rad, o.alpha_x_rad_s2, o.alpha_y_rad_s2, o.alpha_z_rad_s2,
-                o.coriolis_rad_s2, o.g_lead_g, o.g_max_unf_g, o.g_max_filt_g, o.u_cmd_rad, o.caz_rad];
+            let fields: Vec<f64> = COLUMNS.iter().map(|c| (c.get)(&o)).collect();
             prop_assert!(fields.iter().all(|x| x.is_finite()), "non-finite output {:?}", o);
             // Limits, with 1e-9 relative slack for the final multiply by dt.
             prop_assert!(o.omega_centrifuge_rad_s <= p.yaw_rate_max_deg_s * RAD_PER_DEG * (1.0 + 1e-9));
@@ -258,10 +255,7 @@ proptest! {
         let mut omega_dot_prev = st.yaw.v;
         for i in &inputs {
             let o = c.step(&mut st, *i);
-            let fields = [o.g_demand_g, o.g_act_g, o.g_sim_g, o.omega_centrifuge_rad_s, o.omega_dot_centrifuge_rad_s2,
-                o.theta_true_rad, o.theta_cmd_rad, o.theta_cabin_rad, o.mismatch_rad, o.cabin_rate_rad_s,
-                o.cabin_acc_rad_s2, o.a_t_misalignment_rad, o.alpha_x_rad_s2, o.alpha_y_rad_s2, o.alpha_z_rad_s2,
-                o.coriolis_rad_s2, o.g_lead_g, o.g_max_unf_g, o.g_max_filt_g, o.u_cmd_rad, o.caz_rad];
+            let fields: Vec<f64> = COLUMNS.iter().map(|c| (c.get)(&o)).collect();
             prop_assert!(fields.iter().all(|x| x.is_finite()), "non-finite output {:?}", o);
             let th = o.theta_cabin_rad * DEG_PER_RAD;
             prop_assert!(th >= p.tilt_min_deg - 1e-9 && th <= p.tilt_max_deg + 1e-9, "tilt {th}");

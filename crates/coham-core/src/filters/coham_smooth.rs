@@ -35,7 +35,7 @@ use super::guard::TubeGuard;
 use super::{Filter, FilterInput, FilterOutput};
 use crate::error::{finite, positive, ConfigError};
 use crate::flags;
-use crate::limiter::{Limiter, Limits};
+use crate::limiter::Limiter;
 use crate::lowpass::{Lp2, Lp2Config, Lp2State};
 use crate::schema::{number, Visitor};
 use crate::{CueConfig, RAD_PER_DEG};
@@ -288,21 +288,7 @@ impl Filter for CohamSmooth {
             return Err(ConfigError::OutOfRange("coham_smooth.restore_factor"));
         }
         let p = &config.platform;
-        let approach = Limiter::try_build(
-            Limits {
-                min: p.tilt_min_deg * RAD_PER_DEG,
-                max: p.tilt_max_deg * RAD_PER_DEG,
-                rate_max: p.tilt_rate_max_deg_s * RAD_PER_DEG,
-                acc_max: p.tilt_acc_max_deg_s2 * RAD_PER_DEG * (1.0 - reserve),
-            },
-            dt_s,
-            [
-                "platform.tilt_min_deg",
-                "platform.tilt_max_deg",
-                "platform.tilt_rate_max_deg_s",
-                "platform.tilt_acc_max_deg_s2",
-            ],
-        )?;
+        let approach = p.tilt_limiter(dt_s, 1.0 - reserve)?;
         // The return factor moves the baseline deviation (the narrowest CAZ less the nominal
         // margin) at return_rate deg/s.
         let return_step = return_rate / (caz_min_deg - nominal) * dt_s;

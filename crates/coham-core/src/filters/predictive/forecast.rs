@@ -16,10 +16,10 @@
 use super::qp::MAX_KNOTS;
 use crate::caz::Caz;
 use crate::kinematics::G0_M_S2;
-use crate::limiter::{Limiter, LimiterState, Limits};
+use crate::limiter::{Limiter, LimiterState};
 use crate::platform::PlatformConfig;
 use crate::table::Table;
-use crate::{gscale, stick, RAD_PER_DEG};
+use crate::{gscale, stick};
 use libm::{atan, exp, sqrt};
 
 /// Built forecaster.
@@ -93,21 +93,7 @@ impl Forecaster {
         // Sub-steps of about 25 ms.
         let sub_steps = (libm::round(p.h_s / 0.025) as usize).clamp(1, 8);
         let sub_dt_s = p.h_s / sub_steps as f64;
-        let yaw = Limiter::try_build(
-            Limits {
-                min: 0.0,
-                max: platform.yaw_rate_max_deg_s * RAD_PER_DEG,
-                rate_max: platform.yaw_acc_max_deg_s2 * RAD_PER_DEG,
-                acc_max: platform.yaw_jerk_max_deg_s3 * RAD_PER_DEG,
-            },
-            sub_dt_s,
-            [
-                "platform.yaw_rate_min",
-                "platform.yaw_rate_max_deg_s",
-                "platform.yaw_acc_max_deg_s2",
-                "platform.yaw_jerk_max_deg_s3",
-            ],
-        )?;
+        let yaw = platform.yaw_limiter(sub_dt_s)?;
         Ok(Forecaster {
             knots: p.knots,
             h_s: p.h_s,
