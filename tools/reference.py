@@ -127,6 +127,21 @@ def follow(cmd, dt_s, lo, hi, rate_max, acc_max):
     return xs, vs, acs
 
 
+def tilt_columns(omega, theta_true, theta_cmd, theta_cabin, rate, acc):
+    """The output columns a tilt command and its followed cabin give (rad in, deg out)."""
+    deg = np.degrees
+    return {
+        "omega_centrifuge_rad_s": omega,
+        "theta_true_deg": deg(theta_true),
+        "theta_cmd_deg": deg(theta_cmd),
+        "theta_cabin_deg": deg(theta_cabin),
+        "mismatch_deg": deg(theta_cabin - theta_true),
+        "cabin_rate_deg_s": deg(rate),
+        "cabin_acc_deg_s2": deg(acc),
+        "coriolis_deg_s2": deg(omega * rate),
+    }
+
+
 def cue_reference(
     nz_g, stick_pitch_lbf, dt_s, filter_name, radius_m=4.0, coham=None, fast=True, platform=None
 ):

@@ -262,14 +262,4 @@ def cue_predictive(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0):
         cmd[k] = target if v == proposed else x0 + v * dt_s
         tilt.step(cmd[k])
     theta_cabin, rate, acc_c = ref.follow(cmd, dt_s, lo_t, hi_t, v_max, a_max)
-    deg = np.degrees
-    return {
-        "omega_centrifuge_rad_s": omega,
-        "theta_true_deg": deg(theta_true),
-        "theta_cmd_deg": deg(cmd),
-        "theta_cabin_deg": deg(theta_cabin),
-        "mismatch_deg": deg(theta_cabin - theta_true),
-        "cabin_rate_deg_s": deg(rate),
-        "cabin_acc_deg_s2": deg(acc_c),
-        "coriolis_deg_s2": deg(omega * rate),
-    }
+    return ref.tilt_columns(omega, theta_true, cmd, theta_cabin, rate, acc_c)

@@ -183,18 +183,10 @@ def cue_smooth(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0, smooth=None):
         theta_cabin = cmd
         rate = ref.backward_diff(cmd, dt_s)
         acc = ref.backward_diff(rate, dt_s)
-    deg = np.degrees
     return {
         "g_act_g": g_act,
-        "omega_centrifuge_rad_s": omega,
-        "theta_true_deg": deg(theta_true),
-        "theta_cmd_deg": deg(cmd),
-        "theta_cabin_deg": deg(theta_cabin),
-        "mismatch_deg": deg(theta_cabin - theta_true),
-        "cabin_rate_deg_s": deg(rate),
-        "cabin_acc_deg_s2": deg(acc),
-        "coriolis_deg_s2": deg(omega * rate),
+        **ref.tilt_columns(omega, theta_true, cmd, theta_cabin, rate, acc),
         "g_max_unf_g": g_unf,
         "g_max_filt_g": g_max,
-        "u_cmd_deg": deg(cmd - theta_true),
+        "u_cmd_deg": np.degrees(cmd - theta_true),
     }

@@ -132,13 +132,15 @@ fn holly_terms() {
     }
 }
 
-fn run_case(filter: FilterKind, platform: &str) -> (Csv, Vec<coham_core::CueOutput>) {
+/// Replays `cue_pulls[_<platform>]_<filter>.csv` through `filter` on the
+/// `platform` preset at the time step of the case's `toml` file.
+fn run_case(filter: FilterKind, platform: &str, toml: &str) -> (Csv, Vec<coham_core::CueOutput>) {
     let file = match platform {
         "ideal" => format!("cue_pulls_{}.csv", filter.name()),
         p => format!("cue_pulls_{p}_{}.csv", filter.name()),
     };
     let c = Csv::read(&file);
-    let cfg = toml_numbers("cue_pulls.toml");
+    let cfg = toml_numbers(toml);
     let config = CueConfig {
         filter,
         platform: PlatformConfig::preset(platform).unwrap(),
@@ -166,7 +168,7 @@ fn rocket_man_and_coham_match_reference_on_pull_sequence() {
         (FilterKind::RocketMan, "desdemona"),
         (FilterKind::Coham, "desdemona"),
     ] {
-        let (c, out) = run_case(filter, platform);
+        let (c, out) = run_case(filter, platform, "cue_pulls.toml");
         let case = &format!("{} on {platform}", filter.name());
         let t = c.col("t_s");
         let deg = |f: fn(&coham_core::CueOutput) -> f64| {
@@ -314,26 +316,7 @@ fn new_filters_match_their_references() {
         (FilterKind::CohamSmooth, "desdemona", "smooth"),
         (FilterKind::Predictive, "desdemona", "predictive"),
     ] {
-        let file = match platform {
-            "ideal" => format!("cue_pulls_{}.csv", filter.name()),
-            p => format!("cue_pulls_{p}_{}.csv", filter.name()),
-        };
-        let c = Csv::read(&file);
-        let config = CueConfig {
-            filter,
-            platform: PlatformConfig::preset(platform).unwrap(),
-            ..CueConfig::default()
-        };
-        let cue = Cue::try_build(&config, cfg["dt_s"]).unwrap();
-        let inputs: Vec<CueInput> = (0..c.rows)
-            .map(|i| CueInput {
-                nz_g: c.col("nz_g")[i],
-                stick_pitch_lbf: c.col("stick_pitch_lbf")[i],
-            })
-            .collect();
-        let mut st = CueState::trimmed(&cue, inputs[0]);
-        let mut out = vec![coham_core::CueOutput::default(); inputs.len()];
-        cue.block(&mut st, &inputs, &mut out);
+        let (c, out) = run_case(filter, platform, "cue_pulls_new_filters.toml");
         let case = &format!("{} on {platform}", filter.name());
         let t = c.col("t_s");
         let deg = |f: fn(&coham_core::CueOutput) -> f64| -> Vec<f64> {
