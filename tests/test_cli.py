@@ -188,6 +188,22 @@ def test_every_filter_bound_and_compare_with_gap_closed(tmp_path, log_csv):
     assert table.exit_code == 0 and "closed," in words and "[deg/s]" in words, "units in brackets survive"
 
 
+def test_bound_on_a_run_compares_with_the_runs_of_its_log(tmp_path, log_csv):
+    """README's workflow: cue, bound on the cued run, compare. The bound keeps the log as its
+    input and names the run it was read from."""
+    rm, b = tmp_path / "rm.parquet", tmp_path / "bound.parquet"
+    assert run("cue", log_csv, "-o", rm, "--filter", "rm").exit_code == 0
+    r = run("bound", rm, "-o", b)
+    assert r.exit_code == 0, r.output
+    from coham.io import read_meta
+
+    meta, rm_meta = read_meta(b), read_meta(rm)
+    assert meta["input"] == rm_meta["input"] and meta["derived_from"]["path"] == str(rm)
+    r = run("compare", rm, b, "--json")
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.output)["bound"].startswith("bound-")
+
+
 def test_compare_refuses_runs_of_different_logs(tmp_path, log_csv, pull_log):
     a, b = tmp_path / "a.parquet", tmp_path / "b.parquet"
     other = tmp_path / "other.csv"

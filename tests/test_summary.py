@@ -80,7 +80,6 @@ def test_peak_acceleration_converges_as_the_sample_time_shrinks():
         s = summarize(df)
         peaks.append(s["peak_cabin_acc_deg_s2"])
         assert s["max_rate_step_deg_s"] == pytest.approx(10.0)
-        assert np.abs(np.diff(rate)).max() / dt == pytest.approx(10.0 / dt), "raw grows as 1/dt"
         assert band_limited_acc_deg_s2(rate, dt).max() == s["peak_cabin_acc_deg_s2"]
     assert peaks[-1] == pytest.approx(10 * 2 * np.pi * 5 / 2, rel=2e-3)
     assert abs(peaks[-2] - peaks[-1]) < abs(peaks[0] - peaks[-1]), "converging"

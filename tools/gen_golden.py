@@ -202,11 +202,11 @@ dt_s = 0.02
 smooth_tolerance_deg = 1e-9
 smooth_tolerance_deg_s = 1e-7
 smooth_tolerance_deg_s2 = 1e-4
-# predictive: two solvers agree on each plan to ~1e-5 deg (interior-point tolerances 1e-9 and
-# 1e-10); the command inherits that, its differences ~1e-5 deg/s and ~1e-3 deg/s^2.
-predictive_tolerance_deg = 1e-4
-predictive_tolerance_deg_s = 1e-3
-predictive_tolerance_deg_s2 = 5e-2
+# predictive: two solvers (interior-point tolerances 1e-9 and 1e-10) give commands that differ
+# by at most 1.0e-7 deg, 1.1e-6 deg/s and 2.1e-5 deg/s^2 on this case (measured); 10x that.
+predictive_tolerance_deg = 1e-6
+predictive_tolerance_deg_s = 1e-5
+predictive_tolerance_deg_s2 = 1e-3
 """,
     )
 

@@ -14,6 +14,7 @@ import clarabel
 import numpy as np
 import reference as ref
 import reference_smooth as rs
+import scipy.linalg
 import scipy.sparse as sp
 
 #: predictive's defaults (section [predictive]).
@@ -192,6 +193,10 @@ def cue_predictive(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0):
     plan = (x0_cmd, 0.0, np.zeros(m))
     age = 0
     nz_prev, nz_rate, st_prev, st_rate = nz[0], 0.0, stick[0], 0.0
+    v_prev = 0.0
+    wn, z = p["aircraft_natural_freq_rad_s"], p["aircraft_damping"]
+    # The aircraft's lag stepped exactly over a sub-step: (Nz - Nz_cmd, Nz') <- Phi (.).
+    phi = scipy.linalg.expm(np.array([[0.0, 1.0], [-wn * wn, -2.0 * z * wn]]) * hs)
     n = nz.size
     cmd = np.empty(n)
     a_brake = a_max * (1.0 - 0.5 * reserve)
@@ -201,28 +206,31 @@ def cue_predictive(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0):
         st_rate = st_decay * st_rate + (1 - st_decay) * (stick[k] - st_prev) / dt_s
         nz_prev, st_prev = nz[k], stick[k]
         x0, v0 = tilt.x, tilt.v
+        a_p = (v0 - v_prev) / dt_s
+        v_prev = v0
         if k % every == 0:
             # Forecast: stick trend held, second-order aircraft, Calc Gact, the arm's follower.
             nz_cmd = 1.0 + float(np.interp(stick[k] + st_rate * p["stick_lead_s"], *ref.STICK_LAW))
-            wn, z = p["aircraft_natural_freq_rad_s"], p["aircraft_damping"]
-            x1, x2 = nz[k], nz_rate
+            lag = np.array([nz[k] - nz_cmd, nz_rate])
             ox, ov, oprev = omega[k], omega_dot[k], min(max(float(omega_cmd[k]), 0.0), yaw_rate)
             th, om_f, g_f = np.empty(m), np.empty(m), np.empty(m)
             for j in range(m):
                 for _ in range(sub):
-                    x2 += hs * (wn * wn * (nz_cmd - x1) - 2 * z * wn * x2)
-                    x1 += hs * x2
-                    g = float(np.interp(x1, *ref.G_SCALE))
+                    lag = phi @ lag
+                    g = float(np.interp(nz_cmd + lag[0], *ref.G_SCALE))
                     ox, ov = yaw_f.step(float(ref.omega_for_g_rad_s(g, radius)), x=ox, v=ov, prev=oprev)
                     oprev = min(max(float(ref.omega_for_g_rad_s(g, radius)), 0.0), yaw_rate)
                 xx = k_s2 * ox * ox
                 th[j], om_f[j], g_f[j] = math.atan(xx), ox, math.sqrt(1 + xx * xx)
             prev_th = np.concatenate(([theta_true[k]], th[:-1]))
+            # The plan starts at t_k: the cabin (known at t_{k-1}, its rate half a sample
+            # earlier) carried there on its last acceleration.
+            ax0, av0 = x0 + (v0 + a_p * dt_s) * dt_s, v0 + 1.5 * a_p * dt_s
             pb = {
                 "knots": m,
                 "h_s": h,
-                "e0_deg": math.degrees(x0 - theta_true[k]),
-                "v0_deg_s": math.degrees(v0),
+                "e0_deg": math.degrees(ax0 - theta_true[k]),
+                "v0_deg_s": math.degrees(av0),
                 "dtheta_deg": np.degrees(prev_th - th),
                 "omega_rad_s": om_f,
                 "caz_deg": np.full(m, caz_deg - p["tube_margin_deg"]),
@@ -233,9 +241,9 @@ def cue_predictive(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0):
             }
             sol = solve_problem(pb)
             acc = np.clip(np.radians(sol["a"]) / h, -r(a_plan_max), r(a_plan_max))
-            plan, age = (x0, v0, acc), 0
-        age += 1
+            plan, age = (ax0, av0, acc), 0
         tau = age * dt_s
+        age += 1
         px, pv, pa = plan
         t_acc, j = 0.0, 0
         while j < m - 1 and t_acc + h <= tau:

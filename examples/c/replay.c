@@ -175,7 +175,7 @@ int main(int argc, char **argv) {
     replay(dir, "cue_pulls_coham-smooth.csv", "coham-smooth", "ideal", 1e-9, 1e-7);
     replay(dir, "cue_pulls_desdemona_coham-smooth.csv", "coham-smooth", "desdemona", 1e-9, 1e-7);
     /* predictive: two different solvers for its horizon problems (cue_pulls_new_filters.toml). */
-    replay(dir, "cue_pulls_desdemona_predictive.csv", "predictive", "desdemona", 1e-4, 1e-3);
+    replay(dir, "cue_pulls_desdemona_predictive.csv", "predictive", "desdemona", 1e-6, 1e-5);
     error_paths();
     if (failures) {
         fprintf(stderr, "%d check(s) failed\n", failures);

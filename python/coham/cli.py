@@ -313,7 +313,8 @@ def bound_cmd(
             raise InputError(f"{output}: refusing to write the output onto the input")
         cfg, platform_name = _config("rocketman", platform, config)
         with console.status(f"reading {escape(str(input))}"):
-            run = _bound_input(read_table(input), cfg)
+            df, input_meta = read_run(input)
+            run = _bound_input(df, cfg)
         with console.status(f"solving the {objective} bound over {len(run):,} samples"):
             path, info = solve_bound(
                 run, objective, tilt=cfg.platform, caz=(cfg.caz.g_sim_g, cfg.caz.half_width_deg)
@@ -322,6 +323,11 @@ def bound_cmd(
         meta = provenance.make(
             info["filter"], platform_name, cfg.to_dict(), input, 1.0 / dt_s, bound=json_safe(info)
         )
+        if input_meta and input_meta.get("input"):
+            # A bound on a run is a bound on that run's log: keep the log as the input (so the
+            # bound compares with the other runs of it) and the run it was read from.
+            meta["derived_from"] = meta["input"]
+            meta["input"] = input_meta["input"]
         write_table(path, output, meta)
     except CohamError as e:
         raise _fail(e) from None

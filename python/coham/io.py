@@ -61,13 +61,13 @@ def write_table(df: pd.DataFrame, path: str | Path, meta: dict[str, Any] | None 
     over ``path``: a failure leaves any earlier file untouched and no partial file behind.
 
     ``meta`` (a :mod:`coham.provenance` record) goes into the Parquet file's key-value metadata
-    under ``coham``, or beside a CSV file as ``PATH.json`` (written the same way, first).
+    under ``coham``, or beside a CSV file as ``PATH.json`` (written the same way once the table
+    is written, just before the table is renamed into place; without ``meta`` a sidecar left
+    from an earlier run is removed, so it never describes another table).
     """
     path = Path(path)
     suffix = _suffix(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    if meta is not None and suffix == ".csv":
-        write_text(provenance.dumps(meta), sidecar(path))
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
@@ -80,7 +80,11 @@ def write_table(df: pd.DataFrame, path: str | Path, meta: dict[str, Any] | None 
                 kv[provenance.KEY.encode()] = provenance.dumps(meta).encode()
                 table = table.replace_schema_metadata(kv)
             pq.write_table(table, tmp)
+        if suffix == ".csv" and meta is not None:
+            write_text(provenance.dumps(meta), sidecar(path))
         replace_into(tmp, path)
+        if suffix == ".csv" and meta is None:
+            sidecar(path).unlink(missing_ok=True)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

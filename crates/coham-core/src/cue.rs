@@ -115,15 +115,19 @@ impl Cue {
         check_table_range(&config.stick_law, "stick_law", -20.0, 20.0)?;
         let caz = config.caz.try_build()?;
         // Every filter's section is validated, not only the running one's, so a config that
-        // is accepted is accepted for any filter it is later switched to.
+        // is accepted is accepted for any filter it is later switched to. The others are built
+        // at a sample time of at most 10 ms: what depends on the sample time (predictive's knots
+        // at least one sample apart) is a matter for the filter that runs at it.
         for kind in FilterKind::ALL {
-            AnyFilter::try_build(
-                &CueConfig {
-                    filter: *kind,
-                    ..*config
-                },
-                dt_s,
-            )?;
+            if *kind != config.filter {
+                AnyFilter::try_build(
+                    &CueConfig {
+                        filter: *kind,
+                        ..*config
+                    },
+                    dt_s.min(0.01),
+                )?;
+            }
         }
         let filter = AnyFilter::try_build(config, dt_s)?;
         let il = config.input_limits;
@@ -247,8 +251,14 @@ impl Cue {
         let (fi, hyp_m_s2) = self.filter_input(input, g_demand_g, st.yaw, st.tilt);
 
         // The filter, then the cabin drive and the measures of what it does.
-        let f = self.filter.step(&mut st.filter, &fi);
+        let mut f = self.filter.step(&mut st.filter, &fi);
         fl |= f.flags;
+        // No filter gives a non-finite command; were one to, the cabin holds where it is (the
+        // follower brakes to it within its limits) rather than its state being poisoned.
+        if !f.theta_cmd_rad.is_finite() {
+            f.theta_cmd_rad = st.tilt.x;
+            fl |= flags::FILTER_FALLBACK;
+        }
         let tilt = self.tilt.step(&mut st.tilt, f.theta_cmd_rad);
         fl |= bit(tilt.range_limited, flags::TILT_RANGE_LIMIT)
             | bit(tilt.rate_limited, flags::TILT_RATE_LIMIT)

@@ -2,7 +2,8 @@
 
 use coham_core::filters::FilterKind;
 use coham_core::{
-    flags, Cue, CueConfig, CueInput, CueState, PlatformConfig, COLUMNS, DEG_PER_RAD, RAD_PER_DEG,
+    flags, CohamConfig, CohamSmoothConfig, Cue, CueConfig, CueInput, CueState, PlatformConfig,
+    PredictiveConfig, COLUMNS, DEG_PER_RAD, RAD_PER_DEG,
 };
 use proptest::prelude::*;
 
@@ -154,6 +155,56 @@ fn config_errors_name_the_field() {
     );
 }
 
+#[test]
+fn sample_time_rules_apply_to_the_filter_that_runs() {
+    // At 10 Hz the default predictive knots (0.1 s apart) are one sample apart: every filter
+    // builds, and coarser sample times still build the filters that do not plan.
+    for kind in FilterKind::ALL {
+        let cfg = CueConfig {
+            filter: *kind,
+            ..CueConfig::default()
+        };
+        assert!(
+            Cue::try_build(&cfg, 0.1).is_ok(),
+            "{} at 10 Hz",
+            kind.name()
+        );
+    }
+    let at = |kind: FilterKind, dt: f64| {
+        Cue::try_build(
+            &CueConfig {
+                filter: kind,
+                ..CueConfig::default()
+            },
+            dt,
+        )
+    };
+    assert!(at(FilterKind::RocketMan, 0.5).is_ok());
+    assert_eq!(
+        at(FilterKind::Predictive, 0.5).unwrap_err().field(),
+        "predictive.knots"
+    );
+    // Knots more than 0.2 s apart (the tube is enforced at the knots) and iteration caps above
+    // 100 are refused, whichever filter runs.
+    let mut cfg = CueConfig::default();
+    (cfg.predictive.horizon_s, cfg.predictive.knots) = (10.0, 4.0);
+    assert_eq!(
+        Cue::try_build(&cfg, 0.01).unwrap_err().field(),
+        "predictive.knots"
+    );
+    let mut cfg = CueConfig::default();
+    cfg.predictive.max_iterations = 1000.0;
+    assert_eq!(
+        Cue::try_build(&cfg, 0.01).unwrap_err().field(),
+        "predictive.max_iterations"
+    );
+    cfg.predictive.max_iterations = 40.5;
+    assert_eq!(
+        Cue::try_build(&cfg, 0.01).unwrap_err().field(),
+        "predictive.max_iterations"
+    );
+}
+
 fn any_input() -> impl Strategy<Value = CueInput> {
     let wild = prop_oneof![
         8 => -6.0f64..13.0,
@@ -206,8 +257,82 @@ proptest! {
     }
 }
 
-/// A random valid configuration: any preset, then its drive limits, tilt range, arm, CAZ table
-/// and sample time redrawn within the accepted ranges (limits finite or `inf`).
+/// Random parameters for every filter's section, drawn across (and a little beyond) their
+/// accepted ranges: a draw the core refuses is discarded by the test, so what is tested is
+/// exactly the set of configurations `try_build` accepts.
+fn any_filter_params() -> impl Strategy<Value = (CohamConfig, CohamSmoothConfig, PredictiveConfig)>
+{
+    let coham = (0.0f64..1.5, 1.0f64..2.5, 0.2f64..2.5, 0.3f64..30.0).prop_map(|(f, l, z, w)| {
+        CohamConfig {
+            g_floor_g: l + f,
+            g_low_g: l,
+            lp2_damping: z,
+            lp2_natural_freq_rad_s: w,
+        }
+    });
+    let smooth = (
+        coham.clone(),
+        (
+            0.02f64..1.0,
+            0.5f64..60.0,
+            0.0f64..1.5,
+            0.0f64..0.6,
+            0.0f64..0.6,
+        ),
+        (
+            0.05f64..2.0,
+            prop_oneof![Just(f64::INFINITY), 0.2f64..20.0],
+            0.05f64..5.0,
+            1.0f64..20.0,
+        ),
+    )
+        .prop_map(|(coham, (w, fd, nm, gm, res), (lt, ra, rr, rf))| {
+            let mut s = CohamSmoothConfig {
+                coham,
+                ..CohamSmoothConfig::default()
+            };
+            (s.soft_clamp_width_norm, s.deviation_filter_freq_rad_s) = (w, fd);
+            (s.nominal_margin_deg, s.guard_margin_deg, s.acc_reserve_norm) = (nm, gm, res);
+            (s.lead_threshold_g, s.return_after_s) = (lt, ra);
+            (s.return_rate_deg_s, s.restore_factor) = (rr, rf);
+            s
+        });
+    let predictive = (
+        (2usize..=40, 0.02f64..0.21, 0.0f64..1.0),
+        (
+            0.3f64..110.0,
+            0.05f64..11.0,
+            0.0f64..5.0,
+            0.005f64..1.0,
+            0.005f64..1.0,
+        ),
+        (
+            0.0f64..100.0,
+            0.0f64..1e3,
+            0.0f64..1.0,
+            0.0f64..1.0,
+            0.0f64..10.0,
+        ),
+        (0.0f64..1.0, 0.0f64..0.6, 1usize..=100),
+    )
+        .prop_map(
+            |((m, h, rf), (wn, z, lead, ts, tn), (wr, wp, wa, wd, wt), (tm, res, it))| {
+                let mut p = PredictiveConfig::default();
+                (p.knots, p.horizon_s) = (m as f64, m as f64 * h);
+                p.replan_s = 0.01 + rf * (h * (m as f64 - 1.0) - 0.01);
+                (p.aircraft_natural_freq_rad_s, p.aircraft_damping) = (wn, z);
+                (p.stick_lead_s, p.stick_rate_tau_s, p.nz_rate_tau_s) = (lead, ts, tn);
+                (p.rate_weight, p.peak_weight, p.acc_weight) = (wr, wp, wa);
+                (p.deviation_weight, p.terminal_weight) = (wd, wt);
+                (p.tube_margin_deg, p.acc_reserve_norm, p.max_iterations) = (tm, res, it as f64);
+                p
+            },
+        );
+    (coham, smooth, predictive)
+}
+
+/// A random valid configuration: any preset, then its drive limits, tilt range, arm, CAZ table,
+/// every filter's parameters and the sample time redrawn (limits finite or `inf`).
 fn any_config() -> impl Strategy<Value = (CueConfig, f64)> {
     let limit = |lo: f64, hi: f64| prop_oneof![1 => Just(f64::INFINITY), 4 => lo..hi];
     (
@@ -222,9 +347,10 @@ fn any_config() -> impl Strategy<Value = (CueConfig, f64)> {
         (-180.0f64..30.0, 20.0f64..200.0, 2.0f64..10.0),
         (2.0f64..8.0, 2.0f64..8.0),
         prop_oneof![Just(0.001), Just(0.01), Just(1.0 / 120.0), Just(0.02)],
+        prop_oneof![1 => Just(None), 3 => any_filter_params().prop_map(Some)],
     )
         .prop_map(
-            |(preset, filter, (tr, ta, ya, yj), (tmin, span, r), (c1, c2), dt)| {
+            |(preset, filter, (tr, ta, ya, yj), (tmin, span, r), (c1, c2), dt, params)| {
                 let mut cfg =
                     CueConfig::preset(PlatformConfig::PRESETS[preset], FilterKind::ALL[filter])
                         .unwrap();
@@ -234,6 +360,9 @@ fn any_config() -> impl Strategy<Value = (CueConfig, f64)> {
                 (p.tilt_min_deg, p.tilt_max_deg) = (tmin, (tmin + span).min(180.0));
                 p.arm_radius_m = r;
                 cfg.caz.table = coham_core::Table::try_new(&[1.0, 3.0], &[c1, c2], "caz").unwrap();
+                if let Some((coham, smooth, predictive)) = params {
+                    (cfg.coham, cfg.coham_smooth, cfg.predictive) = (coham, smooth, predictive);
+                }
                 (cfg, dt)
             },
         )
@@ -248,7 +377,9 @@ proptest! {
     #[test]
     fn every_valid_config_keeps_every_limit((cfg, dt) in any_config(),
                                            inputs in proptest::collection::vec(any_input(), 1..300)) {
-        let c = Cue::try_build(&cfg, dt).unwrap();
+        let c = Cue::try_build(&cfg, dt);
+        prop_assume!(c.is_ok(), "refused: {:?}", c.err());
+        let c = c.unwrap();
         let p = cfg.platform;
         let slack = 1.0 + 1e-9;
         let mut st = CueState::trimmed(&c, inputs[0]);

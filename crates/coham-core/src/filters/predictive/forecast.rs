@@ -11,7 +11,9 @@
 //!    [`crate::limiter`] with the platform's yaw limits, stepped from its present state.
 //! 4. `theta_true = atan(R Omega^2 / g)`, `G_act = sqrt(1 + (R Omega^2 / g)^2)` and the CAZ there.
 //!
-//! Steps 2-4 run at `h / sub_steps`; the yaw follower is built for that step.
+//! Steps 2-4 run at `h / sub_steps`; the yaw follower is built for that step. The lag is
+//! stepped exactly (its transition matrix over a sub-step, with the command held), so it is
+//! stable for every accepted `wn`, `zeta` and step.
 
 use super::qp::MAX_KNOTS;
 use crate::caz::Caz;
@@ -29,8 +31,9 @@ pub struct Forecaster {
     pub(super) h_s: f64,
     sub_steps: usize,
     sub_dt_s: f64,
-    wn_rad_s: f64,
-    zeta: f64,
+    /// Transition of `(Nz - Nz_cmd, Nz')` over one sub-step: `expm(A sub_dt_s)` with
+    /// `A = [[0, 1], [-wn^2, -2 zeta wn]]`, row-major.
+    lag: [[f64; 2]; 2],
     stick_lead_s: f64,
     /// Per-sample smoothing of the `Nz` and stick rates, `exp(-dt / tau)`.
     nz_decay: f64,
@@ -99,8 +102,13 @@ impl Forecaster {
             h_s: p.h_s,
             sub_steps,
             sub_dt_s,
-            wn_rad_s: p.wn_rad_s,
-            zeta: p.zeta,
+            lag: expm2(
+                [
+                    [0.0, 1.0],
+                    [-p.wn_rad_s * p.wn_rad_s, -2.0 * p.zeta * p.wn_rad_s],
+                ],
+                sub_dt_s,
+            ),
             stick_lead_s: p.stick_lead_s,
             nz_decay: exp(-dt_s / p.nz_rate_tau_s),
             stick_decay: exp(-dt_s / p.stick_rate_tau_s),
@@ -140,8 +148,8 @@ impl Forecaster {
     pub fn forecast(&self, st: &ForecastState, yaw: LimiterState) -> Forecast {
         let stick_f = st.stick_lbf + st.stick_rate_lbf_s * self.stick_lead_s;
         let nz_cmd = stick::nz_command_g(&self.stick_law, stick_f);
-        let (wn, z, hs) = (self.wn_rad_s, self.zeta, self.sub_dt_s);
-        let (mut nz, mut nz_rate) = (st.nz_g, st.nz_rate_g_s);
+        let l = &self.lag;
+        let (mut err, mut nz_rate) = (st.nz_g - nz_cmd, st.nz_rate_g_s);
         let mut arm = yaw;
         let mut f = Forecast {
             theta_true_rad: [0.0; MAX_KNOTS],
@@ -151,9 +159,11 @@ impl Forecaster {
         };
         for j in 0..self.knots {
             for _ in 0..self.sub_steps {
-                nz_rate += hs * (wn * wn * (nz_cmd - nz) - 2.0 * z * wn * nz_rate);
-                nz += hs * nz_rate;
-                let g = gscale::g_demand_g(&self.g_scale, nz);
+                (err, nz_rate) = (
+                    l[0][0] * err + l[0][1] * nz_rate,
+                    l[1][0] * err + l[1][1] * nz_rate,
+                );
+                let g = gscale::g_demand_g(&self.g_scale, nz_cmd + err);
                 let omega_cmd = sqrt(self.g_over_r_s2 * sqrt((g * g - 1.0).max(0.0)));
                 self.yaw.step(&mut arm, omega_cmd);
             }
@@ -165,5 +175,59 @@ impl Forecaster {
             f.caz_rad[j] = self.caz.half_width_rad(g_act);
         }
         f
+    }
+}
+
+/// `expm(a t)` of a 2x2 matrix: scaling and squaring of a 16-term Taylor series (the scaled
+/// norm is at most 1/2, so the series is exact to rounding).
+fn expm2(a: [[f64; 2]; 2], t_s: f64) -> [[f64; 2]; 2] {
+    let mut norm = (a[0][0].abs() + a[0][1].abs()).max(a[1][0].abs() + a[1][1].abs()) * t_s;
+    let (mut scale, mut squarings) = (t_s, 0);
+    while norm > 0.5 && squarings < 64 {
+        norm *= 0.5;
+        scale *= 0.5;
+        squarings += 1;
+    }
+    let m = [
+        [a[0][0] * scale, a[0][1] * scale],
+        [a[1][0] * scale, a[1][1] * scale],
+    ];
+    let mul = |x: [[f64; 2]; 2], y: [[f64; 2]; 2]| -> [[f64; 2]; 2] {
+        core::array::from_fn(|i| core::array::from_fn(|j| x[i][0] * y[0][j] + x[i][1] * y[1][j]))
+    };
+    let mut e = [[1.0, 0.0], [0.0, 1.0]];
+    let mut term = e;
+    for k in 1..=16 {
+        term = mul(term, m);
+        let inv_k = 1.0 / k as f64;
+        term = core::array::from_fn(|i| core::array::from_fn(|j| term[i][j] * inv_k));
+        e = core::array::from_fn(|i| core::array::from_fn(|j| e[i][j] + term[i][j]));
+    }
+    for _ in 0..squarings {
+        e = mul(e, e);
+    }
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::expm2;
+
+    #[test]
+    fn lag_transition_matches_the_closed_form() {
+        // Underdamped: x'' = -wn^2 x - 2 z wn x', x(0) = 1, x'(0) = 0.
+        let (wn, z, t) = (4.0f64, 0.8f64, 0.3f64);
+        let e = expm2([[0.0, 1.0], [-wn * wn, -2.0 * z * wn]], t);
+        let wd = wn * (1.0 - z * z).sqrt();
+        let x = (-z * wn * t).exp() * ((wd * t).cos() + z * wn / wd * (wd * t).sin());
+        let v = -(-z * wn * t).exp() * wn * wn / wd * (wd * t).sin();
+        assert!((e[0][0] - x).abs() < 1e-13, "{} vs {x}", e[0][0]);
+        assert!((e[1][0] - v).abs() < 1e-12, "{} vs {v}", e[1][0]);
+        // Stiff and long (where forward stepping blows up): decays, stays finite.
+        let e = expm2([[0.0, 1.0], [-1e4, -2e3]], 5.0);
+        assert!(
+            e.iter().flatten().all(|x| x.is_finite() && x.abs() < 1e-6),
+            "{e:?}"
+        );
     }
 }

@@ -31,13 +31,20 @@ use crate::{CueConfig, DEG_PER_RAD, RAD_PER_DEG};
 use forecast::{ForecastParams, ForecastState, Forecaster};
 use qp::{Iterates, Outcome, Problem, Settings, Weights, Workspace, MAX_KNOTS};
 
+/// Widest spacing of the knots [s].
+const MAX_KNOT_SPACING_S: f64 = 0.2;
+/// Largest solver iteration cap: a replan's time is about proportional to it (1000 iterations
+/// at 24 knots took 5.5 ms on the 2-core development machine), so 100 stays well inside a
+/// 10 ms sample.
+const MAX_ITERATIONS: f64 = 100.0;
+
 /// `predictive` parameters (section `[predictive]`; it also uses `[coham_smooth]` for its
 /// preferred deviation, guard and fallback, and `[caz]`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PredictiveConfig {
     /// Planning horizon [s].
     pub horizon_s: f64,
-    /// Knots over the horizon (2 to 40) [-].
+    /// Knots over the horizon (2 to 40, spaced between one sample and 0.2 s) [-].
     pub knots: f64,
     /// Time between replans [s] (at least one sample).
     pub replan_s: f64,
@@ -65,7 +72,7 @@ pub struct PredictiveConfig {
     pub tube_margin_deg: f64,
     /// Fraction of the tilt acceleration limit the plan leaves unused [-].
     pub acc_reserve_norm: f64,
-    /// Solver iteration cap per replan [-].
+    /// Solver iteration cap per replan (1 to 100) [-].
     pub max_iterations: f64,
 }
 
@@ -109,7 +116,7 @@ impl PredictiveConfig {
             S,
             "knots",
             "-",
-            "Knots over the horizon (2-40).",
+            "Knots over the horizon (2-40; horizon_s / knots from one sample to 0.2 s).",
             &mut self.knots,
         )?;
         number(
@@ -221,7 +228,7 @@ impl PredictiveConfig {
             S,
             "max_iterations",
             "-",
-            "Solver iteration cap per replan.",
+            "Solver iteration cap per replan (1-100).",
             &mut self.max_iterations,
         )
     }
@@ -284,6 +291,9 @@ pub struct PredictiveState {
     pub outcome: Outcome,
     /// This sample replanned.
     pub replanned: bool,
+    /// The cabin's rate over the sample before the last [rad/s] (with the last one, its last
+    /// acceleration).
+    pub cabin_rate_prev_rad_s: f64,
 }
 
 impl Predictive {
@@ -305,14 +315,23 @@ impl Predictive {
     }
 
     /// Forecast and solve; returns the new plan and whether the solver converged.
-    fn replan(&self, st: &mut PredictiveState, input: &FilterInput) -> (Plan, bool) {
+    ///
+    /// The plan starts at this sample's time `t_k`, where the forecast starts too. The cabin's
+    /// state is known at `t_{k-1}` (its position, and its rate as a backward difference, i.e. at
+    /// `t_{k-1} - dt/2`); its last acceleration `a_p` carries it to `t_k`: `x0 = x + (v + a_p dt)
+    /// dt`, `v0 = v + 3/2 a_p dt`. The follower then reproduces the plan's accelerations from the
+    /// first sample on (the first one averaged with `a_p`).
+    fn replan(&self, st: &mut PredictiveState, input: &FilterInput, a_p: f64) -> (Plan, bool) {
         let f = self.forecaster.forecast(&st.forecast, input.yaw);
         let m = self.forecaster.knots;
+        let dt = self.dt_s;
+        let x0 = input.cabin.x + (input.cabin.v + a_p * dt) * dt;
+        let v0 = input.cabin.v + 1.5 * a_p * dt;
         let mut pb = Problem {
             knots: m,
             h_s: self.forecaster.h_s,
-            e0_deg: (input.cabin.x - input.theta_true_rad) * DEG_PER_RAD,
-            v0_deg_s: input.cabin.v * DEG_PER_RAD,
+            e0_deg: (x0 - input.theta_true_rad) * DEG_PER_RAD,
+            v0_deg_s: v0 * DEG_PER_RAD,
             dtheta_deg: [0.0; MAX_KNOTS],
             omega_rad_s: f.omega_rad_s,
             caz_deg: [0.0; MAX_KNOTS],
@@ -338,8 +357,8 @@ impl Predictive {
         st.problem = pb;
         st.outcome = out;
         let mut plan = Plan {
-            x0_rad: input.cabin.x,
-            v0_rad_s: input.cabin.v,
+            x0_rad: x0,
+            v0_rad_s: v0,
             acc_rad_s2: [0.0; MAX_KNOTS],
             age: 0,
             valid: true,
@@ -376,7 +395,12 @@ impl Filter for Predictive {
         }
         let knots = knots as usize;
         let h_s = horizon_s / knots as f64;
-        if h_s < dt_s {
+        // The tube holds at the knots only: between them the cabin's quadratic path departs
+        // from the forecast by about |a - theta_true''| h^2 / 8, 0.1 deg at 0.2 s.
+        if h_s > MAX_KNOT_SPACING_S {
+            return Err(ConfigError::OutOfRange("predictive.knots"));
+        }
+        if h_s < dt_s * (1.0 - 1e-9) {
             return Err(ConfigError::Inconsistent("predictive.knots"));
         }
         let replan_s = positive(c.replan_s, "predictive.replan_s")?;
@@ -430,7 +454,7 @@ impl Filter for Predictive {
             return Err(ConfigError::OutOfRange("predictive.acc_reserve_norm"));
         }
         let iters = finite(c.max_iterations, "predictive.max_iterations")?;
-        if !(1.0..=1000.0).contains(&iters) {
+        if !(1.0..=MAX_ITERATIONS).contains(&iters) || libm::trunc(iters) != iters {
             return Err(ConfigError::OutOfRange("predictive.max_iterations"));
         }
         let p = &config.platform;
@@ -493,6 +517,7 @@ impl Filter for Predictive {
             problem: Problem::EMPTY,
             outcome: Outcome::NONE,
             replanned: false,
+            cabin_rate_prev_rad_s: 0.0,
         };
         (st, cmd)
     }
@@ -505,9 +530,11 @@ impl Filter for Predictive {
             .update(&mut st.forecast, input.nz_g, input.stick_pitch_lbf);
         let mut fl = 0;
         st.replanned = st.until_replan == 0;
+        let cabin_acc = (input.cabin.v - st.cabin_rate_prev_rad_s) / self.dt_s;
+        st.cabin_rate_prev_rad_s = input.cabin.v;
         if st.replanned {
             st.until_replan = self.replan_every;
-            let (plan, ok) = self.replan(st, input);
+            let (plan, ok) = self.replan(st, input, cabin_acc);
             if ok {
                 st.plan = plan;
             } else {
@@ -531,8 +558,8 @@ impl Filter for Predictive {
                 fl | fallback.flags | flags::FILTER_FALLBACK,
             );
         }
-        st.plan.age += 1;
         let target = self.plan_angle_rad(&st.plan, st.plan.age as f64 * self.dt_s);
+        st.plan.age += 1;
         let proposed = (target - input.cabin.x) / self.dt_s;
         let (v, changed) = self.guard.clamp_rate(input, proposed);
         if changed {

@@ -408,7 +408,12 @@ fn residuals(pb: &Problem, d: &Data, x: &Point, r: &mut Point) -> (f64, f64, f64
             .max(r.s[j].abs());
     }
     rdual = rdual.max(r.p.abs());
-    (rp, rdual, gap / (NI * m) as f64)
+    // `f64::max` passes over NaN: a broken iterate must not read as a small residual.
+    let mu = gap / (NI * m) as f64;
+    if !(rp + rdual + mu).is_finite() {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    (rp, rdual, mu)
 }
 
 /// Riccati factorisation of the Newton system at `x` (D = l / w), and the p-column response.
@@ -674,11 +679,12 @@ pub fn solve(pb: &Problem, set: &Settings, it: &mut Iterates, ws: &mut Workspace
     let data_scale = 1.0 + d.qs.abs().max(d.qp.abs()) + d.amax.max(d.vmax);
     let mut out = Outcome::NONE;
     let mut rc = [[0.0f64; NI]; MAX_KNOTS];
-    for iter in 1..=set.max_iterations {
+    // The convergence test runs before each iteration and once after the last one.
+    for iter in 0..=set.max_iterations {
         let (rp, rdual, mu) = residuals(pb, &d, &ws.pt, &mut ws.rd);
         out = Outcome {
             converged: false,
-            iterations: iter - 1,
+            iterations: iter,
             primal_residual: rp,
             dual_residual: rdual,
         };
@@ -687,6 +693,10 @@ pub fn solve(pb: &Problem, set: &Settings, it: &mut Iterates, ws: &mut Workspace
             && mu <= set.tolerance
         {
             out.converged = true;
+            break;
+        }
+        // A non-finite iterate (residuals NaN) or the cap: stop, not converged.
+        if iter == set.max_iterations || rp.is_nan() {
             break;
         }
         factor(pb, &d, &ws.pt, &mut ws.fac);
@@ -718,12 +728,6 @@ pub fn solve(pb: &Problem, set: &Settings, it: &mut Iterates, ws: &mut Workspace
         newton(pb, &d, &ws.pt, &ws.rd, &rc, &ws.fac, &mut ws.step);
         let alpha = (0.99 * max_step(m, &ws.pt, &ws.step)).min(1.0);
         axpy(m, &mut ws.pt, alpha, &ws.step);
-        out.iterations = iter;
-    }
-    if !out.converged {
-        let (rp, rdual, _) = residuals(pb, &d, &ws.pt, &mut ws.rd);
-        out.primal_residual = rp;
-        out.dual_residual = rdual;
     }
     for j in 0..m {
         it.a[j] = ws.pt.a[j];
@@ -805,7 +809,7 @@ mod tests {
     }
 
     #[test]
-    fn an_unreachable_tube_is_left_as_little_as_possible() {
+    fn an_unreachable_tube_is_left_only_where_it_must_be() {
         // A 30 deg jump of the true angle in one knot: the tube cannot be kept; the solver still
         // converges, within the drive's limits.
         let mut pb = still_problem();
@@ -816,5 +820,36 @@ mod tests {
         assert!((0..pb.knots).all(|j| it.a[j].abs() <= 9.0 + 1e-6 && it.v[j].abs() <= 90.0 + 1e-6));
         assert!(it.e[2] < -5.0, "the tube is left where it must be");
         assert!(it.e[pb.knots - 1].abs() <= 5.0 + 1e-3, "and regained");
+    }
+
+    #[test]
+    fn the_iteration_cap_is_checked_after_the_last_iteration() {
+        let mut pb = still_problem();
+        for j in 5..15 {
+            pb.dtheta_deg[j] = -2.0;
+        }
+        let solve_with = |max_iterations: u32| {
+            let set = Settings {
+                max_iterations,
+                ..Settings::default()
+            };
+            let mut cold = Iterates::ZERO;
+            solve(&pb, &set, &mut cold, &mut Workspace::new())
+        };
+        let full = solve_with(40);
+        assert!(full.converged && full.iterations > 2, "{full:?}");
+        // Exactly the iterations it needs: converged (the test runs once more after the last).
+        let exact = solve_with(full.iterations);
+        assert!(
+            exact.converged && exact.iterations == full.iterations,
+            "{exact:?}"
+        );
+        // One fewer: not converged, and says how many it ran.
+        let short = solve_with(full.iterations - 1);
+        assert!(
+            !short.converged && short.iterations == full.iterations - 1,
+            "{short:?}"
+        );
+        assert!(short.primal_residual.is_finite() && short.dual_residual.is_finite());
     }
 }
