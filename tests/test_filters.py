@@ -140,6 +140,19 @@ def test_new_filters_stay_inside_the_caz_where_the_arm_can_be_followed(seed, pla
         assert worst <= 5.0 + 1e-9, f"{f} on {platform}: mismatch {worst:.3f} deg"
 
 
+@pytest.mark.parametrize("filter", NEW_FILTERS)
+def test_new_filters_keep_a_caz_that_narrows_with_g_on_the_ideal_platform(filter):
+    """The CAZ table narrows from 5 deg at 1.4 G to 2 deg at 2.5 G: sample by sample the
+    mismatch stays inside the CAZ at that sample's G (coham-smooth's low-passed deviation alone
+    would lag the narrowing)."""
+    log = flight_like_log(5, 0.01, 4, (0.8, 1.2))
+    caz = {"caz": {"g_sim_g": [1.4, 2.5], "half_width_deg": [5.0, 2.0]}}
+    out = coham.cue(log, filter=filter, platform="ideal", config=caz)
+    excess = (out.mismatch_deg.abs() - out.caz_deg).max()
+    assert out.caz_deg.min() < 3.0, "the log reaches the narrow part of the table"
+    assert excess <= 1e-9, f"{filter}: {excess:.4f} deg beyond the CAZ"
+
+
 def test_new_filters_lower_the_cross_coupling_on_a_pull_log():
     """On a plain pull log on Desdemona's limits, both new filters cut the RMS cabin rate and the
     peak Omega*theta_dot below Rocket Man's, and predictive's per-onset peak Omega*theta_dot

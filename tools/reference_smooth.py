@@ -148,7 +148,8 @@ def cue_smooth(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0, smooth=None):
     nominal = theta_true + ref.lp2_filter(u_raw, 1.0, p["deviation_filter_freq_rad_s"], dt_s)
     cmd = np.empty(n)
     if not math.isfinite(a_max):
-        cmd[:] = nominal
+        # No acceleration limit: the command is the nominal one, kept inside the tube.
+        cmd[:] = np.clip(nominal, theta_true - c_guard, theta_true + c_guard)
     else:
         approach = Follower(dt_s, lo_t, hi_t, v_max, a_max * (1.0 - reserve), nominal[0])
         tilt = Follower(dt_s, lo_t, hi_t, v_max, a_max, nominal[0])

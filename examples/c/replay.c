@@ -131,6 +131,8 @@ static void error_paths(void) {
           "read a field by name");
     check(coham_config_set(&cfg, "platform.tilt_acc_maxx_deg_s2", 1.0) == COHAM_INVALID_ARGUMENT,
           "unknown field refused");
+    check(coham_config_set(&cfg, "platform.\xff", 1.0) == COHAM_INVALID_ARGUMENT,
+          "a name that is not UTF-8 refused");
     check(coham_config_set_choice(&cfg, "filter", "coham-smooth") == COHAM_OK, "choose a filter by name");
     check(coham_config_set_choice(&cfg, "platform.tilt_axis", "yaw") == COHAM_INVALID_ARGUMENT, "bad option");
 

@@ -58,16 +58,6 @@ typedef enum CohamResult {
 } CohamResult;
 
 /*
- One input sample.
- */
-typedef struct CueInput CueInput;
-
-/*
- Outcome of a solve.
- */
-typedef struct Outcome Outcome;
-
-/*
  Host-allocated configuration: opaque, fixed size, 8-byte aligned. Fill it with
  `coham_config_default`, then change fields by name.
  */

@@ -104,16 +104,19 @@ fn guard(f: impl FnOnce() -> CohamResult) -> CohamResult {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or(CohamResult::CohamPanic)
 }
 
-/// A NUL-terminated string argument as UTF-8; `None` for NULL or invalid UTF-8.
+/// A NUL-terminated string argument as UTF-8: `COHAM_NULL_POINTER` for NULL,
+/// `COHAM_INVALID_ARGUMENT` for invalid UTF-8.
 ///
 /// # Safety
 /// `s` must be NULL or NUL-terminated.
-unsafe fn arg_str<'a>(s: *const c_char) -> Option<&'a str> {
+unsafe fn arg_str<'a>(s: *const c_char) -> Result<&'a str, CohamResult> {
     if s.is_null() {
-        return None;
+        return Err(CohamResult::CohamNullPointer);
     }
     // SAFETY: checked non-NULL; the caller guarantees NUL termination.
-    unsafe { CStr::from_ptr(s) }.to_str().ok()
+    unsafe { CStr::from_ptr(s) }
+        .to_str()
+        .map_err(|_| CohamResult::CohamInvalidArgument)
 }
 
 /// # Safety
@@ -174,8 +177,9 @@ pub unsafe extern "C" fn coham_config_default(
             return CohamResult::CohamInvalidArgument;
         }
         // SAFETY: checked non-NULL; the caller guarantees NUL termination.
-        let (Some(p), Some(f)) = (unsafe { arg_str(platform) }, unsafe { arg_str(filter) }) else {
-            return CohamResult::CohamInvalidArgument;
+        let (p, f) = match (unsafe { arg_str(platform) }, unsafe { arg_str(filter) }) {
+            (Ok(p), Ok(f)) => (p, f),
+            (Err(r), _) | (_, Err(r)) => return r,
         };
         let Some(kind) = FilterKind::from_name(f) else {
             return CohamResult::CohamInvalidArgument;
@@ -311,8 +315,9 @@ pub unsafe extern "C" fn coham_config_set(
             Ok(i) => i,
             Err(r) => return r,
         };
-        let Some(name) = (unsafe { arg_str(field) }) else {
-            return CohamResult::CohamNullPointer;
+        let name = match unsafe { arg_str(field) } {
+            Ok(s) => s,
+            Err(r) => return r,
         };
         match by_name(&mut inner.config, name, Action::SetNumber(value)) {
             Ok(_) => CohamResult::CohamOk,
@@ -340,8 +345,9 @@ pub unsafe extern "C" fn coham_config_get(
             Ok(i) => i,
             Err(r) => return r,
         };
-        let Some(name) = (unsafe { arg_str(field) }) else {
-            return CohamResult::CohamNullPointer;
+        let name = match unsafe { arg_str(field) } {
+            Ok(s) => s,
+            Err(r) => return r,
         };
         let mut copy = inner.config;
         match by_name(&mut copy, name, Action::GetNumber(0.0)) {
@@ -372,9 +378,9 @@ pub unsafe extern "C" fn coham_config_set_choice(
             Ok(i) => i,
             Err(r) => return r,
         };
-        let (Some(name), Some(opt)) = (unsafe { arg_str(field) }, unsafe { arg_str(option) })
-        else {
-            return CohamResult::CohamNullPointer;
+        let (name, opt) = match (unsafe { arg_str(field) }, unsafe { arg_str(option) }) {
+            (Ok(n), Ok(o)) => (n, o),
+            (Err(r), _) | (_, Err(r)) => return r,
         };
         match by_name(&mut inner.config, name, Action::SetChoice(opt)) {
             Ok(_) => CohamResult::CohamOk,
@@ -409,8 +415,9 @@ pub unsafe extern "C" fn coham_config_set_table(
             Ok(i) => i,
             Err(r) => return r,
         };
-        let Some(name) = (unsafe { arg_str(table) }) else {
-            return CohamResult::CohamNullPointer;
+        let name = match unsafe { arg_str(table) } {
+            Ok(s) => s,
+            Err(r) => return r,
         };
         // SAFETY: checked non-NULL; the caller guarantees `n` readable doubles.
         let (xs, ys) = unsafe {

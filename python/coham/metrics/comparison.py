@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from coham.errors import InputError
-from coham.metrics.summary import GAP_KEYS, METRIC_KEYS, gap_closed, median_or_none, summarize
+from coham.metrics.summary import GAP_KEYS, METRIC_KEYS, gap_closed, median_or_none, onset_ratios, summarize
 
 #: Per-onset measures compared run by run.
 ONSET_KEYS = ("peak_cabin_rate_deg_s", "peak_coriolis_deg_s2")
@@ -69,12 +69,7 @@ def compare_runs(
     out: dict[str, Any] = {"reference": reference, "runs": summaries, "ratios": {}, "onset_ratio_median": {}}
     for lab, s in summaries.items():
         out["ratios"][lab] = {k: (s[k] / ref[k] if ref[k] else None) for k in METRIC_KEYS}
-        out["onset_ratio_median"][lab] = {
-            k: median_or_none(
-                [o[k] / r[k] for o, r in zip(s["onsets"], ref["onsets"], strict=False) if r[k] > 0]
-            )
-            for k in ONSET_KEYS
-        }
+        out["onset_ratio_median"][lab] = {k: median_or_none(onset_ratios(ref, s, k)) for k in ONSET_KEYS}
     bound = next((lab for lab in labels if is_bound(lab)), None)
     out["bound"] = bound
     out["gap_closed"] = {}

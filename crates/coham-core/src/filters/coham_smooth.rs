@@ -359,7 +359,14 @@ impl Filter for CohamSmooth {
             flags,
         };
         if !self.guard.is_active() {
-            return out(theta_nominal, fl); // ideal tilt drive: nothing to shape
+            // No acceleration limit: nothing to shape, but the tube still holds (the low-passed
+            // deviation can lag a CAZ table that narrows with G).
+            let proposed = (theta_nominal - input.cabin.x) / self.dt_s;
+            let (v, changed) = self.guard.clamp_rate(input, proposed);
+            if changed {
+                return out(input.cabin.x + v * self.dt_s, fl | flags::TUBE_GUARD);
+            }
+            return out(theta_nominal, fl);
         }
         // Approach the nominal command within the drive's limits, less the reserve, then guard.
         let mut probe = input.cabin;
