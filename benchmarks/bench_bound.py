@@ -5,8 +5,9 @@ The log tiles the shipped example log's Nz and stick (``python/coham/data/exampl
 Desdemona's limits, and the bound is solved for ``peak-rate`` and ``rms-rate`` (CAZ 5 deg). Each
 objective runs in a fresh process, so its peak RSS (``resource.getrusage``) is its own; the RSS
 before the solve (the log, the cued run, the imports) is printed beside it. If a canyon round
-from ``coham simulate`` exists at ``/tmp/b/canyon.parquet`` (``--canyon PATH``), it is bounded
-too (its RM run), and with ``--whole`` also without decomposition, for comparison.
+from ``coham simulate`` exists at ``out/demo/canyon.parquet`` (``make demo`` writes it;
+``--canyon PATH`` for another), it is bounded too (its RM run), and with ``--whole`` also
+without decomposition, for comparison.
 Run: ``.venv/bin/python benchmarks/bench_bound.py [--whole]`` (writes nothing).
 """
 
@@ -108,7 +109,7 @@ def main() -> None:
     ap.add_argument(
         "--whole", action="store_true", help="also solve the canyon round without decomposition (slow)"
     )
-    ap.add_argument("--canyon", default="/tmp/b/canyon.parquet", help="a `coham simulate` run to bound too")
+    ap.add_argument("--canyon", default="out/demo/canyon.parquet", help="a `coham simulate` run to bound too")
     args = ap.parse_args()
     if args.one:
         decompose = not args.one.endswith(":whole")
