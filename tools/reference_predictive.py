@@ -148,19 +148,11 @@ def cue_predictive(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0):
     r = np.radians
     plat = platform
     radius = plat["arm_radius_m"]
-    nz = np.asarray(nz_g, dtype=float)
-    stick = np.asarray(stick_pitch_lbf, dtype=float)
-    g_demand = np.interp(nz, *ref.G_SCALE)
-    omega_cmd = ref.omega_for_g_rad_s(g_demand, radius)
     yaw_rate, yaw_acc = r(plat["yaw_rate_max_deg_s"]), r(plat["yaw_acc_max_deg_s2"])
-    omega, omega_dot, _ = ref.follow(omega_cmd, dt_s, 0.0, yaw_rate, yaw_acc, r(plat["yaw_jerk_max_deg_s3"]))
-    k_s2 = radius / ref.G0_M_S2
-    xr = k_s2 * omega**2
-    g_act = np.sqrt(1.0 + xr**2)
-    theta_true = np.arctan(xr)
-    theta_rate = 2.0 * k_s2 * omega * omega_dot / (1.0 + xr**2)
-    g_lead = np.interp(1.0 + np.interp(stick, *ref.STICK_LAW), *ref.G_SCALE)
-    g_unf = np.maximum(np.maximum(g_act, g_lead), sm["g_floor_g"])
+    a = rs.arm(nz_g, stick_pitch_lbf, dt_s, plat, sm["g_floor_g"])
+    nz, stick, omega_cmd = a["nz"], a["stick"], a["omega_cmd"]
+    omega, omega_dot, k_s2 = a["omega"], a["omega_dot"], a["k_s2"]
+    g_act, theta_true, theta_rate, g_unf = a["g_act"], a["theta_true"], a["theta_rate"], a["g_unf"]
     # LP2 state x[k+1] (the G_max of the next sample), as the preferred deviation uses it.
     ad, bd, _, _ = ref.lp2_discrete(sm["lp2_damping"], sm["lp2_natural_freq_rad_s"], dt_s)
     lp2 = np.array([g_unf[0], 0.0])
@@ -257,16 +249,9 @@ def cue_predictive(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0):
         # The tube guard, without anticipation (the plan has its own forecast): the true angle
         # keeps its present rate.
         w_now = theta_rate[k]
-        w_lo, w_hi = w_now, w_now
         c_guard = caz - r(sm["guard_margin_deg"])
-        lo, hi = rs.envelope(x0, theta_true[k], c_guard, w_lo, w_hi, a_brake, dt_s)
-        if lo > hi:
-            lo, hi = rs.envelope(x0, theta_true[k], c_guard, w_now, w_now, a_brake, dt_s)
-            if lo > hi:
-                lo = hi = 0.5 * (lo + hi)
-        acc_dt = a_max * dt_s * (1.0 - 1e-9)
-        v = min(max(proposed, lo), hi)
-        v = min(max(v, max(v0 - acc_dt, -v_max)), min(v0 + acc_dt, v_max))
+        w = (w_now, w_now, w_now)
+        v = rs.guard_rate(proposed, x0, v0, theta_true[k], c_guard, w, a_brake, a_max, v_max, dt_s)
         cmd[k] = target if v == proposed else x0 + v * dt_s
         tilt.step(cmd[k])
     theta_cabin, rate, acc_c = ref.follow(cmd, dt_s, lo_t, hi_t, v_max, a_max)

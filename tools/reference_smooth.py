@@ -98,20 +98,24 @@ def envelope(x0, th, c, w_lo, w_hi, a_brake, dt):
     return lo, hi
 
 
-def cue_smooth(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0, smooth=None):
-    """coham-smooth on ``platform`` (a dict like :data:`reference.DESDEMONA`, or None for the
-    ideal platform); returns a dict of CLI-named columns."""
-    p = dict(SMOOTH, **(smooth or {}))
-    plat = platform or {
-        "arm_radius_m": 4.0,
-        "yaw_rate_max_deg_s": math.inf,
-        "yaw_acc_max_deg_s2": math.inf,
-        "yaw_jerk_max_deg_s3": math.inf,
-        "tilt_min_deg": -180.0,
-        "tilt_max_deg": 180.0,
-        "tilt_rate_max_deg_s": math.inf,
-        "tilt_acc_max_deg_s2": math.inf,
-    }
+def guard_rate(proposed, x0, v0, theta_true, c_guard, w, a_brake, a_max, v_max, dt_s):
+    """The tube guard: ``proposed`` (the next cabin rate) narrowed to the braking envelope for
+    true-angle rates ``w = (w_lo, w_hi, w_now)``; if that is empty, for the present rate alone;
+    if that is empty too, its middle. Then the drive's own rate and acceleration limits."""
+    w_lo, w_hi, w_now = w
+    lo, hi = envelope(x0, theta_true, c_guard, w_lo, w_hi, a_brake, dt_s)
+    if lo > hi:
+        lo, hi = envelope(x0, theta_true, c_guard, w_now, w_now, a_brake, dt_s)
+        if lo > hi:
+            lo = hi = 0.5 * (lo + hi)
+    acc_dt = a_max * dt_s * (1.0 - 1e-9)
+    v = min(max(proposed, lo), hi)
+    return min(max(v, max(v0 - acc_dt, -v_max)), min(v0 + acc_dt, v_max))
+
+
+def arm(nz_g, stick_pitch_lbf, dt_s, plat, g_floor_g):
+    """What every filter shares: Calc Gact, the arm's yaw follower, the true angle and its rate,
+    G_lead and COHAM's ``G_maxunf`` (floor ``g_floor_g``); a dict of arrays (SI, rad)."""
     r = np.radians
     radius = plat["arm_radius_m"]
     nz = np.asarray(nz_g, dtype=float)
@@ -129,10 +133,42 @@ def cue_smooth(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0, smooth=None):
     k_s2 = radius / ref.G0_M_S2
     xr = k_s2 * omega**2
     g_act = np.sqrt(1.0 + xr**2)
-    theta_true = np.arctan(xr)
-    theta_rate = 2.0 * k_s2 * omega * omega_dot / (1.0 + xr**2)
     g_lead = np.interp(1.0 + np.interp(stick, *ref.STICK_LAW), *ref.G_SCALE)
-    g_unf = np.maximum(np.maximum(g_act, g_lead), p["g_floor_g"])
+    return {
+        "nz": nz,
+        "stick": stick,
+        "omega_cmd": omega_cmd,
+        "omega": omega,
+        "omega_dot": omega_dot,
+        "k_s2": k_s2,
+        "xr": xr,
+        "g_act": g_act,
+        "theta_true": np.arctan(xr),
+        "theta_rate": 2.0 * k_s2 * omega * omega_dot / (1.0 + xr**2),
+        "g_lead": g_lead,
+        "g_unf": np.maximum(np.maximum(g_act, g_lead), g_floor_g),
+    }
+
+
+def cue_smooth(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0, smooth=None):
+    """coham-smooth on ``platform`` (a dict like :data:`reference.DESDEMONA`, or None for the
+    ideal platform); returns a dict of CLI-named columns."""
+    p = dict(SMOOTH, **(smooth or {}))
+    plat = platform or {
+        "arm_radius_m": 4.0,
+        "yaw_rate_max_deg_s": math.inf,
+        "yaw_acc_max_deg_s2": math.inf,
+        "yaw_jerk_max_deg_s3": math.inf,
+        "tilt_min_deg": -180.0,
+        "tilt_max_deg": 180.0,
+        "tilt_rate_max_deg_s": math.inf,
+        "tilt_acc_max_deg_s2": math.inf,
+    }
+    r = np.radians
+    a = arm(nz_g, stick_pitch_lbf, dt_s, plat, p["g_floor_g"])
+    nz, omega, k_s2, xr = a["nz"], a["omega"], a["k_s2"], a["xr"]
+    g_act, theta_true, theta_rate = a["g_act"], a["theta_true"], a["theta_rate"]
+    g_lead, g_unf = a["g_lead"], a["g_unf"]
     g_max = ref.lp2_filter(g_unf, p["lp2_damping"], p["lp2_natural_freq_rad_s"], dt_s)
     caz = r(caz_deg)
     c_nom = caz - r(p["nominal_margin_deg"])
@@ -168,14 +204,9 @@ def cue_smooth(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0, smooth=None):
                     w_hi = max(w_hi, jump)
                 elif lead < -p["lead_threshold_g"]:
                     w_lo = min(w_lo, -jump)
-            lo, hi = envelope(x0, theta_true[k], c_guard, w_lo, w_hi, a_brake, dt_s)
-            if lo > hi:
-                lo, hi = envelope(x0, theta_true[k], c_guard, w_now, w_now, a_brake, dt_s)
-                if lo > hi:
-                    lo = hi = 0.5 * (lo + hi)
-            acc_dt = a_max * dt_s * (1.0 - 1e-9)
-            v = min(max(vp, lo), hi)
-            v = min(max(v, max(v0 - acc_dt, -v_max)), min(v0 + acc_dt, v_max))
+            v = guard_rate(
+                vp, x0, v0, theta_true[k], c_guard, (w_lo, w_hi, w_now), a_brake, a_max, v_max, dt_s
+            )
             cmd[k] = xp if v == vp else x0 + v * dt_s
             tilt.step(cmd[k])
     if math.isfinite(a_max):

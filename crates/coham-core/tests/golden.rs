@@ -8,7 +8,8 @@ use coham_core::kinematics as kin;
 use coham_core::lookup::deviation_rad;
 use coham_core::lowpass::{Lp2, Lp2Config, Lp2State};
 use coham_core::{
-    gscale, stick, Cue, CueConfig, CueInput, CueState, PlatformConfig, DEG_PER_RAD, RAD_PER_DEG,
+    gscale, stick, Cue, CueConfig, CueInput, CueState, PlatformConfig, COLUMNS, DEG_PER_RAD,
+    RAD_PER_DEG,
 };
 use common::{assert_close, toml_numbers, Csv};
 
@@ -159,6 +160,20 @@ fn run_case(filter: FilterKind, platform: &str, toml: &str) -> (Csv, Vec<coham_c
     (c, out)
 }
 
+/// Each `(column, tolerance)`: the core's output, in the column's edge units (the core's own
+/// column table), against the reference file's column of that name.
+fn assert_columns(case: &str, c: &Csv, out: &[coham_core::CueOutput], checks: &[(&str, f64)]) {
+    let t = c.col("t_s");
+    for &(name, tol) in checks {
+        let col = COLUMNS
+            .iter()
+            .find(|k| k.name == name)
+            .unwrap_or_else(|| panic!("no output column {name}"));
+        let got: Vec<f64> = out.iter().map(|o| (col.get)(o) * col.scale).collect();
+        assert_close(case, name, t, &got, c.col(name), tol);
+    }
+}
+
 #[test]
 fn rocket_man_and_coham_match_reference_on_pull_sequence() {
     let tol = toml_numbers("cue_pulls.toml");
@@ -170,138 +185,33 @@ fn rocket_man_and_coham_match_reference_on_pull_sequence() {
     ] {
         let (c, out) = run_case(filter, platform, "cue_pulls.toml");
         let case = &format!("{} on {platform}", filter.name());
-        let t = c.col("t_s");
-        let deg = |f: fn(&coham_core::CueOutput) -> f64| {
-            out.iter().map(|o| f(o) * DEG_PER_RAD).collect::<Vec<_>>()
-        };
-        let raw = |f: fn(&coham_core::CueOutput) -> f64| out.iter().map(f).collect::<Vec<_>>();
         let (ta, tr, tq) = (
             tol["tolerance_deg"],
             tol["tolerance_deg_s"],
             tol["tolerance_deg_s2"],
         );
-        assert_close(
-            case,
-            "g_sim_g",
-            t,
-            &raw(|o| o.g_sim_g),
-            c.col("g_sim_g"),
-            1e-12,
-        );
-        assert_close(
-            case,
-            "omega_centrifuge_rad_s",
-            t,
-            &raw(|o| o.omega_centrifuge_rad_s),
-            c.col("omega_centrifuge_rad_s"),
-            1e-12,
-        );
-        assert_close(
-            case,
-            "theta_true_deg",
-            t,
-            &deg(|o| o.theta_true_rad),
-            c.col("theta_true_deg"),
-            ta,
-        );
-        assert_close(
-            case,
-            "theta_cabin_deg",
-            t,
-            &deg(|o| o.theta_cabin_rad),
-            c.col("theta_cabin_deg"),
-            ta,
-        );
-        assert_close(
-            case,
-            "mismatch_deg",
-            t,
-            &deg(|o| o.mismatch_rad),
-            c.col("mismatch_deg"),
-            ta,
-        );
-        assert_close(
-            case,
-            "cabin_rate_deg_s",
-            t,
-            &deg(|o| o.cabin_rate_rad_s),
-            c.col("cabin_rate_deg_s"),
-            tr,
-        );
-        assert_close(
-            case,
-            "cabin_acc_deg_s2",
-            t,
-            &deg(|o| o.cabin_acc_rad_s2),
-            c.col("cabin_acc_deg_s2"),
-            tq,
-        );
-        assert_close(
-            case,
-            "alpha_x_deg_s2",
-            t,
-            &deg(|o| o.alpha_x_rad_s2),
-            c.col("alpha_x_deg_s2"),
-            tq,
-        );
-        assert_close(
-            case,
-            "alpha_y_deg_s2",
-            t,
-            &deg(|o| o.alpha_y_rad_s2),
-            c.col("alpha_y_deg_s2"),
-            tq,
-        );
-        assert_close(
-            case,
-            "alpha_z_deg_s2",
-            t,
-            &deg(|o| o.alpha_z_rad_s2),
-            c.col("alpha_z_deg_s2"),
-            tq,
-        );
-        assert_close(
-            case,
-            "coriolis_deg_s2",
-            t,
-            &deg(|o| o.coriolis_rad_s2),
-            c.col("coriolis_deg_s2"),
-            tr,
-        );
+        let mut checks = vec![
+            ("g_sim_g", 1e-12),
+            ("omega_centrifuge_rad_s", 1e-12),
+            ("theta_true_deg", ta),
+            ("theta_cabin_deg", ta),
+            ("mismatch_deg", ta),
+            ("cabin_rate_deg_s", tr),
+            ("cabin_acc_deg_s2", tq),
+            ("alpha_x_deg_s2", tq),
+            ("alpha_y_deg_s2", tq),
+            ("alpha_z_deg_s2", tq),
+            ("coriolis_deg_s2", tr),
+        ];
         if filter == FilterKind::Coham {
-            assert_close(
-                case,
-                "g_lead_g",
-                t,
-                &raw(|o| o.g_lead_g),
-                c.col("g_lead_g"),
-                1e-12,
-            );
-            assert_close(
-                case,
-                "g_max_unf_g",
-                t,
-                &raw(|o| o.g_max_unf_g),
-                c.col("g_max_unf_g"),
-                1e-12,
-            );
-            assert_close(
-                case,
-                "g_max_filt_g",
-                t,
-                &raw(|o| o.g_max_filt_g),
-                c.col("g_max_filt_g"),
-                1e-12,
-            );
-            assert_close(
-                case,
-                "u_cmd_deg",
-                t,
-                &deg(|o| o.u_cmd_rad),
-                c.col("u_cmd_deg"),
-                ta,
-            );
+            checks.extend([
+                ("g_lead_g", 1e-12),
+                ("g_max_unf_g", 1e-12),
+                ("g_max_filt_g", 1e-12),
+                ("u_cmd_deg", ta),
+            ]);
         }
+        assert_columns(case, &c, &out, &checks);
     }
 }
 
@@ -318,62 +228,23 @@ fn new_filters_match_their_references() {
     ] {
         let (c, out) = run_case(filter, platform, "cue_pulls_new_filters.toml");
         let case = &format!("{} on {platform}", filter.name());
-        let t = c.col("t_s");
-        let deg = |f: fn(&coham_core::CueOutput) -> f64| -> Vec<f64> {
-            out.iter().map(|o| f(o) * DEG_PER_RAD).collect()
-        };
         let (td, tr, ta) = (
             cfg[&format!("{prefix}_tolerance_deg")],
             cfg[&format!("{prefix}_tolerance_deg_s")],
             cfg[&format!("{prefix}_tolerance_deg_s2")],
         );
-        assert_close(
+        assert_columns(
             case,
-            "theta_cmd_deg",
-            t,
-            &deg(|o| o.theta_cmd_rad),
-            c.col("theta_cmd_deg"),
-            td,
-        );
-        assert_close(
-            case,
-            "theta_cabin_deg",
-            t,
-            &deg(|o| o.theta_cabin_rad),
-            c.col("theta_cabin_deg"),
-            td,
-        );
-        assert_close(
-            case,
-            "mismatch_deg",
-            t,
-            &deg(|o| o.mismatch_rad),
-            c.col("mismatch_deg"),
-            td,
-        );
-        assert_close(
-            case,
-            "cabin_rate_deg_s",
-            t,
-            &deg(|o| o.cabin_rate_rad_s),
-            c.col("cabin_rate_deg_s"),
-            tr,
-        );
-        assert_close(
-            case,
-            "cabin_acc_deg_s2",
-            t,
-            &deg(|o| o.cabin_acc_rad_s2),
-            c.col("cabin_acc_deg_s2"),
-            ta,
-        );
-        assert_close(
-            case,
-            "coriolis_deg_s2",
-            t,
-            &deg(|o| o.coriolis_rad_s2),
-            c.col("coriolis_deg_s2"),
-            tr,
+            &c,
+            &out,
+            &[
+                ("theta_cmd_deg", td),
+                ("theta_cabin_deg", td),
+                ("mismatch_deg", td),
+                ("cabin_rate_deg_s", tr),
+                ("cabin_acc_deg_s2", ta),
+                ("coriolis_deg_s2", tr),
+            ],
         );
         if platform == "desdemona" {
             let guarded = out

@@ -23,7 +23,9 @@ import numpy as np
 import pandas as pd
 from scipy import sparse
 
+from coham.cueing import output_columns
 from coham.errors import ConfigError, InputError
+from coham.io import INPUT_COLUMNS
 
 #: Columns :func:`solve_bound` needs in a cued run.
 REQUIRED_COLUMNS: tuple[str, ...] = (
@@ -449,29 +451,9 @@ def path_frame(run: pd.DataFrame, theta_deg: np.ndarray) -> pd.DataFrame:
         "coriolis_deg_s2": om * v,
         "u_cmd_deg": th - th_true,
     }
-    order = (
-        "t_s",
-        "nz_g",
-        "stick_pitch_lbf",
-        "g_demand_g",
-        "g_act_g",
-        "g_sim_g",
-        "omega_centrifuge_rad_s",
-        "omega_dot_centrifuge_rad_s2",
-        "theta_true_deg",
-        "theta_cmd_deg",
-        "theta_cabin_deg",
-        "mismatch_deg",
-        "cabin_rate_deg_s",
-        "cabin_acc_deg_s2",
-        "a_t_misalignment_deg",
-        "alpha_x_deg_s2",
-        "alpha_y_deg_s2",
-        "alpha_z_deg_s2",
-        "coriolis_deg_s2",
-        "g_lead_g",
-        "u_cmd_deg",
-    )
+    # The columns of every filter's run, in file order; not the run's CAZ column (the bound's
+    # CAZ is its own argument and may differ from the one the run was cued with).
+    order = INPUT_COLUMNS + tuple(c for c in output_columns("rocketman") if c != "caz_deg")
     out = {}
     for col in order:
         if col in computed:

@@ -742,15 +742,11 @@ mod tests {
     use super::*;
 
     fn still_problem() -> Problem {
+        // 20 knots 0.1 s apart, at rest on a still target.
         Problem {
             knots: 20,
-            h_s: 0.1,
-            e0_deg: 0.0,
-            v0_deg_s: 0.0,
-            dtheta_deg: [0.0; MAX_KNOTS],
             omega_rad_s: [2.0; MAX_KNOTS],
             caz_deg: [5.0; MAX_KNOTS],
-            u_pref_deg: [0.0; MAX_KNOTS],
             acc_max_deg_s2: 90.0,
             rate_max_deg_s: 90.0,
             weights: Weights {
@@ -762,6 +758,7 @@ mod tests {
                 tube_linear: 5e4,
                 tube_quadratic: 1e4,
             },
+            ..Problem::EMPTY
         }
     }
 
