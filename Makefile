@@ -9,7 +9,7 @@ RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml C
 CC ?= cc
 SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
 
-.PHONY: all install browser demo test rust-test c-example py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers golden header clean
+.PHONY: all install browser demo test rust-test c-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers golden header clean
 
 all: test
 
@@ -27,7 +27,7 @@ install: $(STAMP)
 demo: install
 	$(BIN)/coham demo
 
-test: install browser rust-test c-example py-test
+test: install browser rust-test c-example fuzz-ci py-test
 
 # The report test loads the HTML in headless Chromium (Debian's package); installed here as root.
 browser:
@@ -45,6 +45,16 @@ c-example:
 	$(CC) -std=c11 -Wall -Wextra -Werror -O1 -g $(SAN) -Icrates/coham-capi/include \
 		examples/c/replay.c target/release/libcoham.a -lm -lpthread -ldl -o examples/c/build/replay
 	ASAN_OPTIONS=detect_leaks=1 examples/c/build/replay testdata/golden
+
+# Random valid configurations and faulty inputs through the C ABI; every output checked against
+# the drive's limits (crates/coham-capi/examples/fuzz.rs). `make fuzz`: 10^8 steps (~1 min on 2
+# cores); `make test` runs 10^6.
+FUZZ_STEPS ?= 1e8
+fuzz:
+	cargo run --release -q -p coham-capi --example fuzz -- --steps $(FUZZ_STEPS)
+
+fuzz-ci:
+	cargo run --release -q -p coham-capi --example fuzz -- --steps 1e6 --seed 7
 
 py-test: install
 	$(BIN)/pytest -q

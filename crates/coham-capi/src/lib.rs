@@ -7,13 +7,16 @@
 //!   (`"platform.tilt_acc_max_deg_s2"`, `"caz"` for a table, `"filter"` for a choice): the names
 //!   come from the core's schema, so this ABI never lists fields by hand and cannot drift.
 //! - Every function returns a `CohamResult`; outputs are written **only** on `COHAM_OK`.
-//! - NULL pointers are refused with `COHAM_NULL_POINTER`; panics never cross the boundary.
+//! - NULL pointers are refused with `COHAM_NULL_POINTER`; panics never cross the boundary and
+//!   are never printed: they come back as `COHAM_PANIC` only.
 //! - Bad samples (NaN, implausible) do not fail `coham_cue_step`: the core holds the last valid
 //!   input, flags it, and ramps to the safe state if the fault lasts (see `flags` in the output).
 
 use core::ffi::{c_char, CStr};
 use core::mem::{align_of, size_of};
+use std::cell::Cell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Once;
 
 use coham_core::schema::{ChoiceField, NumberField, TableField, Visitor};
 use coham_core::table::{Table, TABLE_MAX_POINTS};
@@ -100,8 +103,34 @@ fn write_message(buf: *mut c_char, len: usize, msg: &str) {
     }
 }
 
+thread_local! {
+    /// Whether this thread is inside a call of this library (the panic hook's filter).
+    static IN_CALL: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Install, once per process, a panic hook that stays silent for panics raised inside this
+/// library's calls (they are reported as `COHAM_PANIC` only: a library must not print on the
+/// host's stderr) and hands every other panic to the hook that was there before.
+fn install_quiet_hook() {
+    static HOOK: Once = Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !IN_CALL.with(Cell::get) {
+                previous(info);
+            }
+        }));
+    });
+}
+
+/// Run one call of the ABI: a panic inside is caught, reported as `COHAM_PANIC`, and printed
+/// nowhere.
 fn guard(f: impl FnOnce() -> CohamResult) -> CohamResult {
-    catch_unwind(AssertUnwindSafe(f)).unwrap_or(CohamResult::CohamPanic)
+    install_quiet_hook();
+    let outer = IN_CALL.with(|c| c.replace(true));
+    let result = catch_unwind(AssertUnwindSafe(f)).unwrap_or(CohamResult::CohamPanic);
+    IN_CALL.with(|c| c.set(outer));
+    result
 }
 
 /// A NUL-terminated string argument as UTF-8: `COHAM_NULL_POINTER` for NULL,
@@ -581,4 +610,42 @@ pub extern "C" fn coham_result_str(result: u32) -> *const c_char {
 pub extern "C" fn coham_version() -> *const c_char {
     const V: &str = concat!(env!("CARGO_PKG_VERSION"), "\0");
     V.as_ptr().cast()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Run in a child process (so its stderr can be read): a panic inside a call comes back as
+    /// `COHAM_PANIC` and prints nothing; a panic outside the library still reaches the host's
+    /// hook.
+    #[test]
+    fn panics_are_reported_not_printed() {
+        if std::env::var_os("COHAM_PANIC_CHILD").is_some() {
+            assert_eq!(guard(|| panic!("inside")), CohamResult::CohamPanic);
+            assert_eq!(guard(|| CohamResult::CohamOk), CohamResult::CohamOk);
+            let outside = std::panic::catch_unwind(|| panic!("outside-marker"));
+            assert!(outside.is_err());
+            return;
+        }
+        let out = std::process::Command::new(std::env::current_exe().unwrap())
+            .args([
+                "tests::panics_are_reported_not_printed",
+                "--exact",
+                "--nocapture",
+            ])
+            .env("COHAM_PANIC_CHILD", "1")
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "child failed: {stderr}");
+        assert!(
+            !stderr.contains("inside"),
+            "a caught panic was printed: {stderr}"
+        );
+        assert!(
+            stderr.contains("outside-marker"),
+            "the host's hook was lost: {stderr}"
+        );
+    }
 }
