@@ -12,7 +12,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from coham import __version__, provenance
-from coham.cli_common import console
+from coham.cli_common import console, run_app
 from coham.cli_common import fail as _fail
 from coham.config import FILTERS, PLATFORMS, CueConfig, default_config, load_config, preset_of
 from coham.cueing import cue
@@ -26,6 +26,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # help is plain text: units in brackets ([deg/s]) are not markup
 )
 
 
@@ -152,7 +153,7 @@ def summary_cmd(
     """Peak and RMS cabin rate, peak acceleration, peak Ω·θ̇, mismatch: per run and per onset."""
     try:
         df, meta = read_run(output)
-        s = summarize(df, caz_deg=caz_deg, onset_threshold_g=onset_threshold_g)
+        s = summarize(df, caz_deg=caz_deg, onset_threshold_g=onset_threshold_g, source=str(output))
     except CohamError as e:
         raise _fail(e) from None
     if as_json:
@@ -388,11 +389,12 @@ def simulate_cmd(
     scenario: Annotated[
         str, typer.Option("--scenario", help="canyon, pulls, onset, dogfight or a .toml file.")
     ] = "canyon",
-    rounds: Annotated[int, typer.Option("--rounds", help="Rounds of the scenario.")] = 1,
+    rounds: Annotated[int, typer.Option("--rounds", min=1, help="Rounds of the scenario.")] = 1,
     seed: Annotated[
         int | None,
         typer.Option(
             "--seed",
+            min=0,
             help="Seed for human variability (none: nominal pulls; random phases: the default_seed).",
         ),
     ] = None,
@@ -591,7 +593,7 @@ def demo_cmd(
 
 def main() -> None:
     """Console entry point."""
-    app()
+    run_app(app)
 
 
 from coham.experiment.cli import app as _experiment_app  # noqa: E402

@@ -2,14 +2,94 @@
 
 from __future__ import annotations
 
+import os
+import signal
+import sys
+import traceback
+from collections.abc import Callable
+
 import typer
 from rich.console import Console
+from rich.markup import escape
 
-console = Console()
-err_console = Console(stderr=True)
+from coham.errors import CohamError
+
+
+class _Console(Console):
+    """rich's console, but a closed pipe (``coham summary RUN | head``) ends the command with
+    exit status 0, as for any Unix filter (rich exits 1)."""
+
+    def on_broken_pipe(self) -> None:
+        _silence_stdout()
+        raise SystemExit(0)
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so the interpreter's last flush does not fail again."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+
+
+console = _Console()
+err_console = _Console(stderr=True)
 
 
 def fail(e: Exception) -> typer.Exit:
     """Print ``e`` unwrapped on stderr (greppable) and end the command with exit status 2."""
-    err_console.print(f"[bold red]error:[/] {e}", highlight=False, soft_wrap=True)
+    err_console.print(f"[bold red]error:[/] {escape(str(e))}", highlight=False, soft_wrap=True)
     return typer.Exit(code=2)
+
+
+class Terminated(BaseException):
+    """SIGTERM arrived: unwinds like Ctrl-C, so every ``finally`` and every temporary-file
+    clean-up runs (``write_table`` removes its temporary file on any exception)."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    raise Terminated()
+
+
+def _os_message(e: OSError) -> str:
+    where = e.filename if e.filename is not None else "output"
+    if e.filename2 is not None:
+        where = f"{e.filename} -> {e.filename2}"
+    return f"{where}: {e.strerror or e}"
+
+
+def run_app(app: Callable[[], object]) -> None:
+    """Run a typer app as a command line: errors end in ``error: ...`` and exit status 2, never
+    in a traceback (``COHAM_DEBUG=1`` prints it for a bug report); SIGTERM cleans up like
+    Ctrl-C (exit 143; Ctrl-C 130); a closed pipe (``coham ... | head``) ends quietly with 0."""
+    signal.signal(signal.SIGTERM, _on_sigterm)
+    debug = os.environ.get("COHAM_DEBUG", "") not in ("", "0")
+    try:
+        try:
+            app()
+        finally:
+            sys.stdout.flush()  # a closed pipe shows here, inside the handlers below
+    except BrokenPipeError:
+        _silence_stdout()  # the reader went away: nothing more to say
+        sys.exit(0)
+    except Terminated:
+        err_console.print("terminated", highlight=False)
+        sys.exit(143)
+    except KeyboardInterrupt:
+        err_console.print("interrupted", highlight=False)
+        sys.exit(130)
+    except CohamError as e:
+        raise SystemExit(fail(e).exit_code) from None
+    except OSError as e:
+        if debug:
+            traceback.print_exc()
+        raise SystemExit(fail(CohamError(_os_message(e))).exit_code) from None
+    except MemoryError:
+        raise SystemExit(
+            fail(CohamError("out of memory (try a shorter log or a lower rate)")).exit_code
+        ) from None
+    except Exception as e:  # a bug: say so in one line, not a traceback
+        if debug:
+            traceback.print_exc()
+        msg = (
+            f"internal error ({type(e).__name__}: {e}); please report it (COHAM_DEBUG=1 shows the traceback)"
+        )
+        raise SystemExit(fail(CohamError(msg)).exit_code) from None

@@ -13,3 +13,8 @@ class ConfigError(CohamError, ValueError):
 
 class InputError(CohamError, ValueError):
     """An input log is unusable; the message names the column and row."""
+
+
+class OutputError(CohamError, OSError):
+    """A result could not be written; the message names the file and why (nothing earlier at
+    that path is lost: results go to a temporary file first)."""

@@ -14,7 +14,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from coham import provenance
-from coham.errors import InputError
+from coham.errors import InputError, OutputError
 
 INPUT_COLUMNS: tuple[str, ...] = ("t_s", "nz_g", "stick_pitch_lbf")
 #: Relative deviation of a time step from the mean step that still counts as uniform sampling.
@@ -61,15 +61,16 @@ def write_table(df: pd.DataFrame, path: str | Path, meta: dict[str, Any] | None 
     over ``path``: a failure leaves any earlier file untouched and no partial file behind.
 
     ``meta`` (a :mod:`coham.provenance` record) goes into the Parquet file's key-value metadata
-    under ``coham``, or beside a CSV file as ``PATH.json`` (written the same way once the table
-    is written, just before the table is renamed into place; without ``meta`` a sidecar left
-    from an earlier run is removed, so it never describes another table).
+    under ``coham``, or beside a CSV file as ``PATH.json``. The sidecar is written to its own
+    temporary file first and renamed right after the table, so a failure before the table's
+    rename leaves the earlier table and sidecar as they were; without ``meta`` a sidecar left
+    from an earlier run is removed, so it never describes another table.
     """
     path = Path(path)
     suffix = _suffix(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = _temp_beside(path)
     os.close(fd)
+    side_tmp = None
     try:
         if suffix == ".csv":
             df.to_csv(tmp, index=False, float_format="%.10g")
@@ -81,14 +82,43 @@ def write_table(df: pd.DataFrame, path: str | Path, meta: dict[str, Any] | None 
                 table = table.replace_schema_metadata(kv)
             pq.write_table(table, tmp)
         if suffix == ".csv" and meta is not None:
-            write_text(provenance.dumps(meta), sidecar(path))
+            side_fd, side_tmp = _temp_beside(sidecar(path))
+            with os.fdopen(side_fd, "w") as f:
+                f.write(provenance.dumps(meta))
         replace_into(tmp, path)
-        if suffix == ".csv" and meta is None:
+        if side_tmp is not None:
+            try:
+                replace_into(side_tmp, sidecar(path))
+            except BaseException:
+                sidecar(path).unlink(missing_ok=True)  # no sidecar rather than a wrong one
+                raise
+        elif suffix == ".csv":
             sidecar(path).unlink(missing_ok=True)
+    except OSError as e:
+        _unlink(tmp, side_tmp)
+        raise OutputError(f"{path}: could not write it: {e.strerror or e}") from None
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        _unlink(tmp, side_tmp)
         raise
     return path
+
+
+def _unlink(*paths: str | None) -> None:
+    for p in paths:
+        if p is not None:
+            Path(p).unlink(missing_ok=True)
+
+
+def _temp_beside(path: Path) -> tuple[int, str]:
+    """A temporary file in ``path``'s folder (so the final rename is atomic); errors name
+    ``path``: it is a folder, its folder cannot be made or written."""
+    if path.is_dir():
+        raise OutputError(f"{path}: is a folder; expected a file name")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as e:
+        raise OutputError(f"{path}: cannot write into {path.parent}: {e.strerror or e}") from None
 
 
 def sidecar(path: str | Path) -> Path:
@@ -119,12 +149,14 @@ def read_run(path: str | Path) -> tuple[pd.DataFrame, dict[str, Any] | None]:
 def write_text(text: str, path: str | Path) -> Path:
     """Write text atomically (temporary file, then rename)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = _temp_beside(path)
     try:
         with os.fdopen(fd, "w") as f:
             f.write(text)
         replace_into(tmp, path)
+    except OSError as e:
+        Path(tmp).unlink(missing_ok=True)
+        raise OutputError(f"{path}: could not write it: {e.strerror or e}") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -228,8 +260,66 @@ def resample(df: pd.DataFrame, hz: float, source: str = "log") -> pd.DataFrame:
     if back.size:
         i = int(back[0]) + 1
         raise InputError(f"{source}: column t_s {_row_ref(t, i)}: time must increase strictly to resample")
-    grid = t[0] + np.arange(int(np.floor((t[-1] - t[0]) * hz + 1e-9)) + 1) / hz
+    n = np.floor((t[-1] - t[0]) * hz + 1e-9) + 1
+    check_memory(n, f"{source}: resampling to {hz:g} Hz")
+    grid = t[0] + np.arange(int(n)) / hz
     out = {"t_s": grid}
     for c in INPUT_COLUMNS[1:]:
         out[c] = np.interp(grid, t, pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=float))
     return pd.DataFrame(out)
+
+
+def numeric_column(df: pd.DataFrame, column: str, source: str, finite: bool = True) -> np.ndarray:
+    """Column ``column`` of a run as floats; a cell that is not a number (or, with ``finite``,
+    not finite) is refused naming the column and its row (counted from 1 over the data)."""
+    raw = df[column]
+    if pd.api.types.is_float_dtype(raw.dtype) or pd.api.types.is_integer_dtype(raw.dtype):
+        values = raw.to_numpy(dtype=float)
+    else:
+        values = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=float)
+        bad = np.flatnonzero(np.isnan(values) & raw.notna().to_numpy())
+        if bad.size:
+            i = int(bad[0])
+            raise InputError(f"{source}: column {column} row {i + 1}: expected a number, got {raw.iloc[i]!r}")
+    if finite:
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            i = int(bad[0])
+            raise InputError(
+                f"{source}: column {column} row {i + 1}: expected a finite number, got {values[i]}"
+            )
+    return values
+
+
+def available_memory_bytes() -> int | None:
+    """Memory the system can give this process now (Linux ``MemAvailable``), or None."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+#: Bytes one sample costs through a cueing run: the input, every output column (float64) and
+#: the copies pandas and the writers make on the way. Measured: ~200 B (2 M samples to Parquet,
+#: 0.5 M to CSV, peak resident memory); twice that, for margin.
+BYTES_PER_SAMPLE = 512
+
+
+def check_memory(samples: float, what: str, bytes_per_sample: int = BYTES_PER_SAMPLE) -> None:
+    """Refuse, before allocating, a job of ``samples`` samples that would need more than half
+    the memory available now (the number is in the message), instead of being killed by the
+    operating system part-way."""
+    need = float(samples) * bytes_per_sample
+    avail = available_memory_bytes()
+    if avail is not None and need > avail / 2:
+        raise InputError(
+            f"{what}: {samples:,.0f} samples would need about {need / 2**30:,.1f} GiB, more than "
+            f"half of the {avail / 2**30:,.1f} GiB available; use a shorter run or a lower rate"
+        )

@@ -14,6 +14,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import os
 import shutil
@@ -64,7 +66,13 @@ class AircraftError(CohamError, RuntimeError):
 
 def _jsbsim():
     os.environ.setdefault("JSBSIM_DEBUG", "0")
-    import jsbsim
+    try:
+        import jsbsim
+    except ImportError:
+        raise AircraftError(
+            "the flight simulation needs JSBSim, which is not installed: pip install 'coham[sim]' "
+            "(make install does this)"
+        ) from None
 
     class _Quiet(jsbsim.FGLogger):
         def set_level(self, level):  # noqa: D401 - JSBSim logger interface
@@ -91,25 +99,62 @@ def cache_dir() -> Path:
     return Path(os.environ.get("COHAM_CACHE", Path.home() / ".cache" / "coham"))
 
 
+#: The manifest of a derived model folder: every file's path and sha256.
+MANIFEST = "coham-manifest.json"
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _intact(root: Path) -> bool:
+    """Whether every file the manifest lists is there with its recorded hash (a truncated,
+    edited or half-deleted cache is not)."""
+    try:
+        listed = json.loads((root / MANIFEST).read_text())
+        return bool(listed) and all(_sha256(root / rel) == digest for rel, digest in listed.items())
+    except (OSError, ValueError, TypeError, AttributeError):
+        return False
+
+
+def patched_xml(src_root: Path, version: str) -> str:
+    """The installed wheel's ``f16.xml`` with the flaperon patch applied."""
+    try:
+        xml = (src_root / "aircraft" / "f16" / "f16.xml").read_text()
+    except OSError as e:
+        raise AircraftError(f"jsbsim {version}: cannot read its f16 model: {e}") from None
+    if xml.count(_SUMMER_OLD) != 1 or xml.count(_GAIN_OLD) != 1:
+        raise AircraftError(
+            f"jsbsim {version}: f16.xml does not have the expected flaperon summer; "
+            "the patch does not apply (was the model fixed upstream? check docs/physics.md §4)"
+        )
+    return xml.replace(_SUMMER_OLD, _SUMMER_NEW).replace(_GAIN_OLD, _GAIN_NEW)
+
+
 def patched_root(cache: Path | None = None) -> Path:
     """A JSBSim root folder with the flaperon-fixed F-16, derived from the installed wheel.
 
-    Written once per jsbsim version, atomically (a temporary folder renamed into place).
+    The folder's name carries the hash of the patched model, so a new jsbsim or a changed patch
+    gets a new folder; every file's hash is kept in a manifest and checked on each use, so a
+    truncated or altered cache is derived again. Written atomically (a temporary folder renamed
+    into place).
     """
     jsbsim = _jsbsim()
     src_root = Path(jsbsim.get_default_root_dir())
-    root = (cache or cache_dir()) / f"jsbsim-{jsbsim.__version__}-f16-flaperon-fix"
-    if (root / "aircraft" / "f16" / "f16.xml").exists():
+    xml = patched_xml(src_root, jsbsim.__version__)
+    digest = hashlib.sha256(xml.encode()).hexdigest()
+    base = cache or cache_dir()
+    root = base / f"jsbsim-{jsbsim.__version__}-f16-flaperon-fix-{digest[:16]}"
+    if _intact(root):
         return root
-    xml = (src_root / "aircraft" / "f16" / "f16.xml").read_text()
-    if xml.count(_SUMMER_OLD) != 1 or xml.count(_GAIN_OLD) != 1:
+    try:
+        base.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=".f16-", dir=base))
+    except OSError as e:
         raise AircraftError(
-            f"jsbsim {jsbsim.__version__}: f16.xml does not have the expected flaperon summer; "
-            "the patch does not apply (was the model fixed upstream? check docs/physics.md §4)"
-        )
-    xml = xml.replace(_SUMMER_OLD, _SUMMER_NEW).replace(_GAIN_OLD, _GAIN_NEW)
-    root.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".f16-", dir=root.parent))
+            f"model cache {base}: cannot write there ({e.strerror or e}); "
+            "set COHAM_CACHE to a writable folder"
+        ) from None
     try:
         (tmp / "aircraft" / "f16").mkdir(parents=True)
         for name in ("engine", "systems"):
@@ -122,13 +167,25 @@ def patched_root(cache: Path | None = None) -> Path:
                 shutil.copytree(item, dest)
             else:
                 shutil.copy2(item, dest)
+        files = sorted(p for p in tmp.rglob("*") if p.is_file())
+        manifest = {p.relative_to(tmp).as_posix(): _sha256(p) for p in files}
+        (tmp / MANIFEST).write_text(json.dumps(manifest, indent=1))
+        if root.exists():  # damaged: move it aside, then out of the way
+            stale = Path(tempfile.mkdtemp(prefix=".stale-", dir=base))
+            root.rename(stale / "model")
+            shutil.rmtree(stale, ignore_errors=True)
         try:
             tmp.rename(root)
         except OSError:  # another process won the race: use theirs
             shutil.rmtree(tmp, ignore_errors=True)
+    except OSError as e:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise AircraftError(f"model cache {base}: could not derive the patched model: {e}") from None
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    if not _intact(root):
+        raise AircraftError(f"model cache {root}: the derived model does not match its manifest")
     return root
 
 

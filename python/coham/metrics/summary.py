@@ -25,6 +25,7 @@ from scipy import signal
 
 from coham._core import FLAG_NAMES
 from coham.errors import InputError
+from coham.io import numeric_column
 
 #: The summary keys, per run and per onset.
 METRIC_KEYS: tuple[str, ...] = (
@@ -134,6 +135,7 @@ def summarize(
     onset_threshold_g: float = 1.5,
     pad_before_s: float = 2.0,
     pad_after_s: float = 3.0,
+    source: str = "summary",
 ) -> dict[str, Any]:
     """Summary of a ``coham cue`` output, for the whole run and for each G onset.
 
@@ -149,6 +151,8 @@ def summarize(
         1.4 G baseline).
     pad_before_s, pad_after_s : float
         Window padding around each onset [s].
+    source : str
+        What error messages call the run (its file name).
 
     Returns
     -------
@@ -160,23 +164,30 @@ def summarize(
     missing = [c for c in REQUIRED if c not in df.columns]
     if missing:
         raise InputError(
-            f"summary: missing column(s) {', '.join(missing)}; expected the output of `coham cue`"
+            f"{source}: missing column(s) {', '.join(missing)}; expected the output of `coham cue`"
         )
     if len(df) < 2:
-        raise InputError(f"summary: expected at least 2 samples, got {len(df)}")
-    t = df["t_s"].to_numpy(dtype=float)
+        raise InputError(f"{source}: expected at least 2 samples, got {len(df)}")
+    t, g, rate, cor, mism = (
+        numeric_column(df, c, source)
+        for c in ("t_s", "g_sim_g", "cabin_rate_deg_s", "coriolis_deg_s2", "mismatch_deg")
+    )
     dt_s = float((t[-1] - t[0]) / (t.size - 1))
-    g = df["g_sim_g"].to_numpy(dtype=float)
-    rate = df["cabin_rate_deg_s"].to_numpy(dtype=float)
-    cor = df["coriolis_deg_s2"].to_numpy(dtype=float)
-    mism = df["mismatch_deg"].to_numpy(dtype=float)
-    caz = df["caz_deg"].to_numpy(dtype=float) if "caz_deg" in df else np.full(t.size, float(caz_deg))
+    caz = numeric_column(df, "caz_deg", source) if "caz_deg" in df else np.full(t.size, float(caz_deg))
     acc_bl = band_limited_acc_deg_s2(rate, dt_s)
     out: dict[str, Any] = _metrics(rate, acc_bl, cor, mism, caz, dt_s)
     out["duration_s"] = float(t[-1] - t[0] + dt_s)
     out["samples"] = int(t.size)
     if "status_flags" in df:
-        flags = df["status_flags"].to_numpy().astype(np.uint32)
+        raw_flags = numeric_column(df, "status_flags", source)
+        bad = np.flatnonzero((raw_flags < 0) | (raw_flags != np.round(raw_flags)) | (raw_flags >= 2**32))
+        if bad.size:
+            i = int(bad[0])
+            raise InputError(
+                f"{source}: column status_flags row {i + 1}: expected flag bits (an integer "
+                f"0 to 2^32 - 1), got {raw_flags[i]}"
+            )
+        flags = raw_flags.astype(np.uint32)
     else:
         flags = np.zeros(t.size, np.uint32)
     out["fault_samples"] = int(np.count_nonzero(flags & 1))

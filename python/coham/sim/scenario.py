@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from coham.errors import ConfigError
+from coham.io import check_memory
 
 PHASE_FIELDS = ("name", "pulls_g", "onset_s", "hold_s", "release_s", "gap_s")
 RANDOM_PHASE_FIELDS = (
@@ -67,6 +68,11 @@ TOP_FIELDS = ("name", "description", "airspeed_kt", "altitude_ft", "lead_in_s", 
 NZ_MIN_G, NZ_MAX_G = -3.0, 9.0
 #: Spawn key of the random phases' stream: independent of the pull phases' scatter stream.
 _RANDOM_STREAM = (1,)
+#: Longest accepted duration field (``lead_in_s``, a pull's ``hold_s``...) [s].
+MAX_DURATION_S = 3600.0
+#: Bytes per sample of a flight, an upper estimate: aircraft, pilot and every filter's columns
+#: (a flight carries several times a cueing run's columns; see ``coham.io.BYTES_PER_SAMPLE``).
+SIM_BYTES_PER_SAMPLE = 4096
 
 
 @dataclass(frozen=True)
@@ -255,6 +261,13 @@ class Scenario:
             Time [s], target aircraft Nz [G], turn sign (+1 right, -1 left, 0 wings level) and
             phase name.
         """
+        # Gaps between pulls vary by a few seconds with a seed: a quarter more covers them.
+        longest_s = self.lead_in_s + 1.25 * rounds * self.round_duration_s()
+        check_memory(
+            longest_s / dt_s,
+            f"scenario {self.name}: {rounds} round(s), {longest_s:,.0f} s at {1 / dt_s:g} Hz",
+            SIM_BYTES_PER_SAMPLE,
+        )
         rng = np.random.default_rng(seed) if seed is not None else None
         rng_random = np.random.default_rng(
             np.random.SeedSequence(self.default_seed if seed is None else seed, spawn_key=_RANDOM_STREAM)
@@ -316,6 +329,16 @@ def _require(d: dict, key: str, kind, where: str):
     return v
 
 
+def _optional_number(d: dict, key: str, default: float, where: str, lo: float, hi: float) -> float:
+    """An optional finite number field within ``[lo, hi]``; refused naming the field."""
+    if key not in d:
+        return default
+    v = d[key]
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or not lo <= v <= hi:
+        raise ConfigError(f"{where}: field `{key}` must be a number {lo:g}-{hi:g}, got {v!r}")
+    return float(v)
+
+
 def _range(d: dict, key: str, where: str, lo: float, hi: float, unit: str) -> Range:
     """A ``[min, max]`` field within ``lo``-``hi``."""
     if key not in d:
@@ -352,8 +375,10 @@ def _random_phase(p: dict, where: str, default_name: str) -> RandomPhase:
             f"expected {', '.join(RANDOM_PHASE_FIELDS)}"
         )
     duration = _require(p, "duration_s", float, where)
-    if duration <= 0:
-        raise ConfigError(f"{where}: `duration_s` must be positive, got {duration}")
+    if not 0 < duration <= MAX_DURATION_S:
+        raise ConfigError(
+            f"{where}: `duration_s` must be positive and at most {MAX_DURATION_S:g} s, got {duration}"
+        )
     inf = math.inf
     fields: dict = {
         "name": str(p.get("name", default_name)),
@@ -467,6 +492,8 @@ def scenario_from_dict(d: dict, source: str = "scenario") -> Scenario:
         for k, v in durations.items():
             if v < 0 or (k in ("onset_s", "release_s") and v <= 0):
                 raise ConfigError(f"{where}: `{k}` must be positive, got {v}")
+            if v > MAX_DURATION_S:
+                raise ConfigError(f"{where}: `{k}` must be at most {MAX_DURATION_S:g} s, got {v:g}")
         phases.append(Phase(str(p.get("name", f"phase{i + 1}")), tuple(float(g) for g in pulls), **durations))
     default_seed = d.get("default_seed", 0)
     if isinstance(default_seed, bool) or not isinstance(default_seed, int) or default_seed < 0:
@@ -478,7 +505,7 @@ def scenario_from_dict(d: dict, source: str = "scenario") -> Scenario:
         description=str(d.get("description", "")),
         airspeed_kt=_require(d, "airspeed_kt", float, source),
         altitude_ft=_require(d, "altitude_ft", float, source),
-        lead_in_s=float(d.get("lead_in_s", 5.0)),
+        lead_in_s=_optional_number(d, "lead_in_s", 5.0, source, 0.0, MAX_DURATION_S),
         phases=tuple(phases),
         default_seed=default_seed,
     )
