@@ -11,7 +11,7 @@ from coham.adapters.jsbsim_f16 import F16, PROPERTIES
 from coham.cli import app
 from coham.errors import ConfigError
 from coham.sim import engagement, load_scenario, simulate
-from coham.sim.loop import g_peaks
+from coham.metrics import g_peaks
 from coham.sim.scenario import scenario_from_dict
 from typer.testing import CliRunner
 
@@ -116,6 +116,15 @@ def test_canyon_g_statistics(canyon):
     for key in ("rm", "coham"):
         assert {"peak_cabin_rate_deg_s", "onsets"} <= set(s[key])
     assert s["coham"]["rms_cabin_rate_deg_s"] < s["rm"]["rms_cabin_rate_deg_s"]
+
+
+def test_canyon_onsets_are_the_aircraft_g_peaks(canyon):
+    df, s = canyon
+    assert len(s["g_peaks_g"]) >= 12
+    for prefix in ("rm", "coham"):
+        assert len(s[prefix]["onsets"]) == len(s["g_peaks_g"]), (prefix, s["g_peaks_g"])
+        peak_times = [o["t_peak_s"] for o in s[prefix]["onsets"]]
+        assert peak_times == sorted(peak_times)
 
 
 def test_same_seed_same_run(canyon):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from coham.metrics import compare, find_onsets, summarize
+from coham.metrics import compare, excursions, find_onsets, g_peaks, summarize
 
 
 def synthetic_output(dt=0.01):
@@ -32,7 +32,10 @@ def test_run_metrics_known_values():
     assert s["peak_coriolis_deg_s2"] == pytest.approx(20.0, abs=2e-3)
     assert s["peak_cabin_acc_deg_s2"] == pytest.approx(10 * 2 * np.pi / 10, rel=1e-3)
     assert s["max_abs_mismatch_deg"] == 5.0
-    assert 0 < s["time_at_caz_limit_s"] < 30
+    # |mismatch| = |6 sin(2 pi t / 15)| clipped at 5: at the limit (within 0.01 deg) where
+    # |sin| >= 4.99 / 6, a fraction 1 - (2 / pi) asin(4.99 / 6) of the two full periods.
+    exact_s = 30 * (1 - 2 / np.pi * np.arcsin(4.99 / 6))
+    assert s["time_at_caz_limit_s"] == pytest.approx(exact_s, abs=8 * 0.01)  # 8 crossings, +-dt each
     assert s["fault_samples"] == 99 and s["flag_counts"]["input_fault"] == 99
 
 
@@ -50,6 +53,41 @@ def test_close_onsets_are_split_at_the_midpoint():
     (a0, b0, _), (a1, b1, _) = find_onsets(t, g)
     assert b0 == a1 and t[a1] == pytest.approx(7.0, abs=0.11), "split midway between the pulls"
     assert t[a0] == pytest.approx(3.1, abs=0.11) and t[b1 - 1] == pytest.approx(11.9, abs=0.11)
+
+
+def test_schmitt_trigger_on_a_hand_built_trace():
+    x = np.array([1.0, 1.52, 1.56, 1.5, 1.46, 1.44, 1.6, 1.7, 1.44, 1.0])
+    # Up above 1.55, down below 1.45: 1.52 does not arm; 1.5 and 1.46 keep it on; 1.44 ends it.
+    assert excursions(x, 1.5, 0.1) == [(2, 5), (6, 8)]
+    assert excursions(x, 1.5, 0.0) == [(1, 3), (6, 8)]  # the plain threshold of old
+    assert excursions(x, 1.5, 0.1, min_samples=3) == [(2, 5)]
+    assert excursions(np.array([]), 1.5) == []
+    assert excursions(np.array([2.0, np.nan, 2.0]), 1.5) == [(0, 1), (2, 3)], "NaN ends an excursion"
+
+
+def test_noise_does_not_split_a_sustained_turn_or_invent_onsets():
+    rng = np.random.default_rng(3)
+    t = np.arange(0, 40, 0.01)
+    g = 1.4 + 4.6 * np.clip((t - 5) / 2, 0, 1) * np.clip((30 - t) / 2, 0, 1)  # 6 G from 7 to 28 s
+    g = g + np.where((t > 12) & (t < 12.5), -4.5, 0.0)  # a dip to 1.5 G mid-turn: unloads, but...
+    noisy = g + rng.uniform(-0.02, 0.02, t.size)
+    plain = find_onsets(t, noisy, hysteresis_g=0.0, min_duration_s=0.0)
+    assert len(plain) >= 3, "without hysteresis the noise at the dip splits the turn"
+    onsets = find_onsets(t, noisy)
+    assert len(onsets) == 1, "with it the turn is one onset (the dip stays above 1.45 G)"
+    # A level turn grazing the threshold with noise is no onset at all.
+    assert find_onsets(t, np.full(t.size, 1.5) + rng.uniform(-0.02, 0.02, t.size)) == []
+    # One noisy 6 G turn for the aircraft: one peak.
+    assert len(g_peaks(1.0 + 5.0 * np.clip((t - 5) / 2, 0, 1) + rng.uniform(-0.02, 0.02, t.size))) == 1
+
+
+def test_short_blips_are_not_onsets():
+    t = np.arange(0, 10, 0.01)
+    g = np.full(t.size, 1.4)
+    g[300:310] = 2.0  # 0.1 s: a spike, below the 0.25 s minimum
+    g[600:700] = 2.0  # 1 s: an onset
+    onsets = find_onsets(t, g)
+    assert len(onsets) == 1 and 600 <= onsets[0][2] < 700
 
 
 def test_compare_ratios():

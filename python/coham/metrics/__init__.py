@@ -1,5 +1,6 @@
 """Coriolis and alignment measures of cueing runs."""
 
+from coham.metrics.onsets import excursions, find_onsets, g_peaks
 from coham.metrics.summary import (
     ACC_BANDWIDTH_HZ,
     GAP_KEYS,
@@ -7,7 +8,6 @@ from coham.metrics.summary import (
     METRIC_LABELS,
     band_limited_acc_deg_s2,
     compare,
-    find_onsets,
     gap_closed,
     json_safe,
     median_or_none,
@@ -22,7 +22,9 @@ __all__ = [
     "METRIC_LABELS",
     "band_limited_acc_deg_s2",
     "compare",
+    "excursions",
     "find_onsets",
+    "g_peaks",
     "gap_closed",
     "json_safe",
     "median_or_none",

@@ -1,9 +1,10 @@
 """Run and per-onset summaries of a cueing output: cabin rate and acceleration, the cross-coupled
 product ``Omega*theta_dot`` (paper Eq. holly) and the G-vector mismatch against the CAZ.
 
-A G onset is a stretch where ``g_sim_g`` rises above ``onset_threshold_g``; its window starts
-``pad_before_s`` earlier and ends ``pad_after_s`` later, so COHAM's lead before and lag after
-the peak are counted, but stops at the midpoint to a neighbouring onset.
+A G onset is a stretch where ``g_sim_g`` rises above ``onset_threshold_g`` (with hysteresis and
+a minimum duration: :mod:`coham.metrics.onsets`); its window starts ``pad_before_s`` earlier and
+ends ``pad_after_s`` later, so COHAM's lead before and lag after the peak are counted, but stops
+at the midpoint to a neighbouring onset.
 
 **Acceleration on a stated bandwidth.** The backward-difference acceleration of a path with a
 corner grows without limit as the sample time shrinks (a rate step Δv shows as Δv/dt), so its
@@ -26,6 +27,7 @@ from scipy import signal
 from coham._core import FLAG_NAMES
 from coham.errors import InputError
 from coham.io import numeric_column
+from coham.metrics.onsets import HYSTERESIS_G, MIN_DURATION_S, find_onsets
 
 #: The summary keys, per run and per onset.
 METRIC_KEYS: tuple[str, ...] = (
@@ -102,33 +104,6 @@ def _metrics(
     }
 
 
-def find_onsets(
-    t_s: np.ndarray,
-    g_sim_g: np.ndarray,
-    onset_threshold_g: float = 1.5,
-    pad_before_s: float = 2.0,
-    pad_after_s: float = 3.0,
-) -> list[tuple[int, int, int]]:
-    """Onset windows as ``(start, stop, peak)`` sample indices (``stop`` exclusive).
-
-    Each excursion above the threshold is padded, but never past the midpoint to the next or
-    previous excursion, so close pulls stay separate onsets.
-    """
-    above = np.asarray(g_sim_g) > onset_threshold_g
-    edges = np.flatnonzero(np.diff(np.concatenate(([0], above.astype(np.int8), [0]))))
-    spans = list(zip(edges[::2], edges[1::2], strict=True))
-    out = []
-    for i, (a, b) in enumerate(spans):
-        lo = int(np.searchsorted(t_s, t_s[a] - pad_before_s))
-        hi = int(np.searchsorted(t_s, t_s[b - 1] + pad_after_s, side="right"))
-        if i > 0:
-            lo = max(lo, (spans[i - 1][1] + a) // 2)
-        if i + 1 < len(spans):
-            hi = min(hi, (b + spans[i + 1][0]) // 2)
-        out.append((lo, hi, lo + int(np.argmax(g_sim_g[lo:hi]))))
-    return out
-
-
 def summarize(
     df: pd.DataFrame,
     caz_deg: float = 5.0,
@@ -136,6 +111,8 @@ def summarize(
     pad_before_s: float = 2.0,
     pad_after_s: float = 3.0,
     source: str = "summary",
+    hysteresis_g: float = HYSTERESIS_G,
+    min_duration_s: float = MIN_DURATION_S,
 ) -> dict[str, Any]:
     """Summary of a ``coham cue`` output, for the whole run and for each G onset.
 
@@ -153,6 +130,8 @@ def summarize(
         Window padding around each onset [s].
     source : str
         What error messages call the run (its file name).
+    hysteresis_g, min_duration_s : float
+        The onset trigger's band [G] and shortest onset [s] (:func:`coham.metrics.find_onsets`).
 
     Returns
     -------
@@ -195,7 +174,9 @@ def summarize(
         name: int(np.count_nonzero(flags >> bit & 1)) for bit, name in enumerate(FLAG_NAMES)
     }
     onsets = []
-    for lo, hi, pk in find_onsets(t, g, onset_threshold_g, pad_before_s, pad_after_s):
+    for lo, hi, pk in find_onsets(
+        t, g, onset_threshold_g, pad_before_s, pad_after_s, hysteresis_g, min_duration_s
+    ):
         o = {
             "t_start_s": float(t[lo]),
             "t_end_s": float(t[hi - 1]),

@@ -22,7 +22,7 @@ from coham.adapters.jsbsim_f16 import F16, PROPERTIES, AircraftError
 from coham.aircraft.fcs import NzLaw
 from coham.aircraft.pilot import Pilot, PilotGains
 from coham.config import CueConfig, default_config
-from coham.metrics import summarize
+from coham.metrics import g_peaks, summarize
 from coham.sim.scenario import Scenario
 
 FLIGHT_COLUMNS = (
@@ -57,13 +57,6 @@ def cue_columns(filter: str) -> tuple[str, ...]:
 
 ADAPTER_FIELDS = frozenset(f for f, _, _ in PROPERTIES)
 ENVELOPE = {"altitude_ft": (300.0, 40000.0), "airspeed_true_kt": (150.0, 700.0)}
-
-
-def g_peaks(nz_g: np.ndarray, threshold_g: float = 2.0) -> list[float]:
-    """The peak of each excursion of ``nz_g`` above ``threshold_g``, in order."""
-    above = np.concatenate(([False], nz_g > threshold_g, [False]))
-    edges = np.flatnonzero(np.diff(above.astype(np.int8)))
-    return [float(nz_g[a:b].max()) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
 def simulate(
