@@ -10,8 +10,8 @@ import pytest
 from coham.adapters.jsbsim_f16 import F16, PROPERTIES
 from coham.cli import app
 from coham.errors import ConfigError
-from coham.sim import engagement, load_scenario, simulate
 from coham.metrics import g_peaks
+from coham.sim import engagement, load_scenario, simulate
 from coham.sim.scenario import scenario_from_dict
 from typer.testing import CliRunner
 

@@ -21,8 +21,7 @@ from plotly.offline import get_plotlyjs
 from plotly.subplots import make_subplots
 
 from coham.io import write_text
-from coham.metrics import METRIC_KEYS, METRIC_LABELS, compare, summarize
-from coham.metrics import g_peaks
+from coham.metrics import METRIC_KEYS, METRIC_LABELS, compare, g_peaks, summarize
 from coham.viz.runs import COLOR, FILTERS, LABEL, load_run, view
 
 MAX_POINTS = 6000  # per trace in the time series: keeps the file small, zoom stays useful
