@@ -240,3 +240,78 @@ def test_config_precedence_cli_over_file_over_preset(tmp_path, log_csv):
 def test_cue_refuses_to_write_onto_its_input(log_csv):
     r = run("cue", log_csv, "-o", log_csv)
     assert r.exit_code == 2 and "onto the input" in r.output
+
+
+def facility_log(tmp_path, pull_log, header=("Zeit [ms]", "Nz pilot", "Fstick [N]")):
+    """pull_log as a facility writes it: semicolons, decimal commas, ms, N, its own headers."""
+    p = tmp_path / "facility.csv"
+    rows = [";".join(header)]
+    for t, nz, s in zip(pull_log.t_s, pull_log.nz_g, pull_log.stick_pitch_lbf, strict=True):
+        rows.append(f"{round(t * 1000)};{nz!r};{s * 4.4482216152605!r}".replace(".", ","))
+    p.write_text("\r\n".join(rows) + "\r\n", encoding="utf-8-sig")
+    return p
+
+
+def test_cue_facility_log_with_map_and_config_columns(tmp_path, pull_log):
+    log = facility_log(tmp_path, pull_log)
+    ref = tmp_path / "ref.csv"
+    assert run("cue", write(tmp_path, pull_log, "plain.csv"), "-o", ref).exit_code == 0
+    out = tmp_path / "o.csv"
+    r = run("cue", log, "-o", out)
+    assert r.exit_code == 2 and "missing column(s) t_s, nz_g" in r.output, r.output
+    r = run("cue", log, "-o", out, "--map", "t_s=Zeit [ms]", "--map", 'nz_g="Nz pilot"')
+    assert r.exit_code == 0, r.output
+    got, want = pd.read_csv(out), pd.read_csv(ref)
+    np.testing.assert_allclose(got.t_s, want.t_s, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got.stick_pitch_lbf, want.stick_pitch_lbf, rtol=1e-9)
+    np.testing.assert_allclose(got.theta_cabin_deg, want.theta_cabin_deg, rtol=0, atol=1e-6)
+    opts = json.loads((tmp_path / "o.csv.json").read_text())["input_options"]
+    assert opts["columns"] == {"t_s": "Zeit [ms]", "nz_g": "Nz pilot", "stick_pitch_lbf": "Fstick [N]"}
+    assert opts["units"] == {"t_s": "ms", "nz_g": "g", "stick_pitch_lbf": "N"}
+    assert opts["csv"] == {"sep": ";", "decimal": ","} and opts["gaps"] == "refuse"
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[columns]\nt_s = "Zeit [ms]"\nnz_g = "no such header"\n')
+    r = run("cue", log, "-o", out, "--config", cfg)
+    assert r.exit_code == 2 and "nz_g='no such header': no such column" in r.output, r.output
+    r = run("cue", log, "-o", out, "--config", cfg, "--map", "nz_g=Nz pilot")
+    assert r.exit_code == 0, r.output
+    assert json.loads((tmp_path / "o.csv.json").read_text())["input_options"]["mapping"] == {
+        "t_s": "Zeit [ms]",
+        "nz_g": "Nz pilot",
+    }, "the CLI's --map over the config's [columns]"
+    r = run("cue", log, "-o", out, "--map", "nzg=Nz pilot")
+    assert r.exit_code == 2 and "--map: unknown column(s) 'nzg'; expected one of t_s, nz_g" in r.output
+    r = run("cue", facility_log(tmp_path, pull_log, ("t [ms]", "nz", "stick [kp]")), "-o", out)
+    assert r.exit_code == 2 and "stick_pitch_lbf ('stick [kp]'): unknown unit 'kp'" in r.output, r.output
+
+
+def test_cue_nz_units_gaps_and_prefilter_options(tmp_path, pull_log):
+    from coham.io import read_run
+
+    high = write(tmp_path, pull_log.assign(nz_g=pull_log.nz_g + 7.0), "high.csv")  # sustained 8 G
+    out = tmp_path / "o.parquet"
+    r = run("cue", high, "-o", out)
+    assert r.exit_code == 0 and "warning:" in r.output and "--nz-units" in r.output, r.output
+    r = run("cue", high, "-o", out, "--nz-units", "g")
+    assert r.exit_code == 0 and "warning" not in r.output, r.output
+    r = run(
+        "cue",
+        write(tmp_path, pull_log.assign(nz_g=pull_log.nz_g * 9.80665), "ms2.csv"),
+        "-o",
+        out,
+        "--nz-units",
+        "m/s2",
+    )
+    assert r.exit_code == 0, r.output
+    np.testing.assert_allclose(pd.read_parquet(out).nz_g, pull_log.nz_g, rtol=1e-12)
+    gappy = write(tmp_path, pull_log.drop(index=range(500, 505)), "gappy.csv")
+    r = run("cue", gappy, "-o", out)
+    assert r.exit_code == 2 and "row 501" in r.output and "--gaps bridge" in r.output, r.output
+    r = run("cue", gappy, "-o", out, "--gaps", "bridge", "--nz-prefilter-hz", "5")
+    assert r.exit_code == 0, r.output
+    df, meta = read_run(out)
+    assert len(df) == len(pull_log)
+    np.testing.assert_array_equal(np.flatnonzero(df.status_flags.to_numpy() & 1), np.arange(500, 505))
+    opts = meta["input_options"]
+    assert opts["gaps"] == "bridge" and opts["bridged_samples"] == 5 and opts["nz_prefilter_hz"] == 5.0
+    assert "nz_raw_g" in df

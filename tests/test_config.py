@@ -76,3 +76,21 @@ def test_bad_dict_override_names_the_field(pull_log):
         coham.cue(pull_log, config={"platfrom": {"arm_radius_m": 4.0}})
     with pytest.raises(ConfigError, match="caz_dg"):
         coham.cue(pull_log, config={"coham": {"caz_dg": 4.0}})
+
+
+def test_columns_table_is_read_apart_from_the_cueing_config(tmp_path):
+    from coham.config import columns_of
+
+    p = tmp_path / "c.toml"
+    p.write_text('[caz]\nhalf_width_deg = [3.0, 3.0]\n[columns]\nnz_g = "Nz pilot"\nt_s = "time [ms]"\n')
+    assert load_config(p).caz.half_width_deg == (3.0, 3.0), "[columns] does not reach the core's schema"
+    assert columns_of(p) == {"nz_g": "Nz pilot", "t_s": "time [ms]"}
+    p.write_text('[columns]\nnz = "Nz pilot"\n')
+    for f in (load_config, columns_of):
+        with pytest.raises(
+            ConfigError, match=r"\[columns\]: unknown column\(s\) 'nz'; expected one of t_s, nz_g"
+        ):
+            f(p)
+    p.write_text("[columns]\nnz_g = 3\n")
+    with pytest.raises(ConfigError, match=r"\[columns\] must map input columns to header names"):
+        columns_of(p)

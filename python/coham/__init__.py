@@ -8,7 +8,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 from coham.config import CueConfig, default_config, load_config
 from coham.cueing import Cueing, cue, decode_flags
-from coham.errors import CohamError, ConfigError, InputError
+from coham.errors import CohamError, ConfigError, InputError, InputWarning
 from coham.metrics import compare, summarize
 
 
@@ -43,6 +43,7 @@ __all__ = [
     "CueConfig",
     "Cueing",
     "InputError",
+    "InputWarning",
     "compare",
     "cue",
     "decode_flags",

@@ -62,7 +62,10 @@ def _main(
 
 @app.command("cue")
 def cue_cmd(
-    input: Annotated[Path, typer.Argument(help="Log with t_s, nz_g, stick_pitch_lbf (.csv or .parquet).")],
+    input: Annotated[
+        Path,
+        typer.Argument(help="Log with t_s, nz_g, stick_pitch_lbf, aliases or --map (.csv or .parquet)."),
+    ],
     output: Annotated[
         Path, typer.Option("-o", "--output", help="Where to write the cueing (.csv or .parquet).")
     ],
@@ -77,18 +80,67 @@ def cue_cmd(
     resample: Annotated[
         float | None, typer.Option("--resample", metavar="HZ", help="Resample the log to HZ first.")
     ] = None,
+    map_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--map",
+            metavar='COLUMN="HEADER"',
+            help='Which header holds an input column, e.g. nz_g="Nz pilot" or t_s="stamp \\[ms]" '
+            "(repeatable; over the config's \\[columns]).",
+        ),
+    ] = None,
+    nz_units: Annotated[
+        str | None,
+        typer.Option("--nz-units", help="What a nz column without unit holds: g, or m/s2 (÷ 9.80665)."),
+    ] = None,
+    gaps: Annotated[
+        str,
+        typer.Option("--gaps", help="Missing samples: refuse, or bridge (held and flagged by the core)."),
+    ] = "refuse",
+    nz_prefilter_hz: Annotated[
+        float | None,
+        typer.Option("--nz-prefilter-hz", metavar="HZ", help="Low-pass nz at HZ first (off by default)."),
+    ] = None,
 ) -> None:
     """Cue a recorded log: cabin and centrifuge commands with Coriolis measures."""
+    import warnings
+
+    from coham.cli_common import err_console
+    from coham.logs import column_mapping
+
     try:
         if output.resolve() == input.resolve():
             raise InputError(f"{output}: refusing to write the output onto the input log")
         cfg, platform_name = _config(filter, platform, config)
+        columns = column_mapping(map_, config)
         with console.status(f"reading {escape(str(input))}"):
             log = read_table(input)
-        with console.status(f"cueing {len(log):,} samples with {cfg.filter}"):
-            out = cue(log, config=cfg, resample_hz=resample)
+        with (
+            console.status(f"cueing {len(log):,} samples with {cfg.filter}"),
+            warnings.catch_warnings(record=True) as caught,
+        ):
+            warnings.simplefilter("always")
+            out = cue(
+                log,
+                config=cfg,
+                resample_hz=resample,
+                columns=columns,
+                nz_units=nz_units,
+                gaps=gaps,
+                nz_prefilter_hz=nz_prefilter_hz,
+                source=str(input),
+            )
+        for w in caught:
+            err_console.print(f"[bold yellow]warning:[/] {escape(str(w.message))}", highlight=False)
         dt_s = float(out.t_s.iloc[1] - out.t_s.iloc[0])
-        meta = provenance.make(cfg.filter, platform_name, cfg.to_dict(), input, 1.0 / dt_s)
+        meta = provenance.make(
+            cfg.filter,
+            platform_name,
+            cfg.to_dict(),
+            input,
+            1.0 / dt_s,
+            input_options=out.attrs.get("input_options"),
+        )
         write_table(out, output, meta)
     except CohamError as e:
         raise _fail(e) from None

@@ -31,6 +31,9 @@ TOML layout (every section and key optional; unknown keys are refused)::
     [input_limits]
     fault_hold_s = 0.5
 
+    [columns]                   # not cueing: which header of the log holds each input column
+    nz_g = "Nz pilot"           # (read by :func:`columns_of`; CLI --map overrides it)
+
 Every field with its unit and meaning: :func:`schema_table` (and the README's configuration
 section, generated from it).
 """
@@ -205,10 +208,32 @@ def preset_of(path: str | Path) -> str:
     return str(doc.get("preset", "desdemona"))
 
 
+def columns_of(path: str | Path) -> dict[str, str]:
+    """The ``[columns]`` table of a TOML file (canonical input column -> the log's header), or
+    ``{}``. Unknown column names are refused by name."""
+    from coham.logs import INPUT_COLUMNS
+
+    try:
+        doc = tomllib.loads(Path(path).read_text())
+    except (OSError, tomllib.TOMLDecodeError) as e:
+        raise ConfigError(f"{path}: {e}") from None
+    cols = doc.get("columns", {})
+    if not isinstance(cols, dict) or not all(isinstance(v, str) for v in cols.values()):
+        raise ConfigError(f'{path}: [columns] must map input columns to header names, e.g. nz_g = "Nz"')
+    unknown = [k for k in cols if k not in INPUT_COLUMNS]
+    if unknown:
+        raise ConfigError(
+            f"{path}: [columns]: unknown column(s) {', '.join(map(repr, unknown))}; expected one of "
+            f"{', '.join(INPUT_COLUMNS)}"
+        )
+    return dict(cols)
+
+
 def load_config(path: str | Path, platform: str | None = None, filter: str | None = None) -> CueConfig:
     """Read a TOML configuration over the defaults of its ``preset`` (or ``platform``).
 
     ``platform`` and ``filter`` given here override ``preset`` and ``filter`` in the file.
+    ``[columns]`` is not cueing configuration and is left to :func:`columns_of` (checked there).
     Errors name the file and the field.
     """
     path = Path(path)
@@ -222,6 +247,9 @@ def load_config(path: str | Path, platform: str | None = None, filter: str | Non
     doc.pop("preset", None)
     flt = filter or doc.pop("filter", "coham")
     doc.pop("filter", None)
+    if "columns" in doc:
+        columns_of(path)  # checked here too, so a bad [columns] fails whichever command reads it
+        doc.pop("columns")
     try:
         base = default_config(preset, flt)
     except ConfigError as e:

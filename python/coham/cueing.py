@@ -14,7 +14,8 @@ import pandas as pd
 from coham import _core
 from coham.config import CueConfig, default_config, merge
 from coham.errors import ConfigError
-from coham.io import as_frame, check_log, resample
+from coham.io import as_frame
+from coham.logs import prepare_log
 
 #: Every output column in order (the core's column table; each filter produces a subset:
 #: :func:`output_columns`). The core converts rad to deg in its loop.
@@ -54,6 +55,11 @@ def cue(
     platform: str = "desdemona",
     config: CueConfig | Mapping[str, Any] | None = None,
     resample_hz: float | None = None,
+    columns: Mapping[str, str] | None = None,
+    nz_units: str | None = None,
+    gaps: str = "refuse",
+    nz_prefilter_hz: float | None = None,
+    source: str = "log",
 ) -> pd.DataFrame:
     """Cue a recorded log with Rocket Man or COHAM.
 
@@ -61,7 +67,10 @@ def cue(
     ----------
     log : DataFrame or dict of arrays
         Columns ``t_s`` [s] (uniform), ``nz_g`` [G, +1 in level flight] and
-        ``stick_pitch_lbf`` [lbf, positive = aft/pull].
+        ``stick_pitch_lbf`` [lbf, positive = aft/pull], or headers :mod:`coham.logs` recognises
+        (aliases such as ``time``, ``nz``, ``stick``; unit suffixes such as ``time [ms]``,
+        ``Nz [m/s^2]``, ``stick [N]``; date-time or duration time, read as seconds from the
+        first sample).
     filter : {"rocketman", "coham", "coham-smooth", "predictive"}, optional
         The cueing filter (``"rm"`` for Rocket Man); default: the filter of ``config``, else
         ``"coham"``.
@@ -72,12 +81,32 @@ def cue(
         Full configuration, or a nested dict of fields overriding the platform's defaults.
     resample_hz : float, optional
         Interpolate the log onto a uniform grid at this rate [Hz] first.
+    columns : dict, optional
+        Canonical column -> header, for headers not recognised on their own:
+        ``{"nz_g": "Nz pilot"}``; a unit may follow the header: ``"Nz pilot [m/s^2]"``.
+    nz_units : {"g", "m/s2"}, optional
+        What a nz column without a unit suffix holds (``"m/s2"`` divides it by 9.80665). Without
+        it, a median between 6 and 20 warns (:class:`~coham.errors.InputWarning`), or is
+        refused where it cannot be G (99th percentile above 15).
+    gaps : {"refuse", "bridge"}
+        A step that is a whole multiple of the median step: refused, or bridged with samples
+        whose nz and stick are NaN, which the core holds and flags (``status_flags`` bit 0
+        ``input_fault``; after ``input_limits.fault_hold_s`` also bit 1, the ramp to the safe
+        input).
+    nz_prefilter_hz : float, optional
+        Low-pass nz first (causal second-order Butterworth, started settled); off by default,
+        so the paper's algorithm runs on the log as recorded. The raw nz goes to ``nz_raw_g``.
+    source : str
+        Name for error messages (the CLI passes the file's path).
 
     Returns
     -------
     DataFrame
-        The input columns, then the filter's output columns with units in their names
+        The input columns as cued (canonical names and units; ``nz_raw_g`` after them with a
+        prefilter), then the filter's output columns with units in their names
         (:func:`output_columns`; README, "Output columns"), then ``status_flags``.
+        ``attrs["input_options"]`` records how the log was read (columns, units, time format,
+        nz units, gaps, prefilter; the CLI stores it in the run's provenance).
 
     Examples
     --------
@@ -87,17 +116,27 @@ def cue(
     >>> round(float(out["theta_cabin_deg"].iloc[-1]), 2), round(float(out["theta_true_deg"].iloc[-1]), 2)
     (49.42, 44.42)
     """
-    df = as_frame(log)
-    if resample_hz is not None:
-        df = resample(df, resample_hz)
-    t, nz, stick, dt_s = check_log(df)
+    p = prepare_log(
+        as_frame(log),
+        source=source,
+        columns=columns,
+        nz_units=nz_units,
+        gaps=gaps,
+        nz_prefilter_hz=nz_prefilter_hz,
+        resample_hz=resample_hz,
+    )
     cfg = resolve_config(filter, platform, config)
     try:
-        cols = _core.cue_columns(cfg.to_dict(), dt_s, nz, stick)
+        cols = _core.cue_columns(cfg.to_dict(), p.dt_s, p.nz_g, p.stick_pitch_lbf)
     except (KeyError, TypeError, ValueError) as e:
         raise ConfigError(e.args[0] if e.args else str(e)) from None
+    inputs = {"t_s": p.t_s, "nz_g": p.nz_g, "stick_pitch_lbf": p.stick_pitch_lbf}
+    if p.nz_raw_g is not None:
+        inputs["nz_raw_g"] = p.nz_raw_g
     # copy=False: the columns are fresh arrays from the core; pandas need not copy 100s of MB.
-    return pd.DataFrame({"t_s": t, "nz_g": nz, "stick_pitch_lbf": stick, **cols}, copy=False)
+    out = pd.DataFrame({**inputs, **cols}, copy=False)
+    out.attrs["input_options"] = p.options
+    return out
 
 
 class Cueing:

@@ -13,3 +13,7 @@ class ConfigError(CohamError, ValueError):
 
 class InputError(CohamError, ValueError):
     """An input log is unusable; the message names the column and row."""
+
+
+class InputWarning(UserWarning):
+    """An input log is usable but may not mean what it seems (e.g. nz that could be m/s^2)."""

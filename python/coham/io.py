@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import csv
 import os
+import re
 import tempfile
 from collections.abc import Mapping
 from pathlib import Path
@@ -15,10 +17,11 @@ import pyarrow.parquet as pq
 
 from coham import provenance
 from coham.errors import InputError
+from coham.logs import INPUT_COLUMNS as INPUT_COLUMNS
+from coham.logs import UNIFORM_RTOL as UNIFORM_RTOL
+from coham.logs import prepare_log
+from coham.logs import resample as resample
 
-INPUT_COLUMNS: tuple[str, ...] = ("t_s", "nz_g", "stick_pitch_lbf")
-#: Relative deviation of a time step from the mean step that still counts as uniform sampling.
-UNIFORM_RTOL = 1e-3
 SUFFIXES = (".csv", ".parquet")
 
 
@@ -29,15 +32,55 @@ def _suffix(path: Path) -> str:
     return suffix
 
 
+#: Bytes of a CSV file :func:`sniff_csv` looks at.
+SNIFF_BYTES = 64 * 1024
+_DECIMAL_COMMA = re.compile(r"^[-+]?\d*,\d+(?:[eE][-+]?\d+)?$")
+
+
+def sniff_csv(path: str | Path) -> dict[str, str]:
+    """The dialect of a CSV file from its first :data:`SNIFF_BYTES`: ``sep`` (comma, tab or
+    semicolon: the one that splits every line into the same number of fields, more than one;
+    the most fields wins), ``decimal`` (a comma where the separator is not one and a field reads
+    like ``1,5``) and ``encoding`` (UTF-8, with or without BOM; else Latin-1)."""
+    with open(path, "rb") as f:
+        raw = f.read(SNIFF_BYTES)
+    try:
+        text, encoding = raw.decode("utf-8-sig"), "utf-8-sig"
+    except UnicodeDecodeError as e:
+        if len(raw) == SNIFF_BYTES and e.start >= len(raw) - 4:  # a character cut at the end
+            text, encoding = raw[: e.start].decode("utf-8-sig"), "utf-8-sig"
+        else:
+            text, encoding = raw.decode("latin-1"), "latin-1"
+    lines = [line for line in text.splitlines() if line.strip()]
+    if len(raw) == SNIFF_BYTES and len(lines) > 1:
+        lines = lines[:-1]  # the last line may be cut
+    best: tuple[int, str] | None = None
+    for sep in (",", "\t", ";"):  # later wins a tie
+        counts = {len(row) for row in csv.reader(lines[:50], delimiter=sep, skipinitialspace=True)}
+        if len(counts) == 1 and (n := counts.pop()) > 1 and (best is None or n >= best[0]):
+            best = (n, sep)
+    sep = best[1] if best else ","
+    decimal = "."
+    if sep != ",":
+        fields = (f.strip() for row in csv.reader(lines[1:], delimiter=sep) for f in row)
+        if any(_DECIMAL_COMMA.match(f) for f in fields):
+            decimal = ","
+    return {"sep": sep, "decimal": decimal, "encoding": encoding}
+
+
 def read_table(path: str | Path) -> pd.DataFrame:
-    """Read a CSV or Parquet file (by extension)."""
+    """Read a CSV (dialect from :func:`sniff_csv`, kept in ``df.attrs["csv"]``) or Parquet file
+    (by extension)."""
     path = Path(path)
     suffix = _suffix(path)
     if not path.exists():
         raise InputError(f"{path}: no such file")
     try:
         if suffix == ".csv":
-            return pd.read_csv(path)
+            d = sniff_csv(path)
+            df = pd.read_csv(path, skipinitialspace=True, **d)
+            df.attrs["csv"] = {"sep": d["sep"], "decimal": d["decimal"]}
+            return df
         return pd.read_parquet(path)
     except (ValueError, OSError, pd.errors.ParserError) as e:
         raise InputError(f"{path}: could not be read as {suffix[1:]}: {e}") from None
@@ -143,93 +186,17 @@ def as_frame(log: pd.DataFrame | Mapping[str, Any]) -> pd.DataFrame:
     raise InputError(f"log: expected a pandas DataFrame or a dict of arrays, got {type(log).__name__}")
 
 
-def _row_ref(t: np.ndarray, i: int) -> str:
-    return f"row {i + 1} (t_s = {t[i]:g})" if i < t.size and np.isfinite(t[i]) else f"row {i + 1}"
-
-
 def check_log(df: pd.DataFrame, source: str = "log") -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """Validate a log; return ``t_s``, ``nz_g``, ``stick_pitch_lbf`` as float arrays and ``dt_s``.
+    """Validate a log; return ``t_s`` [s], ``nz_g`` [G], ``stick_pitch_lbf`` [lbf] as float arrays
+    and ``dt_s``.
 
-    Rows are counted from 1 over the data (the CSV header is not a row). Raises
-    :class:`InputError` naming the column and row: missing columns, non-numeric or non-finite
-    values, fewer than two samples, time not strictly increasing or not uniform, and ``nz_g``
-    values that look like m/s^2.
+    Headers are matched as :mod:`coham.logs` describes (aliases, unit suffixes), time formats
+    and units converted. Rows are counted from 1 over the data (the CSV header is not a row).
+    Raises :class:`InputError` naming the column and row: missing or ambiguous columns, unknown
+    units, non-numeric or non-finite values, fewer than two samples, time not strictly
+    increasing or not uniform (judged on the median step), nz that cannot be G; warns
+    (:class:`~coham.errors.InputWarning`) where nz could be m/s^2. :func:`coham.logs.prepare_log`
+    takes the options (mapping, nz units, gaps, prefilter).
     """
-    missing = [c for c in INPUT_COLUMNS if c not in df.columns]
-    if missing:
-        raise InputError(
-            f"{source}: missing column(s) {', '.join(missing)}; expected columns "
-            f"{', '.join(INPUT_COLUMNS)} (got: {', '.join(map(str, df.columns)) or 'none'})"
-        )
-    if len(df) < 2:
-        raise InputError(f"{source}: expected at least 2 samples, got {len(df)}")
-    cols = {}
-    for c in INPUT_COLUMNS:
-        if pd.api.types.is_float_dtype(df[c].dtype):
-            values = df[c].to_numpy(dtype=float)  # fast path: already numbers
-        else:
-            values = pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=float)
-            bad_type = np.flatnonzero(np.isnan(values) & df[c].notna().to_numpy())
-            if bad_type.size:
-                i = int(bad_type[0])
-                got = df[c].iloc[i]
-                raise InputError(f"{source}: column {c} row {i + 1}: expected a number, got {got!r}")
-        cols[c] = values
-    t = cols["t_s"]
-    for c in INPUT_COLUMNS:
-        if np.isfinite(cols[c]).all():
-            continue
-        bad = np.flatnonzero(~np.isfinite(cols[c]))
-        if bad.size:
-            i = int(bad[0])
-            raise InputError(
-                f"{source}: column {c} {_row_ref(t, i)}: expected a finite number, got {cols[c][i]} "
-                f"({bad.size} such value(s) in the column)"
-            )
-    steps = np.diff(t)
-    back = np.flatnonzero(steps <= 0)
-    if back.size:
-        i = int(back[0]) + 1
-        raise InputError(
-            f"{source}: column t_s {_row_ref(t, i)}: time must increase strictly, "
-            f"but it goes from {t[i - 1]:g} to {t[i]:g} s"
-        )
-    dt_s = (t[-1] - t[0]) / (t.size - 1)
-    off = np.flatnonzero(np.abs(steps - dt_s) > UNIFORM_RTOL * dt_s)
-    if off.size:
-        i = int(off[0]) + 1
-        raise InputError(
-            f"{source}: column t_s {_row_ref(t, i)}: samples must be uniform, but this step is "
-            f"{steps[i - 1]:.6g} s against a mean of {dt_s:.6g} s; resample the log "
-            f"(CLI: --resample HZ; Python: resample_hz=HZ)"
-        )
-    nz = cols["nz_g"]
-    median_nz = float(np.median(nz))
-    if 6.0 < median_nz < 20.0:
-        raise InputError(
-            f"{source}: column nz_g looks like m/s^2, not G (median {median_nz:.3g}; level flight "
-            f"reads 1.0 G): divide it by 9.80665"
-        )
-    return t, nz, cols["stick_pitch_lbf"], float(dt_s)
-
-
-def resample(df: pd.DataFrame, hz: float, source: str = "log") -> pd.DataFrame:
-    """Linearly interpolate the input columns onto a uniform grid at ``hz`` [Hz]."""
-    if not (np.isfinite(hz) and hz > 0):
-        raise InputError(f"resample: expected a rate in Hz greater than 0, got {hz}")
-    missing = [c for c in INPUT_COLUMNS if c not in df.columns]
-    if missing:
-        raise InputError(f"{source}: missing column(s) {', '.join(missing)}")
-    t = pd.to_numeric(df["t_s"], errors="coerce").to_numpy(dtype=float)
-    bad = np.flatnonzero(~np.isfinite(t))
-    if bad.size:
-        raise InputError(f"{source}: column t_s row {int(bad[0]) + 1}: expected a finite number")
-    back = np.flatnonzero(np.diff(t) <= 0)
-    if back.size:
-        i = int(back[0]) + 1
-        raise InputError(f"{source}: column t_s {_row_ref(t, i)}: time must increase strictly to resample")
-    grid = t[0] + np.arange(int(np.floor((t[-1] - t[0]) * hz + 1e-9)) + 1) / hz
-    out = {"t_s": grid}
-    for c in INPUT_COLUMNS[1:]:
-        out[c] = np.interp(grid, t, pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=float))
-    return pd.DataFrame(out)
+    p = prepare_log(df, source)
+    return p.t_s, p.nz_g, p.stick_pitch_lbf, p.dt_s

@@ -1,5 +1,7 @@
 """How a run was made, stored with it: filter, platform, the full resolved config, the input file
-and its content hash, sample rate, coham version and git revision, command line, UTC time.
+and its content hash, sample rate, coham version and git revision, command line, UTC time; for
+``coham cue`` also how the log was read (``input_options``: columns, units, time format, nz
+units, CSV dialect, resampling, gaps, prefilter; :func:`coham.logs.prepare_log`).
 
 In Parquet files it is key-value metadata under the key ``coham`` (a JSON object); beside a CSV
 file it is a JSON sidecar ``OUT.csv.json``. :func:`coham.io.write_table` writes it,
