@@ -209,9 +209,24 @@ def test_csv_dialects(tmp_path, name, text, encoding, sep, decimal):
     path = tmp_path / f"{name}.csv"
     path.write_bytes(text.encode(encoding))
     d = sniff_csv(path)
-    assert (d["sep"], d["decimal"]) == (sep, decimal)
+    assert (d["sep"], d["decimal"], d["encoding"]) == (sep, decimal, "utf-8-sig")
     t, nz, stick, dt_s = check_log(read_table(path), str(path))
     np.testing.assert_array_equal(t, T)
+    np.testing.assert_array_equal(nz, NZ)
+    np.testing.assert_array_equal(stick, STICK)
+
+
+def test_latin1_csv_with_a_micro_sign(tmp_path):
+    path = tmp_path / "latin1.csv"
+    rows = ["Time [µs];Nz;Stick"] + [
+        f"{i * 10_000};{float(z)!r};{float(s)!r}".replace(".", ",")
+        for i, z, s in zip(range(N), NZ, STICK, strict=True)
+    ]
+    path.write_bytes("\n".join(rows).encode("latin-1"))
+    assert sniff_csv(path) == {"sep": ";", "decimal": ",", "encoding": "latin-1"}
+    t, nz, stick, dt_s = check_log(read_table(path), str(path))
+    np.testing.assert_allclose(t, T, rtol=1e-15)
+    np.testing.assert_array_equal(nz, NZ)
     np.testing.assert_array_equal(nz, NZ)
     np.testing.assert_array_equal(stick, STICK)
 
@@ -286,7 +301,8 @@ def test_gaps_are_refused_by_default_and_bridged_on_request():
     np.testing.assert_allclose(out.t_s, T, rtol=0, atol=1e-12)
     flags = out.status_flags.to_numpy()
     bit0 = (flags & 1).astype(bool)
-    # The core holds the last valid sample through the bridged ones and flags exactly them.
+    # Found in the core (cue.rs, `screen`): a NaN sample fails `is_valid`, so it is replaced by
+    # the last valid one and flagged input_fault; the bridged samples are held and flagged, only they.
     np.testing.assert_array_equal(np.flatnonzero(bit0), [100, 101, 102])
     assert np.isnan(out.nz_g[100:103]).all() and np.isfinite(out.nz_g.drop(index=[100, 101, 102])).all()
     assert np.isfinite(out.theta_cabin_deg).all()
