@@ -18,7 +18,8 @@ import pandas as pd
 import pytest
 from coham.adapters import jsbsim_f16
 from coham.errors import ConfigError, InputError, OutputError
-from coham.io import check_memory, read_meta, write_table
+from coham.io import read_meta, write_table
+from coham.memory import check_memory
 from coham.sim.scenario import MAX_DURATION_S, load_scenario, scenario_from_dict
 
 EXAMPLE = Path(__file__).parents[1] / "python" / "coham" / "data" / "example_pulls.csv"

@@ -36,6 +36,7 @@ err_console = _Console(stderr=True)
 
 def fail(e: Exception) -> typer.Exit:
     """Print ``e`` unwrapped on stderr (greppable) and end the command with exit status 2."""
+    # escape: messages quote headers such as 'time [ms]', which rich would take for markup.
     err_console.print(f"[bold red]error:[/] {escape(str(e))}", highlight=False, soft_wrap=True)
     return typer.Exit(code=2)
 

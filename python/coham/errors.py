@@ -18,3 +18,7 @@ class InputError(CohamError, ValueError):
 class OutputError(CohamError, OSError):
     """A result could not be written; the message names the file and why (nothing earlier at
     that path is lost: results go to a temporary file first)."""
+
+
+class InputWarning(UserWarning):
+    """An input log is usable but may not mean what it seems (e.g. nz that could be m/s^2)."""

@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from coham.errors import ConfigError
-from coham.io import check_memory
+from coham.memory import check_memory
 
 PHASE_FIELDS = ("name", "pulls_g", "onset_s", "hold_s", "release_s", "gap_s")
 RANDOM_PHASE_FIELDS = (
