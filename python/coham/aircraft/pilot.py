@@ -21,6 +21,7 @@ import numpy as np
 
 from coham.aircraft.fcs import roll_stick_for_rate_lbf
 from coham.config import CueConfig
+from coham.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,37 @@ class PilotGains:
     recovery_rate_g_s: float = 2.0  # after a push-over: rise of the altitude-hold vertical load
 
 
+def inverse_stick_law(
+    stick_lbf: np.ndarray, nz_inc_g: np.ndarray
+) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray], float]:
+    """Inverse of a stick law ``nz_inc_g(stick_lbf)`` (piecewise linear, non-decreasing, with or
+    without a breakout): ``(aft, fwd, zero)``, where ``np.interp(inc, *aft)`` is the least aft
+    force that gives ``inc > 0``, ``np.interp(inc, *fwd)`` the least forward force for
+    ``inc < 0``, and ``zero`` the force for no increment (0 inside a breakout).
+
+    Flat parts (a breakout, a saturation) are entered at their near end, so the pilot never
+    pushes further than the table needs."""
+    if stick_lbf.size < 2 or np.any(np.diff(nz_inc_g) < 0):
+        raise ConfigError(
+            "stick_law: the pilot model needs nz_incremental_g non-decreasing in stick_pitch_lbf "
+            f"(got {nz_inc_g.tolist()} at {stick_lbf.tolist()})"
+        )
+    k = int(np.flatnonzero(nz_inc_g <= 0)[-1]) if np.any(nz_inc_g <= 0) else 0
+    j = int(np.flatnonzero(nz_inc_g >= 0)[0]) if np.any(nz_inc_g >= 0) else stick_lbf.size - 1
+    ay, ax = nz_inc_g[k:], stick_lbf[k:]
+    keep = np.concatenate(([True], np.diff(ay) > 0))  # first point of each level: least force
+    fy, fx = nz_inc_g[: j + 1], stick_lbf[: j + 1]
+    keep_f = np.concatenate((np.diff(fy) > 0, [True]))  # last point of each level
+    at_zero = float(np.interp(0.0, stick_lbf, nz_inc_g))
+    if at_zero == 0.0:
+        zero = 0.0
+    elif at_zero < 0:  # the table's zero lies aft of neutral
+        zero = float(np.interp(0.0, ay[keep], ax[keep]))
+    else:
+        zero = float(np.interp(0.0, fy[keep_f], fx[keep_f]))
+    return (ay[keep], ax[keep]), (fy[keep_f], fx[keep_f]), zero
+
+
 class Pilot:
     """Turns a target G (aircraft Nz) into pitch and roll stick forces and a throttle."""
 
@@ -56,17 +88,9 @@ class Pilot:
     ) -> None:
         self.g = gains or PilotGains()
         self.dt_s = dt_s
-        sx = np.asarray(config.stick_law.stick_pitch_lbf)
-        sy = np.asarray(config.stick_law.nz_incremental_g)
-        aft = sy > 0
-        self._inv_aft = (
-            np.concatenate(([0.0], sy[aft])),
-            np.concatenate(([sx[np.argmax(sy >= 0) + 1]], sx[aft])),
-        )
-        fwd = sy < 0
-        self._inv_fwd = (
-            np.concatenate((sy[fwd], [0.0])),
-            np.concatenate((sx[fwd], [sx[np.argmax(sy >= 0)]])),
+        self._inv_aft, self._inv_fwd, self._zero_lbf = inverse_stick_law(
+            np.asarray(config.stick_law.stick_pitch_lbf, dtype=float),
+            np.asarray(config.stick_law.nz_incremental_g, dtype=float),
         )
         self.v_ref = airspeed_kt
         self.h_ref = altitude_ft
@@ -82,13 +106,14 @@ class Pilot:
         self._vert_recovering: float | None = None
 
     def feedforward_lbf(self, nz_g: float) -> float:
-        """The stick force that commands ``nz_g`` in the stick table."""
+        """The least stick force that commands ``nz_g`` in the stick table (full stick beyond
+        the table's ends)."""
         inc = nz_g - 1.0
         if inc > 0:
             return float(np.interp(inc, *self._inv_aft))
         if inc < 0:
             return float(np.interp(inc, *self._inv_fwd))
-        return 0.0
+        return self._zero_lbf
 
     def step(self, nz_target_g: float, turn_sign: float, s: dict[str, float]) -> tuple[float, float, float]:
         """Returns (stick_pitch_lbf, stick_roll_lbf, throttle_norm)."""
