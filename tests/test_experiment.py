@@ -15,6 +15,7 @@ from coham.experiment import Store, compute_tables, make_schedule
 from coham.experiment.cli import paper_dataset
 from coham.experiment.csvio import export_dir, import_files
 from coham.experiment.schedule import schedule_table
+from coham.experiment.schema import SCHEMA_VERSION
 from coham.experiment.storage import ExperimentError
 from coham.experiment.tables import RENDERERS
 from typer.testing import CliRunner
@@ -119,7 +120,7 @@ def test_ratings_are_validated_naming_the_field(paper, call, needle):
 def test_schema_constraints_hold_below_the_api(paper):
     with pytest.raises(sqlite3.IntegrityError):
         paper.conn.execute("INSERT INTO misc (round_id, point, score) VALUES (1, 'A', 42)")
-    assert paper.version == 1
+    assert paper.version == SCHEMA_VERSION == 2
 
 
 def test_import_is_all_or_nothing(tmp_path):
@@ -132,7 +133,8 @@ def test_import_is_all_or_nothing(tmp_path):
     lines[30] = lines[30].rsplit(",", 1)[0] + ",12"
     bad.write_text("\n".join(lines) + "\n")
     with pytest.raises(
-        InputError, match=r"misc.csv: line 31: misc score: expected an integer 0-10, got '12'"
+        InputError,
+        match=r"misc.csv: line 31, column 5 \(score\): misc score: expected an integer 0-10, got '12'",
     ):
         import_files(s, [bad])
     assert s.query("SELECT COUNT(*) n FROM misc")[0]["n"] == before == 0

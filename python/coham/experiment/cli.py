@@ -1,8 +1,15 @@
-"""``coham experiment``: record, import, export and tabulate centrifuge experiment ratings."""
+"""``coham experiment``: record, import, export and tabulate centrifuge experiment ratings.
+
+Every command ends a failure the way the main CLI does: ``error: ...`` on stderr, exit status
+2, no traceback (:func:`_guarded`), also for SQLite and file-system errors.
+"""
 
 from __future__ import annotations
 
+import functools
 import json
+import sqlite3
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 from typing import Annotated
@@ -18,13 +25,32 @@ from coham.experiment import scales
 from coham.experiment.csvio import export_dir, import_files
 from coham.experiment.objective import objective_measures
 from coham.experiment.schedule import make_schedule, schedule_table
-from coham.experiment.storage import ExperimentError, Store
+from coham.experiment.storage import ExperimentError, SaveError, Store
 from coham.experiment.tables import RENDERERS, compute_tables, to_rich
 from coham.io import write_text
 
 app = typer.Typer(help="Experiment ratings: MISC, AWS, PBWS, ALAC, AMS, preference.", no_args_is_help=True)
 
 DbArg = Annotated[Path, typer.Argument(help="Experiment database (SQLite file).")]
+
+
+def _guarded(command: Callable[..., None]) -> Callable[..., None]:
+    """Run ``command`` so that coham's, SQLite's and the file system's errors end it with
+    ``error: ...`` and exit status 2 rather than a traceback (scripts test the status, people
+    read the message)."""
+
+    @functools.wraps(command)
+    def run(*args, **kwargs) -> None:
+        try:
+            command(*args, **kwargs)
+        except CohamError as e:
+            raise _fail(e) from None
+        except sqlite3.Error as e:
+            raise _fail(ExperimentError(f"database: {e}")) from None
+        except OSError as e:
+            raise _fail(ExperimentError(f"{e.filename or 'file'}: {e.strerror or e}")) from None
+
+    return run
 
 
 def paper_dataset() -> Path:
@@ -45,17 +71,22 @@ def _open(db: Path | None, dataset: str | None) -> Store:
 
 
 @app.command()
+@_guarded
 def init(db: DbArg) -> None:
-    """Create a database (or bring an existing one to the current schema)."""
-    try:
-        existed = db.exists()
-        with Store.open(db, create=True) as s:
-            console.print(f"{'migrated' if existed else 'created'} {db} (schema version {s.version})")
-    except CohamError as e:
-        raise _fail(e) from None
+    """Create a database (or bring an existing one to the current schema). A file that is not
+    a coham database is refused, never written into."""
+    existed = db.exists()
+    with Store.open(db, create=True) as s:
+        if not existed:
+            console.print(f"created {db} (schema version {s.version})")
+        elif s.found_version != s.version:
+            console.print(f"migrated {db} from schema version {s.found_version} to {s.version}")
+        else:
+            console.print(f"{db} is up to date (schema version {s.version})")
 
 
 @app.command()
+@_guarded
 def schedule(
     subjects: Annotated[int, typer.Option("--subjects", "-n", help="Number of subjects (S1..Sn).")] = 3,
     conditions: Annotated[str, typer.Option("--conditions", help="Comma-separated, in order.")] = "rm,coham",
@@ -66,15 +97,12 @@ def schedule(
     as_json: Annotated[bool, typer.Option("--json", help="Print every round as JSON.")] = False,
 ) -> None:
     """Counterbalanced schedule like the paper's (C12121 / C21212 training, swapped R1/R2)."""
-    try:
-        rounds = make_schedule(subjects, tuple(c.strip() for c in conditions.split(",")), training_days)
-        if db is not None:
-            with Store.open(db) as s, s.transaction():
-                for r in rounds:
-                    if r.simulator == "centrifuge":
-                        s.add_round(r.subject, r.day, r.number, r.condition, r.comparison)
-    except CohamError as e:
-        raise _fail(e) from None
+    rounds = make_schedule(subjects, tuple(c.strip() for c in conditions.split(",")), training_days)
+    if db is not None:
+        with Store.open(db) as s, s.transaction():
+            for r in rounds:
+                if r.simulator == "centrifuge":
+                    s.add_round(r.subject, r.day, r.number, r.condition, r.comparison)
     if as_json:
         typer.echo(json.dumps([r.__dict__ for r in rounds], indent=1))
         return
@@ -94,33 +122,39 @@ def schedule(
 
 
 @app.command("import")
+@_guarded
 def import_cmd(
     db: DbArg,
     files: Annotated[
         list[Path], typer.Argument(help="CSV files named by kind (rounds.csv, misc.csv, ...) or folders.")
     ],
+    replace: Annotated[
+        bool, typer.Option("--replace", help="Overwrite rows already stored (each is reported).")
+    ] = False,
 ) -> None:
-    """Import CSV files in one transaction: all rows or none."""
-    try:
-        with Store.open(db) as s:
-            counts = import_files(s, files)
-    except CohamError as e:
-        raise _fail(e) from None
-    console.print("imported " + ", ".join(f"{n} {k}" for k, n in counts.items()))
+    """Import CSV files in one transaction: all rows or none. A key twice in the files, or one
+    already stored (without --replace), refuses the whole import."""
+    with Store.open(db) as s:
+        result = import_files(s, files, replace=replace)
+    for line in result.replaced:
+        console.print(escape(line), highlight=False, soft_wrap=True)
+    text = ", ".join(f"{n} {k}" for k, n in result.counts.items()) or "nothing"
+    same = ", ".join(f"{n} {k}" for k, n in result.unchanged.items())
+    console.print(f"imported {text}" + (f" ({same} already stored as they are)" if same else ""))
 
 
 @app.command()
+@_guarded
 def export(db: DbArg, folder: Annotated[Path, typer.Argument(help="Folder for the CSV files.")]) -> None:
-    """Export every kind to FOLDER/KIND.csv (the import format)."""
-    try:
-        with Store.open(db) as s:
-            paths = export_dir(s, folder)
-    except CohamError as e:
-        raise _fail(e) from None
+    """Export every kind to FOLDER/KIND.csv (the import format). A damaged database is refused
+    whole rather than exported in part."""
+    with Store.open(db) as s:
+        paths = export_dir(s, folder)
     console.print(f"wrote {len(paths)} files to {folder}")
 
 
 @app.command()
+@_guarded
 def tables(
     db: Annotated[Path | None, typer.Argument(help="Experiment database.")] = None,
     dataset: Annotated[str | None, typer.Option("--dataset", help="'paper': the paper's own data.")] = None,
@@ -129,13 +163,10 @@ def tables(
     as_json: Annotated[bool, typer.Option("--json", help="Print the totals as JSON.")] = False,
 ) -> None:
     """The paper's tables: MISC, MISC totals, AWS, PBWS, ALAC, AMS, overall preference."""
-    try:
-        if fmt not in ("terminal", *RENDERERS):
-            raise ExperimentError(f"--format: expected terminal, markdown, csv or latex; got {fmt!r}")
-        with _open(db, dataset) as s:
-            tabs, totals = compute_tables(s)
-    except CohamError as e:
-        raise _fail(e) from None
+    if fmt not in ("terminal", *RENDERERS):
+        raise ExperimentError(f"--format: expected terminal, markdown, csv or latex; got {fmt!r}")
+    with _open(db, dataset) as s:
+        tabs, totals = compute_tables(s)
     if as_json:
         typer.echo(json.dumps(totals, indent=2))
         return
@@ -153,6 +184,7 @@ def tables(
 
 
 @app.command()
+@_guarded
 def attach(
     db: DbArg,
     run: Annotated[Path, typer.Argument(help="`coham cue` or `coham simulate` output for the round.")],
@@ -160,25 +192,51 @@ def attach(
     day: Annotated[str, typer.Option(help="Day label, e.g. N4.")],
     round_: Annotated[int, typer.Option("--round", help="Round number.")],
 ) -> None:
-    """Link a run file to a round, for the objective measures."""
-    try:
-        if not run.exists():
-            raise ExperimentError(f"{run}: no such file")
-        with Store.open(db) as s:
-            s.attach_run(subject, day, round_, run.resolve())
-    except CohamError as e:
-        raise _fail(e) from None
+    """Link a run file to a round, for the objective measures. The run must be a cueing run
+    of the round's condition (rm: filter rocketman, coham: filter coham)."""
+    if not run.exists():
+        raise ExperimentError(f"{run}: no such file")
+    with Store.open(db) as s:
+        note = s.attach_run(subject, day, round_, run.resolve())
+    if note:
+        err.print(f"[yellow]warning:[/] {escape(note)}", highlight=False)
     console.print(f"attached {run} to {subject}/{day} round {round_}")
 
 
 @app.command()
+@_guarded
 def objective(db: DbArg) -> None:
     """G-peaks above 2 G per subject and day, cabin rotation and rate per condition (JSON)."""
-    try:
-        with Store.open(db) as s:
-            typer.echo(json.dumps(objective_measures(s), indent=2))
-    except CohamError as e:
-        raise _fail(e) from None
+    with Store.open(db) as s:
+        typer.echo(json.dumps(objective_measures(s), indent=2))
+
+
+class Unsaved(ExperimentError):
+    """An answer the database would not take even after retries; the message shows it."""
+
+
+def _commit(label: str, answer: str, save: Callable[[], object]) -> None:
+    """Save one answer now. If the database cannot take it (:class:`SaveError`: locked by
+    another writer for too long, full, read-only), say so showing the answer, and offer to try
+    again; declining ends the session with the answer in the message, never lost silently.
+    Refusals of the answer itself (:class:`ExperimentError`) pass to the caller to re-ask."""
+    while True:
+        try:
+            save()
+            return
+        except SaveError as e:
+            err.print(
+                f"  [bold red]not saved:[/] {escape(label)} = {escape(answer)!r}: {escape(str(e))}",
+                highlight=False,
+            )
+            try:
+                again = typer.confirm("  try saving it again?", default=True)
+            except typer.Abort:
+                again = False
+            if not again:
+                raise Unsaved(
+                    f"NOT SAVED: {label} = {answer!r} ({e}); enter it again with `coham experiment record`"
+                ) from None
 
 
 def _ask(label: str, save, allowed: str) -> str:
@@ -186,8 +244,10 @@ def _ask(label: str, save, allowed: str) -> str:
     while True:
         answer = typer.prompt(f"{label} [{allowed}]").strip()
         try:
-            save(answer)
+            _commit(label, answer, lambda a=answer: save(a))
             return answer
+        except Unsaved:
+            raise
         except ExperimentError as e:
             err.print(f"  [red]{escape(str(e))}[/] — try again", highlight=False)
 
@@ -233,9 +293,14 @@ def _questionnaire(store: Store, subject: str, day: str, sess: int, comp: str) -
             if exp != "none":
                 for d in scales.AMS_DIRECTIONS:
                     bands[d] = typer.prompt(f"{comp} AMS {d} [none/0-5/5-10/>10]", default="none").strip()
+            shown = " ".join([exp, *(f"{d}={b}" for d, b in bands.items())])
             try:
-                store.record_ams(subject, day, comp, exp, **bands)
+                _commit(
+                    f"{comp} AMS", shown, lambda e=exp, b=bands: store.record_ams(subject, day, comp, e, **b)
+                )
                 break
+            except Unsaved:
+                raise
             except ExperimentError as e:
                 err.print(f"  [red]{escape(str(e))}[/] — try again", highlight=False)
     if _missing(store, "preference", sess, comp):
@@ -247,44 +312,53 @@ def _questionnaire(store: Store, subject: str, day: str, sess: int, comp: str) -
 
 
 @app.command()
+@_guarded
 def record(
     db: DbArg,
     subject: Annotated[str, typer.Option(help="Subject code.")],
     day: Annotated[str, typer.Option(help="Day label, e.g. N4.")],
 ) -> None:
     """Enter ratings during a session, validated one by one and saved at once. Asks only for
-    what is missing, so it can be resumed. A MISC of 5 or more aborts the session."""
-    try:
-        store = Store.open(db)
+    what is missing, so it can be resumed. A MISC of 5 or more aborts the session. Another
+    process writing (an import) makes a save wait; an answer that cannot be saved is shown."""
+    with Store.open(db) as store:
         sess = store.session_id(subject, day, create=False)
-    except CohamError as e:
-        raise _fail(e) from None
-    with store:
-        rounds = store.query("SELECT * FROM round WHERE session_id = ? ORDER BY number", (sess,))
-        rated = store.query(
-            "SELECT m.round_id, m.point FROM misc m JOIN round r ON r.id = m.round_id WHERE r.session_id = ?",
-            (sess,),
-        )
-        have = {(r["round_id"], r["point"]) for r in rated}
-        for r in rounds:
-            if not r["flown"]:
-                continue
-            cond = scales.PAPER_LABEL.get(r["condition"], r["condition"])
-            label = f"{subject}/{day} round {r['number']} ({cond})"
-            for point in scales.MISC_POINTS:
-                if (r["id"], point) not in have:
-                    _ask(
-                        f"{label}: MISC at {point}",
-                        lambda a, n=r["number"], p=point: store.record_misc(subject, day, n, p, a),
-                        "0-10",
-                    )
-            s = store.query("SELECT aborted, aborted_after_round FROM session WHERE id = ?", (sess,))[0]
-            if s["aborted"]:
-                console.print(
-                    f"[bold]session aborted after round {s['aborted_after_round']} "
-                    f"(MISC >= {scales.MISC_ABORT}): no further rounds[/]"
+        try:
+            _record(store, subject, day, sess)
+        except typer.Abort:
+            raise ExperimentError(
+                f"input ended before {subject}/{day} was complete; every answer given so far is "
+                "saved, run record again to go on"
+            ) from None
+
+
+def _record(store: Store, subject: str, day: str, sess: int) -> None:
+    """The MISC ratings of every flown round, then the questionnaire of each comparison."""
+    rounds = store.query("SELECT * FROM round WHERE session_id = ? ORDER BY number", (sess,))
+    rated = store.query(
+        "SELECT m.round_id, m.point FROM misc m JOIN round r ON r.id = m.round_id WHERE r.session_id = ?",
+        (sess,),
+    )
+    have = {(r["round_id"], r["point"]) for r in rated}
+    for r in rounds:
+        if not r["flown"]:
+            continue
+        cond = scales.PAPER_LABEL.get(r["condition"], r["condition"])
+        label = f"{subject}/{day} round {r['number']} ({cond})"
+        for point in scales.MISC_POINTS:
+            if (r["id"], point) not in have:
+                _ask(
+                    f"{label}: MISC at {point}",
+                    lambda a, n=r["number"], p=point: store.record_misc(subject, day, n, p, a),
+                    "0-10",
                 )
-                return
-        for comp in sorted({r["comparison"] for r in rounds if r["comparison"]}):
-            _questionnaire(store, subject, day, sess, comp)
-        console.print(f"recorded {subject}/{day}")
+        s = store.query("SELECT aborted, aborted_after_round FROM session WHERE id = ?", (sess,))[0]
+        if s["aborted"]:
+            console.print(
+                f"[bold]session aborted after round {s['aborted_after_round']} "
+                f"(MISC >= {scales.MISC_ABORT}): no further rounds[/]"
+            )
+            return
+    for comp in sorted({r["comparison"] for r in rounds if r["comparison"]}):
+        _questionnaire(store, subject, day, sess, comp)
+    console.print(f"recorded {subject}/{day}")

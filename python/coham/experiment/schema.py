@@ -2,6 +2,8 @@
 
 Plain SQL with CHECK, UNIQUE and FOREIGN KEY constraints; nothing SQLite-specific beyond the
 version pragma, so the same statements suit another SQL server behind the storage layer.
+Steps that SQL cannot express (normalising the subject codes of version 1) live beside the
+migration in ``storage.py`` and run in the same transaction.
 """
 
 from __future__ import annotations
@@ -86,6 +88,24 @@ MIGRATIONS: tuple[tuple[int, str], ...] = (
         );
         """,
     ),
+    (
+        2,
+        # A comment is identified by its session, comparison and text: the same words twice
+        # in one place say nothing new, and an export re-imported must not double them.
+        # Version 1 let a re-import double every comment; those exact copies are dropped.
+        """
+        DELETE FROM comment WHERE id NOT IN (
+            SELECT MIN(id) FROM comment GROUP BY session_id, comparison, text
+        );
+        CREATE UNIQUE INDEX comment_identity ON comment (session_id, COALESCE(comparison, ''), text);
+        """,
+    ),
+)
+
+#: The tables of schema version 1: a file with exactly these and no application id is a
+#: coham database made before the id was set (it is then marked).
+TABLES_V1 = frozenset(
+    ("subject", "session", "round", "misc", "aws", "pbws", "alac", "ams", "preference", "comment")
 )
 
 SCHEMA_VERSION = MIGRATIONS[-1][0]

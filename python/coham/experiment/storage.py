@@ -4,11 +4,22 @@ through a DB-API connection, so another SQL server can be configured later.
 Every public write runs in one transaction: it either happens whole or not at all, also when
 the process dies mid-write (SQLite's journal). Constraints live in the schema (``schema.py``);
 this layer adds the rules that span rows, such as the MISC abort rule.
+
+Several processes may use one database at once (an import while ``record`` runs): the file is
+in WAL mode, so readers never wait, and a writer waits for another writer (a busy timeout per
+attempt, :data:`BUSY_ATTEMPTS` attempts) instead of failing; if the lock never comes, the
+write is refused whole with :class:`SaveError`, which says that nothing was written.
+
+A coham database is marked with :data:`APPLICATION_ID`; on open, a file that is empty, not
+SQLite, damaged (``PRAGMA quick_check``) or another application's is refused before anything
+is written into it.
 """
 
 from __future__ import annotations
 
 import sqlite3
+import time
+import unicodedata
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -16,35 +27,130 @@ from typing import Any
 
 from coham.errors import CohamError, ConfigError
 from coham.experiment import scales
-from coham.experiment.schema import MIGRATIONS, SCHEMA_VERSION
+from coham.experiment.schema import MIGRATIONS, SCHEMA_VERSION, TABLES_V1
+
+#: ``PRAGMA application_id`` of a coham experiment database: ASCII "COHM" (0x434F484D).
+APPLICATION_ID = 0x434F484D
+#: How long one attempt at a write waits for another writer's lock, in seconds.
+BUSY_TIMEOUT_S = 5.0
+#: Attempts at taking the write lock before a write is refused (so at most about
+#: ``BUSY_ATTEMPTS * BUSY_TIMEOUT_S`` seconds of waiting).
+BUSY_ATTEMPTS = 3
+#: The first 16 bytes of every SQLite 3 database file.
+SQLITE_MAGIC = b"SQLite format 3\x00"
+#: Characters dropped from subject codes and day labels: zero-width space, non-joiner, joiner,
+#: word joiner and the byte-order mark (invisible, so "S1" and "S\u200b1" look the same).
+ZERO_WIDTH = dict.fromkeys(map(ord, "\u200b\u200c\u200d\u2060\ufeff"))
 
 
 class ExperimentError(CohamError, ValueError):
-    """A rating or record was refused; the message says which field and why."""
+    """A rating or record was refused; the message says which field and why.
+
+    ``field`` names the field (``subject``, ``misc score``, ...) when there is one, so that a
+    CSV import can name the column.
+    """
+
+    def __init__(self, message: str, field: str | None = None) -> None:
+        super().__init__(message)
+        self.field = field
+
+
+class SaveError(ExperimentError):
+    """The database could not take a write (locked by another writer for too long, read-only,
+    full, damaged); the transaction was rolled back, so nothing of it was written."""
 
 
 def _check(field: str, value: Any, allowed) -> None:
     if value not in allowed:
         shown = ", ".join(str(a) for a in allowed)
-        raise ExperimentError(f"{field}: expected one of {shown}; got {value!r}")
+        raise ExperimentError(f"{field}: expected one of {shown}; got {value!r}", field)
 
 
 def _score(field: str, value: Any, lo: int, hi: int) -> int:
     try:
         v = int(value)
     except (TypeError, ValueError):
-        raise ExperimentError(f"{field}: expected an integer {lo}-{hi}, got {value!r}") from None
+        raise ExperimentError(f"{field}: expected an integer {lo}-{hi}, got {value!r}", field) from None
     if str(value).strip() not in (str(v), f"{v}.0") or not lo <= v <= hi:
-        raise ExperimentError(f"{field}: expected an integer {lo}-{hi}, got {value!r}")
+        raise ExperimentError(f"{field}: expected an integer {lo}-{hi}, got {value!r}", field)
     return v
+
+
+def normalise_label(value: Any, field: str = "subject", max_len: int = 32) -> str:
+    """A subject code or day label as stored: Unicode NFKC, zero-width characters dropped,
+    outer whitespace stripped and inner runs made one space, upper-case.
+
+    Codes are compared case-insensitively (``s1`` is ``S1``): one subject typed two ways must
+    not become two subjects, and upper case is how the paper writes them. Control and format
+    characters that remain are refused rather than kept invisibly.
+    """
+    text = unicodedata.normalize("NFKC", str(value)).translate(ZERO_WIDTH)
+    text = unicodedata.normalize("NFKC", " ".join(text.split()).upper())
+    bad = next((c for c in text if unicodedata.category(c)[0] == "C"), None)
+    if bad is not None:
+        raise ExperimentError(
+            f"{field}: character U+{ord(bad):04X} ({unicodedata.name(bad, 'unnamed')}) is not allowed "
+            f"in {value!r}",
+            field,
+        )
+    if not 1 <= len(text) <= max_len:
+        raise ExperimentError(f"{field}: expected 1-{max_len} characters, got {value!r}", field)
+    return text
+
+
+def _is_busy(e: sqlite3.Error) -> bool:
+    msg = str(e).lower()
+    return "locked" in msg or "busy" in msg
+
+
+def _check_file(path: Path) -> bool:
+    """Refuse what cannot be an intact SQLite database before SQLite opens it (SQLite would
+    take a zero-length or missing file for a new database and write tables into it).
+
+    Returns whether the file exists. Damage inside the pages is left to ``quick_check``.
+    """
+    if not path.exists():
+        return False
+    if path.is_dir():
+        raise ConfigError(f"database {path}: is a folder, expected an SQLite file")
+    size = path.stat().st_size
+    if size == 0:
+        raise ConfigError(
+            f"database {path}: empty file (0 bytes), not a coham database; coham does not write "
+            f"into it (remove it, then `coham experiment init {path}`)"
+        )
+    with path.open("rb") as f:
+        head = f.read(100)
+    if not head.startswith(SQLITE_MAGIC):
+        raise ConfigError(f"database {path}: not an SQLite database (no SQLite header)")
+    if len(head) < 100:
+        raise ConfigError(f"database {path}: truncated ({size} bytes, less than the 100-byte header)")
+    page = int.from_bytes(head[16:18], "big")
+    page = 65536 if page == 1 else page
+    if page < 512 or page & (page - 1):
+        raise ConfigError(f"database {path}: damaged header (page size {page})")
+    # A hot journal or a WAL file means a writer may be between steps (or a crash is to be
+    # recovered): the size may then be short legitimately, and quick_check judges instead.
+    busy = any(path.with_name(path.name + s).exists() for s in ("-wal", "-journal"))
+    pages = int.from_bytes(head[28:32], "big")
+    if not busy and size % page:
+        raise ConfigError(
+            f"database {path}: truncated or damaged ({size} bytes, not a whole number of {page}-byte pages)"
+        )
+    if not busy and head[24:28] == head[92:96] and size < pages * page:
+        raise ConfigError(f"database {path}: truncated ({size} bytes; its header says {pages * page})")
+    return True
 
 
 class Store:
     """An experiment database. Open with :meth:`open`; use as a context manager to close it."""
 
-    def __init__(self, conn: sqlite3.Connection, location: str) -> None:
+    def __init__(self, conn: sqlite3.Connection, location: str, attempts: int = BUSY_ATTEMPTS) -> None:
         self.conn = conn
         self.location = location
+        self.attempts = max(1, attempts)
+        #: The schema version found on opening, before any migration.
+        self.found_version = 0
         self.conn.row_factory = sqlite3.Row
         self.conn.execute("PRAGMA foreign_keys = ON")
         self._depth = 0
@@ -52,11 +158,21 @@ class Store:
     # -- opening and migrations ------------------------------------------------------------
 
     @classmethod
-    def open(cls, location: str | Path, create: bool = False) -> Store:
+    def open(
+        cls,
+        location: str | Path,
+        create: bool = False,
+        busy_timeout_s: float | None = None,
+        attempts: int | None = None,
+    ) -> Store:
         """Open ``location``: a file path, ``sqlite:///path`` or ``:memory:``.
 
         ``create`` makes a new database (and applies the migrations); otherwise the file must
-        exist, and its schema is migrated forward if it is older than this version.
+        exist, and its schema is migrated forward if it is older than this version. A file
+        that is not a coham database (empty, not SQLite, damaged, another application's) is
+        refused with :class:`ConfigError` in either case, before anything is written.
+        ``busy_timeout_s`` and ``attempts`` bound the wait for another writer (defaults
+        :data:`BUSY_TIMEOUT_S`, :data:`BUSY_ATTEMPTS`).
         """
         loc = str(location)
         if "://" in loc:
@@ -66,13 +182,87 @@ class Store:
                     f"database {loc!r}: only sqlite:///PATH is supported so far (got {scheme}://)"
                 )
             loc = rest[1:] if rest.startswith("/") else rest
-        if loc != ":memory:" and not create and not Path(loc).exists():
-            raise ConfigError(f"database {loc}: no such file (create it with `coham experiment init {loc}`)")
-        if loc != ":memory:":
+        memory = loc == ":memory:"
+        if not memory:
+            existed = _check_file(Path(loc))
+            if not create and not existed:
+                raise ConfigError(
+                    f"database {loc}: no such file (create it with `coham experiment init {loc}`)"
+                )
             Path(loc).parent.mkdir(parents=True, exist_ok=True)
-        store = cls(sqlite3.connect(loc, isolation_level=None), loc)
-        store.migrate()
+        timeout = BUSY_TIMEOUT_S if busy_timeout_s is None else busy_timeout_s
+        try:
+            conn = sqlite3.connect(loc, isolation_level=None, timeout=timeout)
+        except sqlite3.Error as e:
+            raise ConfigError(f"database {loc}: cannot be opened: {e}") from None
+        store = cls(conn, loc, BUSY_ATTEMPTS if attempts is None else attempts)
+        try:
+            if not memory:
+                store._verify()
+                store._identify(create)
+            store.migrate()
+            if not memory:
+                store._use_wal()  # after migrating: a refused migration leaves the file as it was
+        except BaseException:
+            conn.close()
+            raise
         return store
+
+    def _verify(self) -> None:
+        """Refuse a damaged file (``PRAGMA quick_check``): reading on would give partial data,
+        such as an export that silently lacks the rows of a broken page."""
+        try:
+            problems = [r[0] for r in self.conn.execute("PRAGMA quick_check(5)").fetchall()]
+        except sqlite3.DatabaseError as e:
+            raise ConfigError(f"database {self.location}: damaged or not an SQLite database ({e})") from None
+        if problems != ["ok"]:
+            raise ConfigError(
+                f"database {self.location}: damaged ({'; '.join(problems)}); restore it from a "
+                "backup or an export"
+            )
+
+    def _identify(self, create: bool) -> None:
+        """Refuse another application's SQLite file; accept coham's (marked with
+        :data:`APPLICATION_ID`, or a version-1 coham database, which migrate then marks) and,
+        with ``create``, an SQLite file without any table."""
+        app = int(self.conn.execute("PRAGMA application_id").fetchone()[0])
+        if app == APPLICATION_ID:
+            return
+        if app != 0:
+            raise ConfigError(
+                f"database {self.location}: application id 0x{app & 0xFFFFFFFF:08X} is not coham's "
+                f"(0x{APPLICATION_ID:08X}); another application's file, coham does not write into it"
+            )
+        tables = {
+            r[0]
+            for r in self.conn.execute(
+                "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%'"
+            )
+        }
+        if not tables:
+            if not create:
+                raise ConfigError(
+                    f"database {self.location}: an SQLite file without tables, not a coham database "
+                    f"(create one with `coham experiment init {self.location}`)"
+                )
+            return
+        if tables != TABLES_V1 or self.version != 1:
+            shown = ", ".join(sorted(tables)[:6]) + (", ..." if len(tables) > 6 else "")
+            raise ConfigError(
+                f"database {self.location}: another application's SQLite file (tables: {shown}); "
+                "coham does not write into it"
+            )
+
+    def _use_wal(self) -> None:
+        """WAL journal mode (kept in the file): readers never wait for a writer, and a writer
+        waits only for another writer. File systems without shared memory keep their mode."""
+        for attempt in range(self.attempts):
+            try:
+                self.conn.execute("PRAGMA journal_mode = WAL").fetchone()
+                return
+            except sqlite3.OperationalError as e:
+                if not _is_busy(e) or attempt == self.attempts - 1:
+                    raise SaveError(f"database {self.location}: could not switch to WAL mode: {e}") from None
 
     def __enter__(self) -> Store:
         return self
@@ -88,25 +278,73 @@ class Store:
         return int(self.conn.execute("PRAGMA user_version").fetchone()[0])
 
     def migrate(self) -> int:
-        """Apply the migrations this database lacks, each in its own transaction."""
-        current = self.version
+        """Apply the migrations this database lacks, each in its own transaction, and mark the
+        file with :data:`APPLICATION_ID` (in the same transaction)."""
+        current = self.found_version = self.version
         if current > SCHEMA_VERSION:
             raise ConfigError(
                 f"database {self.location}: schema version {current} is newer than "
                 f"this coham ({SCHEMA_VERSION})"
             )
         for version, sql in MIGRATIONS:
-            if version > current:
+            if version > self.version:
                 with self.transaction():
+                    if self.version >= version:  # another process migrated meanwhile
+                        continue
+                    step = _PYTHON_STEPS.get(version)
+                    if step is not None:
+                        step(self)
                     for statement in sql.split(";"):
                         if statement.strip():
                             self.conn.execute(statement)
                     self.conn.execute(f"PRAGMA user_version = {int(version)}")
+                    self.conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+        if int(self.conn.execute("PRAGMA application_id").fetchone()[0]) != APPLICATION_ID:
+            with self.transaction():
+                self.conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
         return self.version
+
+    def _begin(self) -> None:
+        """``BEGIN IMMEDIATE``: take the write lock now, waiting for another writer (each
+        attempt waits the busy timeout); refused with :class:`SaveError` when it never comes."""
+        waited = time.monotonic()
+        for attempt in range(1, self.attempts + 1):
+            try:
+                self.conn.execute("BEGIN IMMEDIATE")
+                return
+            except sqlite3.OperationalError as e:
+                if not _is_busy(e):
+                    raise SaveError(f"database {self.location}: cannot write: {e}") from None
+                if attempt == self.attempts:
+                    raise SaveError(
+                        f"database {self.location}: still locked by another writer after "
+                        f"{time.monotonic() - waited:.1f} s ({self.attempts} attempts); nothing was written"
+                    ) from None
+                time.sleep(0.05 * attempt)
+
+    def _commit(self) -> None:
+        """``COMMIT``, retried while busy (in rollback-journal mode a commit waits for
+        readers); on failure the transaction is rolled back and :class:`SaveError` says so."""
+        for attempt in range(1, self.attempts + 1):
+            try:
+                self.conn.execute("COMMIT")
+                return
+            except sqlite3.OperationalError as e:
+                if not _is_busy(e) or attempt == self.attempts:
+                    self._rollback()
+                    raise SaveError(
+                        f"database {self.location}: could not commit ({e}); nothing was written"
+                    ) from None
+                time.sleep(0.05 * attempt)
+
+    def _rollback(self) -> None:
+        if self.conn.in_transaction:
+            self.conn.execute("ROLLBACK")
 
     @contextmanager
     def transaction(self) -> Iterator[None]:
-        """All-or-nothing; nests (inner blocks join the outer transaction)."""
+        """All-or-nothing; nests (inner blocks join the outer transaction). SQLite errors inside
+        become :class:`SaveError` (cannot write) or :class:`ExperimentError` (a constraint)."""
         if self._depth:
             self._depth += 1
             try:
@@ -114,17 +352,36 @@ class Store:
             finally:
                 self._depth -= 1
             return
-        self.conn.execute("BEGIN IMMEDIATE")
+        self._begin()
         self._depth = 1
         try:
             yield
+        except sqlite3.IntegrityError as e:
+            self._rollback()
+            raise ExperimentError(f"database {self.location}: refused by the schema: {e}") from None
+        except sqlite3.Error as e:
+            self._rollback()
+            raise SaveError(f"database {self.location}: could not write ({e}); nothing was written") from None
         except BaseException:
-            self.conn.execute("ROLLBACK")
+            self._rollback()
             raise
         else:
-            self.conn.execute("COMMIT")
+            self._commit()
         finally:
             self._depth = 0
+
+    @contextmanager
+    def snapshot(self) -> Iterator[None]:
+        """One read transaction: every query inside sees the same state of the database, also
+        while another process writes (an export is then one consistent snapshot)."""
+        if self._depth or self.conn.in_transaction:
+            yield
+            return
+        self.conn.execute("BEGIN")
+        try:
+            yield
+        finally:
+            self._rollback()
 
     # -- subjects, sessions, rounds --------------------------------------------------------
 
@@ -132,21 +389,17 @@ class Store:
         return self.conn.execute(sql, args).fetchone()
 
     def subject_id(self, code: str, create: bool = True) -> int:
-        code = str(code).strip()
-        if not code or len(code) > 32:
-            raise ExperimentError(f"subject: expected a code of 1-32 characters, got {code!r}")
+        code = normalise_label(code, "subject", 32)
         row = self._one("SELECT id FROM subject WHERE code = ?", (code,))
         if row:
             return int(row["id"])
         if not create:
-            raise ExperimentError(f"subject {code!r}: not in the database")
+            raise ExperimentError(f"subject {code!r}: not in the database", "subject")
         return int(self.conn.execute("INSERT INTO subject (code) VALUES (?)", (code,)).lastrowid)
 
     def session_id(self, subject: str, day: str, simulator: str = "centrifuge", create: bool = True) -> int:
         _check("simulator", simulator, scales.SIMULATORS)
-        day = str(day).strip()
-        if not day or len(day) > 16:
-            raise ExperimentError(f"day: expected a label of 1-16 characters (e.g. N4), got {day!r}")
+        day = normalise_label(day, "day", 16)
         sid = self.subject_id(subject, create=create)
         row = self._one(
             "SELECT id FROM session WHERE subject_id = ? AND day = ? AND simulator = ?", (sid, day, simulator)
@@ -154,7 +407,9 @@ class Store:
         if row:
             return int(row["id"])
         if not create:
-            raise ExperimentError(f"session {subject}/{day}/{simulator}: not in the database")
+            raise ExperimentError(
+                f"session {normalise_label(subject)}/{day}/{simulator}: not in the database", "day"
+            )
         return int(
             self.conn.execute(
                 "INSERT INTO session (subject_id, day, simulator) VALUES (?, ?, ?)", (sid, day, simulator)
@@ -187,7 +442,8 @@ class Store:
             if flown and s["aborted"] and number > s["aborted_after_round"]:
                 raise ExperimentError(
                     f"round {number} of {subject}/{day}: the session was aborted after round "
-                    f"{s['aborted_after_round']} (MISC >= {scales.MISC_ABORT}); no further rounds"
+                    f"{s['aborted_after_round']} (MISC >= {scales.MISC_ABORT}); no further rounds",
+                    "round",
                 )
             self.conn.execute(
                 "INSERT INTO round (session_id, number, condition, comparison, flown) VALUES (?, ?, ?, ?, ?) "
@@ -203,7 +459,7 @@ class Store:
         sess = self.session_id(subject, day, simulator, create=False)
         row = self._one("SELECT * FROM round WHERE session_id = ? AND number = ?", (sess, int(number)))
         if row is None:
-            raise ExperimentError(f"round {number} of {subject}/{day}: not scheduled (add it first)")
+            raise ExperimentError(f"round {number} of {subject}/{day}: not scheduled (add it first)", "round")
         return row
 
     # -- ratings ---------------------------------------------------------------------------
@@ -222,10 +478,13 @@ class Store:
             if s["aborted"] and rnd["number"] > s["aborted_after_round"]:
                 raise ExperimentError(
                     f"round {number} of {subject}/{day}: the session was aborted after round "
-                    f"{s['aborted_after_round']}; no further ratings"
+                    f"{s['aborted_after_round']}; no further ratings",
+                    "round",
                 )
             if not rnd["flown"]:
-                raise ExperimentError(f"round {number} of {subject}/{day} was not flown: no MISC rating")
+                raise ExperimentError(
+                    f"round {number} of {subject}/{day} was not flown: no MISC rating", "round"
+                )
             self.conn.execute(
                 "INSERT INTO misc (round_id, point, score) VALUES (?, ?, ?) "
                 "ON CONFLICT (round_id, point) DO UPDATE SET score = excluded.score",
@@ -303,21 +562,52 @@ class Store:
                 "INSERT OR REPLACE INTO preference VALUES (?, ?, ?)", (sess, comparison, choice)
             )
 
+    def comment_id(self, subject: str, day: str, text: str, comparison: str | None = None) -> int | None:
+        """The id of the comment with this identity (session, comparison, text), if recorded."""
+        sess = self.session_id(subject, day, "centrifuge", create=False)
+        row = self._one(
+            "SELECT id FROM comment WHERE session_id = ? AND COALESCE(comparison, '') = ? AND text = ?",
+            (sess, comparison or "", str(text).strip()),
+        )
+        return None if row is None else int(row["id"])
+
     def add_comment(self, subject: str, day: str, text: str, comparison: str | None = None) -> None:
+        """Add a comment. A comment is identified by session, comparison and text (outer spaces
+        stripped): the same comment twice is refused, so a re-import cannot double it."""
         if comparison:
             _check("comparison", comparison, scales.COMPARISONS)
+        text = str(text).strip()
+        if not text:
+            raise ExperimentError("comment: expected some text, got an empty comment", "text")
         with self.transaction():
+            if self.comment_id(subject, day, text, comparison) is not None:
+                raise ExperimentError(
+                    f"comment of {normalise_label(subject)}/{normalise_label(day, 'day', 16)}"
+                    f"{' ' + comparison if comparison else ''}: already recorded ({text[:40]!r})",
+                    "text",
+                )
             sess = self.session_id(subject, day, "centrifuge", create=False)
             self.conn.execute(
                 "INSERT INTO comment (session_id, comparison, text) VALUES (?, ?, ?)",
                 (sess, comparison or None, text),
             )
 
-    def attach_run(self, subject: str, day: str, number: int, path: str | Path) -> None:
-        """Link a simulation or cueing output (``coham cue`` / ``coham simulate``) to a round."""
+    def attach_run(self, subject: str, day: str, number: int, path: str | Path, check: bool = True) -> str:
+        """Link a simulation or cueing output (``coham cue`` / ``coham simulate``) to a round.
+
+        With ``check`` the file must be a cueing run of the round's condition (see
+        :func:`coham.experiment.runs.check_run`, whose note is returned); without, the path is
+        stored as given (an import restores what was attached before).
+        """
+        note = ""
         with self.transaction():
             rnd = self._round(subject, day, number)
+            if check:
+                from coham.experiment.runs import check_run
+
+                note = check_run(Path(path), rnd["condition"])
             self.conn.execute("UPDATE round SET run_path = ? WHERE id = ?", (str(path), rnd["id"]))
+        return note
 
     # -- reading ---------------------------------------------------------------------------
 
@@ -331,3 +621,47 @@ class Store:
             (session_id, comparison),
         ).fetchall()
         return [r["condition"] for r in rows]
+
+
+def _normalise_stored_labels(store: Store) -> None:
+    """Migration 2: bring the subject codes and day labels of a version-1 database to
+    :func:`normalise_label`. Two that become the same (``s1`` and ``S1``) are refused: they
+    may be one subject or two, which only a person can tell."""
+    conn, loc = store.conn, store.location
+
+    def clash(what: str, a: str, b: str, new: str, fix: str) -> ConfigError:
+        return ConfigError(
+            f"database {loc}: {what} {a!r} and {b!r} are both {new!r} under coham's rules (case, "
+            f"spaces and zero-width characters do not count); rename one first, e.g. "
+            f'sqlite3 {loc} "{fix}"'
+        )
+
+    def norm(value: str, field: str, max_len: int) -> str:
+        try:
+            return normalise_label(value, field, max_len)
+        except ExperimentError as e:
+            raise ConfigError(f"database {loc}: stored {e}; correct it first") from None
+
+    codes: dict[str, tuple[int, str]] = {}
+    for r in conn.execute("SELECT id, code FROM subject ORDER BY id").fetchall():
+        new = norm(r["code"], "subject", 32)
+        if new in codes:
+            fix = f"UPDATE subject SET code = '{new}-2' WHERE id = {r['id']}"
+            raise clash("subjects", codes[new][1], r["code"], new, fix)
+        codes[new] = (r["id"], r["code"])
+    days: dict[tuple[int, str, str], str] = {}
+    for r in conn.execute("SELECT id, subject_id, day, simulator FROM session ORDER BY id").fetchall():
+        key = (r["subject_id"], norm(r["day"], "day", 16), r["simulator"])
+        if key in days:
+            fix = f"UPDATE session SET day = '{key[1]}B' WHERE id = {r['id']}"
+            raise clash("days", days[key], r["day"], key[1], fix)
+        days[key] = r["day"]
+        if key[1] != r["day"]:
+            conn.execute("UPDATE session SET day = ? WHERE id = ?", (key[1], r["id"]))
+    for new, (sid, old) in codes.items():
+        if new != old:
+            conn.execute("UPDATE subject SET code = ? WHERE id = ?", (new, sid))
+
+
+#: Migration steps in Python, run in the migration's transaction before its SQL.
+_PYTHON_STEPS = {2: _normalise_stored_labels}
