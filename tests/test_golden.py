@@ -22,7 +22,9 @@ def worst(got: np.ndarray, want: np.ndarray, t: np.ndarray) -> tuple[float, floa
 def test_cue_matches_reference(filter, platform, golden_cfg):
     name = f"cue_pulls_{filter}.csv" if platform == "ideal" else f"cue_pulls_{platform}_{filter}.csv"
     ref = golden(name)
-    out = coham.cue(ref[["t_s", "nz_g", "stick_pitch_lbf"]], filter=filter, platform=platform)
+    # The case's own [coham] and [caz] sections are its config (as in the Rust golden test).
+    cfg = coham.default_config(platform, filter).replace(coham=golden_cfg["coham"], caz=golden_cfg["caz"])
+    out = coham.cue(ref[["t_s", "nz_g", "stick_pitch_lbf"]], config=cfg)
     tol = {
         "_deg": golden_cfg["tolerance_deg"],
         "_deg_s": golden_cfg["tolerance_deg_s"],
@@ -43,6 +45,27 @@ def test_cue_matches_reference(filter, platform, golden_cfg):
         assert (out.status_flags & (1 << 3)).any(), "yaw acceleration limit reached"
     if filter == "rocketman":
         assert (out.u_cmd_deg == 0.0).all()
+
+
+def test_every_golden_toml_is_valid_toml():
+    import tomllib
+
+    from tests.conftest import GOLDEN
+
+    files = sorted(GOLDEN.glob("*.toml"))
+    assert len(files) >= 3
+    for f in files:
+        doc = tomllib.loads(f.read_text())  # raises on invalid TOML (np.float64(...) once)
+        assert doc["dt_s"] > 0, f.name
+
+
+def test_golden_config_sections_are_read(golden_cfg):
+    """Changing the case's [coham] section must change the result: the section is used."""
+    ref = golden("cue_pulls_coham.csv")
+    other = dict(golden_cfg["coham"], g_floor_g=golden_cfg["coham"]["g_floor_g"] + 0.1)
+    cfg = coham.default_config("ideal", "coham").replace(coham=other, caz=golden_cfg["caz"])
+    out = coham.cue(ref[["t_s", "nz_g", "stick_pitch_lbf"]], config=cfg)
+    assert np.abs(out.theta_cabin_deg - ref.theta_cabin_deg).max() > 1e-3
 
 
 def test_streaming_equals_batch_exactly(pull_log):

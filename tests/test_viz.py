@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
+from pathlib import Path
 
 import coham
 import matplotlib.image as mpimg
@@ -27,14 +28,40 @@ def run(tmp_path_factory):
     return path
 
 
-def test_every_figure_as_png_and_svg(run, tmp_path):
+#: Axis labels that are counts, not quantities (no unit to show).
+UNITLESS_LABELS = {"Samples"}
+
+
+def test_every_figure_as_png_and_svg(run, tmp_path, monkeypatch):
+    import matplotlib.figure
+
+    saved = []
+    original = matplotlib.figure.Figure.savefig
+
+    def keep(fig, fname, *a, **k):
+        saved.append((Path(fname).name.lstrip(".").split(".")[0], fig))  # temp names: .NAME.xyz.png.tmp
+        return original(fig, fname, *a, **k)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", keep)
     paths = coham.figures(run, tmp_path)
     assert {p.name for p in paths} == {f"{n}.{e}" for n in FIGURES for e in ("png", "svg")}
     for name in FIGURES:
         img = mpimg.imread(tmp_path / f"{name}.png")
         assert img.shape[0] > 300 and img.std() > 0.05, f"{name} looks blank"
-        svg = (tmp_path / f"{name}.svg").read_text()
-        assert "<svg" in svg and "[deg" in svg or "[G]" in svg, f"{name}: axes carry units"
+        assert (tmp_path / f"{name}.svg").read_text().lstrip().startswith(("<?xml", "<svg"))
+    assert {n for n, _ in saved} == set(FIGURES)
+    for name, fig in saved:
+        labels = [
+            lab
+            for ax in fig.axes
+            for lab in (ax.get_xlabel(), ax.get_ylabel())
+            if lab and ax.get_visible() and ax.axison
+        ]
+        assert labels, f"{name}: no axis labels"
+        for lab in labels:
+            assert lab in UNITLESS_LABELS or re.search(r"\[[^\]]+\]", lab), (
+                f"{name}: axis {lab!r} has no unit"
+            )
 
 
 def test_report_is_self_contained(run, tmp_path):

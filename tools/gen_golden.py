@@ -84,8 +84,8 @@ def lp2() -> None:
         lines += [
             f"[zeta_{tag}]",
             f"damping = {z}",
-            f"ad = [{ad[0, 0]!r}, {ad[0, 1]!r}, {ad[1, 0]!r}, {ad[1, 1]!r}]",
-            f"bd = [{bd[0, 0]!r}, {bd[1, 0]!r}]",
+            f"ad = [{float(ad[0, 0])!r}, {float(ad[0, 1])!r}, {float(ad[1, 0])!r}, {float(ad[1, 1])!r}]",
+            f"bd = [{float(bd[0, 0])!r}, {float(bd[1, 0])!r}]",
             "",
         ]
     write_csv("lp2_step.csv", cols)

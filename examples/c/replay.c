@@ -63,6 +63,36 @@ static int csv_col(const Csv *csv, const char *name) {
 
 static int failures = 0;
 
+/* The number `key = value` at the top level of a golden TOML file (before any [section]); the
+ * tolerances live there. A missing key is an error: the test must not run on a made-up value. */
+static double toml_number(const char *dir, const char *file, const char *key) {
+    char path[1024], line[512];
+    snprintf(path, sizeof path, "%s/%s", dir, file);
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        fprintf(stderr, "cannot open %s\n", path);
+        exit(2);
+    }
+    size_t n = strlen(key);
+    while (fgets(line, sizeof line, f)) {
+        if (line[0] == '[') break;
+        if (strncmp(line, key, n) == 0 && (line[n] == ' ' || line[n] == '=')) {
+            char *eq = strchr(line, '=');
+            char *end;
+            double v = eq ? strtod(eq + 1, &end) : NAN;
+            fclose(f);
+            if (!eq || end == eq + 1 || !isfinite(v)) {
+                fprintf(stderr, "%s: %s is not a number\n", path, key);
+                exit(2);
+            }
+            return v;
+        }
+    }
+    fclose(f);
+    fprintf(stderr, "%s: no top-level key %s\n", path, key);
+    exit(2);
+}
+
 static void check(int ok, const char *what) {
     if (!ok) {
         fprintf(stderr, "FAIL: %s\n", what);
@@ -170,14 +200,21 @@ static void error_paths(void) {
 
 int main(int argc, char **argv) {
     const char *dir = argc > 1 ? argv[1] : "testdata/golden";
-    replay(dir, "cue_pulls_rocketman.csv", "rocketman", "ideal", 1e-9, 1e-7);
-    replay(dir, "cue_pulls_coham.csv", "coham", "ideal", 1e-9, 1e-7);
-    replay(dir, "cue_pulls_desdemona_rocketman.csv", "rocketman", "desdemona", 1e-9, 1e-7);
-    replay(dir, "cue_pulls_desdemona_coham.csv", "coham", "desdemona", 1e-9, 1e-7);
-    replay(dir, "cue_pulls_coham-smooth.csv", "coham-smooth", "ideal", 1e-9, 1e-7);
-    replay(dir, "cue_pulls_desdemona_coham-smooth.csv", "coham-smooth", "desdemona", 1e-9, 1e-7);
-    /* predictive: two different solvers for its horizon problems (cue_pulls_new_filters.toml). */
-    replay(dir, "cue_pulls_desdemona_predictive.csv", "predictive", "desdemona", 1e-6, 1e-5);
+    /* Tolerances (deg, deg/s) from the cases' own TOML files, as the Rust and Python tests. */
+    const char *paper = "cue_pulls.toml", *newer = "cue_pulls_new_filters.toml";
+    double tol = toml_number(dir, paper, "tolerance_deg"), tol_s = toml_number(dir, paper, "tolerance_deg_s");
+    double sm = toml_number(dir, newer, "smooth_tolerance_deg");
+    double sm_s = toml_number(dir, newer, "smooth_tolerance_deg_s");
+    double pr = toml_number(dir, newer, "predictive_tolerance_deg");
+    double pr_s = toml_number(dir, newer, "predictive_tolerance_deg_s");
+    replay(dir, "cue_pulls_rocketman.csv", "rocketman", "ideal", tol, tol_s);
+    replay(dir, "cue_pulls_coham.csv", "coham", "ideal", tol, tol_s);
+    replay(dir, "cue_pulls_desdemona_rocketman.csv", "rocketman", "desdemona", tol, tol_s);
+    replay(dir, "cue_pulls_desdemona_coham.csv", "coham", "desdemona", tol, tol_s);
+    replay(dir, "cue_pulls_coham-smooth.csv", "coham-smooth", "ideal", sm, sm_s);
+    replay(dir, "cue_pulls_desdemona_coham-smooth.csv", "coham-smooth", "desdemona", sm, sm_s);
+    /* predictive: two different solvers for its horizon problems. */
+    replay(dir, "cue_pulls_desdemona_predictive.csv", "predictive", "desdemona", pr, pr_s);
     error_paths();
     if (failures) {
         fprintf(stderr, "%d check(s) failed\n", failures);

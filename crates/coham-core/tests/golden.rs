@@ -72,6 +72,21 @@ fn lp2_matches_scipy_cont2discrete_and_dlsim() {
             cfg["dt_s"],
         )
         .unwrap();
+        // The discretisation itself, against scipy's cont2discrete (written in the TOML).
+        let want_ad = (0..4).map(|i| cfg[&format!("zeta_{tag}.ad.{i}")]);
+        for (got, want) in lp.ad.iter().flatten().zip(want_ad) {
+            assert!(
+                (got - want).abs() < 1e-14,
+                "zeta {tag}: Ad {got} vs scipy {want}"
+            );
+        }
+        for (i, got) in lp.bd.iter().enumerate() {
+            let want = cfg[&format!("zeta_{tag}.bd.{i}")];
+            assert!(
+                (got - want).abs() < 1e-14,
+                "zeta {tag}: Bd {got} vs scipy {want}"
+            );
+        }
         let mut st = Lp2State::steady(0.0);
         let y: Vec<f64> = c.col("u").iter().map(|&u| lp.step(&mut st, u)).collect();
         // Same ZOH maths by two routes (closed-form 2x2 expm vs scipy's expm): 1e-12 of a unit step.
@@ -142,11 +157,36 @@ fn run_case(filter: FilterKind, platform: &str, toml: &str) -> (Csv, Vec<coham_c
     };
     let c = Csv::read(&file);
     let cfg = toml_numbers(toml);
-    let config = CueConfig {
+    let mut config = CueConfig {
         filter,
         platform: PlatformConfig::preset(platform).unwrap(),
         ..CueConfig::default()
     };
+    // The case's own `[coham]` and `[caz]` sections, where it has them, are its config.
+    let c_ = &mut config.coham;
+    for (key, field) in [
+        ("coham.g_floor_g", &mut c_.g_floor_g),
+        ("coham.g_low_g", &mut c_.g_low_g),
+        ("coham.lp2_damping", &mut c_.lp2_damping),
+        (
+            "coham.lp2_natural_freq_rad_s",
+            &mut c_.lp2_natural_freq_rad_s,
+        ),
+    ] {
+        if let Some(&v) = cfg.get(key) {
+            *field = v;
+        }
+    }
+    if cfg.contains_key("caz.g_sim_g.0") {
+        let n = (0..)
+            .take_while(|i| cfg.contains_key(&format!("caz.g_sim_g.{i}")))
+            .count();
+        let x: Vec<f64> = (0..n).map(|i| cfg[&format!("caz.g_sim_g.{i}")]).collect();
+        let y: Vec<f64> = (0..n)
+            .map(|i| cfg[&format!("caz.half_width_deg.{i}")])
+            .collect();
+        config.caz.table = coham_core::Table::try_new(&x, &y, "caz").unwrap();
+    }
     let cue = Cue::try_build(&config, cfg["dt_s"]).unwrap();
     let inputs: Vec<CueInput> = (0..c.rows)
         .map(|i| CueInput {

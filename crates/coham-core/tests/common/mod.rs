@@ -60,8 +60,17 @@ pub fn toml_numbers(name: &str) -> HashMap<String, f64> {
         if line.starts_with('[') {
             section = line.trim_matches(|c| c == '[' || c == ']').to_owned() + ".";
         } else if let Some((k, v)) = line.split_once('=') {
-            if let Ok(x) = v.trim().parse::<f64>() {
-                out.insert(format!("{section}{}", k.trim()), x);
+            let (k, v) = (k.trim(), v.trim());
+            if let Ok(x) = v.parse::<f64>() {
+                out.insert(format!("{section}{k}"), x);
+            } else if let Some(list) = v.strip_prefix('[').and_then(|v| v.strip_suffix(']')) {
+                // A list of numbers: `key.0`, `key.1`, ...; anything else in it is a test error.
+                for (i, x) in list.split(',').enumerate() {
+                    let x = x.trim().parse::<f64>().unwrap_or_else(|_| {
+                        panic!("{name}: {section}{k}[{i}] is not a number: {x:?}")
+                    });
+                    out.insert(format!("{section}{k}.{i}"), x);
+                }
             }
         }
     }
