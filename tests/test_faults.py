@@ -158,7 +158,7 @@ def test_an_unexpected_exception_is_one_line_and_debug_shows_the_traceback(tmp_p
     script = (
         "import coham.cli as c\n"
         "def boom(*a, **k):\n    raise ZeroDivisionError('kaboom')\n"
-        "c.read_run = boom\n"
+        "c.read_runs = boom\n"
         "c.main()\n"
     )
     run = tmp_path / "r.csv"

@@ -20,6 +20,7 @@ from coham.errors import CohamError, InputError
 from coham.io import read_run, read_table, write_table, write_text
 from coham.metrics import METRIC_KEYS, METRIC_LABELS, json_safe, summarize
 from coham.metrics.comparison import compare_runs
+from coham.runs import read_runs
 
 app = typer.Typer(
     help="Motion cueing for centrifuge flight simulators: Rocket Man and COHAM.",
@@ -38,6 +39,12 @@ def _config(filter: str | None, platform: str | None, config: Path | None) -> tu
         return cfg, platform or preset_of(config)
     name = platform or "desdemona"
     return default_config(name, filter or "coham"), name
+
+
+RUNS_HELP = (
+    "Runs of one log: a `coham simulate` run, or `coham cue` outputs of Rocket Man and COHAM "
+    "(and others), in any mix (.parquet or .csv)."
+)
 
 
 def _platform_option(default_note: str = "desdemona, or the file's preset"):
@@ -190,7 +197,7 @@ def _onset_table(onsets: list[dict[str, Any]]) -> Table:
 
 @app.command("summary")
 def summary_cmd(
-    output: Annotated[Path, typer.Argument(help="A file written by `coham cue` or `coham bound`.")],
+    output: Annotated[Path, typer.Argument(help="A run of `coham cue`, `coham bound` or `coham simulate`.")],
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of tables.")] = False,
     caz_deg: Annotated[
         float,
@@ -204,18 +211,23 @@ def summary_cmd(
 ) -> None:
     """Peak and RMS cabin rate, peak acceleration, peak Ω·θ̇, mismatch: per run and per onset."""
     try:
-        df, meta = read_run(output)
-        s = summarize(df, caz_deg=caz_deg, onset_threshold_g=onset_threshold_g, source=str(output))
+        runs = read_runs([output])
+        summaries = {
+            r.label: summarize(
+                r.data, caz_deg=caz_deg, onset_threshold_g=onset_threshold_g, source=str(output)
+            )
+            for r in runs
+        }
     except CohamError as e:
         raise _fail(e) from None
-    if as_json:
-        typer.echo(json.dumps(json_safe(s), indent=2, allow_nan=False))
+    if as_json:  # one run: its summary; a simulate run: one summary per filter
+        doc = next(iter(summaries.values())) if len(summaries) == 1 else summaries
+        typer.echo(json.dumps(json_safe(doc), indent=2, allow_nan=False))
         return
-    what = provenance.label(meta, output)
-    console.print(
-        _summary_table(f"{output} ({what}): {s['duration_s']:.1f} s, {len(s['onsets'])} G onsets", s)
-    )
-    console.print(_onset_table(s["onsets"]))
+    for what, s in summaries.items():
+        title = f"{output} ({what}): {s['duration_s']:.1f} s, {len(s['onsets'])} G onsets"
+        console.print(_summary_table(escape(title), s))
+        console.print(_onset_table(s["onsets"]))
 
 
 def _ratio(a: float, b: float) -> str:
@@ -298,21 +310,18 @@ def _runs_table(c: dict[str, Any], title: str) -> Table:
 
 
 def _read_runs(paths: list[Path]) -> list[tuple[str, Any, dict[str, Any] | None]]:
-    runs, seen = [], set()
-    for p in paths:
-        df, meta = read_run(p)
-        lab = provenance.label(meta, p)
-        if lab in seen:
-            lab = f"{lab} ({p.stem})"
-        seen.add(lab)
-        runs.append((lab, df, meta))
-    return runs
+    """(label, table, provenance) of every filter run in ``paths`` (a simulate run gives one
+    per filter), labelled uniquely; runs of different logs are refused."""
+    return [(r.label, r.data, r.meta) for r in read_runs(paths)]
 
 
 @app.command("compare")
 def compare_cmd(
     runs: Annotated[
-        list[Path], typer.Argument(help="Two or more runs of one log (`coham cue`, `coham bound`).")
+        list[Path],
+        typer.Argument(
+            help="Runs of one log (`coham cue`, `coham bound`, `coham simulate`: one per filter)."
+        ),
     ],
     reference: Annotated[
         str | None, typer.Option("--reference", help="Label of the reference run (default: Rocket Man).")
@@ -330,7 +339,7 @@ def compare_cmd(
     if as_json:
         typer.echo(json.dumps(json_safe(c), indent=2, allow_nan=False))
         return
-    console.print(_runs_table(c, f"{len(runs)} runs, whole run (value and ratio to {c['reference']})"))
+    console.print(_runs_table(c, f"{len(c['runs'])} runs, whole run (value and ratio to {c['reference']})"))
 
 
 @app.command("bound")
@@ -501,7 +510,7 @@ def simulate_cmd(
 
 @app.command("figures")
 def figures_cmd(
-    run: Annotated[Path, typer.Argument(help="A `coham simulate` run (.parquet or .csv).")],
+    runs: Annotated[list[Path], typer.Argument(help=RUNS_HELP)],
     out_dir: Annotated[Path, typer.Option("-o", "--out-dir", help="Folder for the PNG and SVG files.")],
 ) -> None:
     """The paper's figures from a run: CAZ, onset lead/lag, traces, G coordination, rates, Holly, boxplots."""
@@ -510,7 +519,7 @@ def figures_cmd(
     try:
         bar, update = _progress_runner(f"drawing {len(FIGURES)} figures")
         with bar:
-            paths = figures(run, out_dir, progress=update)
+            paths = figures(runs, out_dir, progress=update)
     except CohamError as e:
         raise _fail(e) from None
     console.print(f"wrote {len(paths)} files to {out_dir}: " + ", ".join(sorted({p.stem for p in paths})))
@@ -518,15 +527,17 @@ def figures_cmd(
 
 @app.command("report")
 def report_cmd(
-    run: Annotated[Path, typer.Argument(help="A `coham simulate` run (.parquet or .csv).")],
+    runs: Annotated[list[Path], typer.Argument(help=RUNS_HELP)],
     output: Annotated[Path, typer.Option("-o", "--output", help="The HTML file to write.")],
 ) -> None:
     """One self-contained, offline HTML report: summary, linked time series, onsets, animation."""
     from coham.viz.html import report
 
     try:
+        if any(output.resolve() == r.resolve() for r in runs):
+            raise InputError(f"{output}: refusing to write the report onto one of its runs")
         with console.status("writing the report"):
-            path = report(run, output)
+            path = report(runs, output)
     except CohamError as e:
         raise _fail(e) from None
     console.print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, works offline)")

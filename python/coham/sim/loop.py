@@ -23,6 +23,7 @@ from coham.aircraft.fcs import NzLaw
 from coham.aircraft.pilot import Pilot, PilotGains
 from coham.config import CueConfig, default_config
 from coham.metrics import g_peaks, summarize
+from coham.runs import PREFIXES  # each filter's column prefix (rm_theta_cabin_deg, ...)
 from coham.sim.scenario import Scenario
 
 FLIGHT_COLUMNS = (
@@ -44,8 +45,6 @@ FLIGHT_COLUMNS = (
     "lat_deg",
     "lon_deg",
 )
-#: Column prefix of each filter in a simulation run (``rm_theta_cabin_deg``, ...).
-PREFIXES = {"rocketman": "rm", "coham": "coham", "coham-smooth": "smooth", "predictive": "predictive"}
 #: The filters a simulation cues by default (the paper's two; the figures and report show them).
 DEFAULT_FILTERS = ("rocketman", "coham")
 

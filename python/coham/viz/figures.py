@@ -268,7 +268,9 @@ FIGURES = {
 
 
 def figures(run, out_dir: str | Path, progress=None) -> list[Path]:
-    """Write every figure of :data:`FIGURES` as PNG and SVG into ``out_dir``; returns the paths."""
+    """Write every figure of :data:`FIGURES` as PNG and SVG into ``out_dir``; returns the paths.
+    ``run``: a ``coham simulate`` run, or a list of runs of one log (``coham cue`` outputs of
+    Rocket Man and COHAM...), as files or DataFrames."""
     df = load_run(run)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

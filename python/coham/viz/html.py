@@ -22,7 +22,7 @@ from plotly.subplots import make_subplots
 
 from coham.io import write_text
 from coham.metrics import METRIC_KEYS, METRIC_LABELS, compare, g_peaks, summarize
-from coham.viz.runs import COLOR, FILTERS, LABEL, load_run, view
+from coham.viz.runs import COLOR, FILTERS, LABEL, load_runs, view
 
 MAX_POINTS = 6000  # per trace in the time series: keeps the file small, zoom stays useful
 ANIMATION_FRAMES = 240
@@ -313,6 +313,8 @@ th:first-child, td:first-child {{ text-align: left; }}
 <body>
 <h1>{title}</h1>
 <p class="note">{meta}</p>
+<h2>Runs: how each was made</h2>
+{provenance}
 <h2>Summary: Rocket Man against COHAM</h2>
 {summary}
 <h2>Time series (drag to zoom; the axes are linked)</h2>
@@ -326,15 +328,43 @@ th:first-child, td:first-child {{ text-align: left; }}
 """
 
 
+def _provenance_table(runs) -> str:
+    """One row per run: its file, filter, platform, input (and the first 12 hex digits of its
+    sha256), scenario and seed, coham version and creation time, from its provenance."""
+    head = ("run", "file", "filter", "platform", "input", "sha256", "scenario / seed", "coham", "created")
+    rows = []
+    for r in runs:
+        m = r.meta or {}
+        inp = m.get("input") or {}
+        scen = m.get("scenario")
+        rows.append(
+            (
+                r.label,
+                Path(r.path).name if r.path and r.path != "run" else "-",
+                r.filter,
+                (m.get("platform") or {}).get("name") or "-",
+                Path(inp["path"]).name if inp.get("path") else "-",
+                (inp.get("sha256") or "-")[:12],
+                f"{scen} / {m.get('seed')}" if scen else "-",
+                f"{m.get('version', '-')} {(m.get('git_revision') or '')[:8]}".strip(),
+                m.get("created_utc") or "-",
+            )
+        )
+    cells = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(str(v))}</td>" for v in row) + "</tr>" for row in rows
+    )
+    return "<table><tr>" + "".join(f"<th>{h}</th>" for h in head) + f"</tr>{cells}</table>"
+
+
 def report(run, output: str | Path, title: str | None = None) -> Path:
-    """Write the self-contained HTML report of a ``coham simulate`` run; returns its path."""
+    """Write the self-contained HTML report of runs of one log (a ``coham simulate`` run, or
+    ``coham cue`` outputs of Rocket Man and COHAM, ...); returns its path."""
     from coham import __version__
 
-    df = load_run(run)
+    df, runs = load_runs(run)
     s = {f: summarize(view(df, f)) for f in FILTERS}
-    name = title or (
-        f"coham report: {Path(run).name}" if not isinstance(run, pd.DataFrame) else "coham report"
-    )
+    files = sorted({Path(r.path).name for r in runs if r.path and r.path != "run"})
+    name = title or (f"coham report: {', '.join(files)}" if files else "coham report")
     peaks = g_peaks(df["nz_cg_g"].to_numpy())
     meta = (
         f"{len(df):,} samples over {df['t_s'].iloc[-1]:.0f} s; {len(peaks)} aircraft G peaks above 2 G "
@@ -346,6 +376,7 @@ def report(run, output: str | Path, title: str | None = None) -> Path:
         meta=html.escape(meta),
         plotlyjs=get_plotlyjs(),
         summary=_summary_table(s),
+        provenance=_provenance_table(runs),
         series=pio.to_html(time_series(df), include_plotlyjs=False, full_html=False, config=cfg),
         onsets=_onset_table(s),
         anim=pio.to_html(animation(df), include_plotlyjs=False, full_html=False, config=cfg, auto_play=False),
