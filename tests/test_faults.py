@@ -235,3 +235,13 @@ def test_unwritable_model_cache_is_a_clear_error(tmp_path):
     blocker.write_text("x")
     with pytest.raises(jsbsim_f16.AircraftError, match="set COHAM_CACHE to a writable folder"):
         jsbsim_f16.patched_root(blocker / "cache")
+
+
+def test_help_keeps_units_and_has_readable_placeholders():
+    r = coham("cue", "--help")
+    assert r.returncode == 0
+    assert 't_s="stamp [ms]"' in r.stdout and "[columns]" in r.stdout, "brackets survive"
+    assert "-o, --output PATH" in r.stdout and "--filter TEXT" in r.stdout
+    assert "<str>" not in r.stdout
+    r = coham("summary", "--help")
+    assert "CAZ half-width [deg]" in r.stdout and "--caz-deg NUMBER" in r.stdout

@@ -93,8 +93,8 @@ def cue_cmd(
         typer.Option(
             "--map",
             metavar='COLUMN="HEADER"',
-            help='Which header holds an input column, e.g. nz_g="Nz pilot" or t_s="stamp \\[ms]" '
-            "(repeatable; over the config's \\[columns]).",
+            help='Which header holds an input column, e.g. nz_g="Nz pilot" or t_s="stamp [ms]" '
+            "(repeatable; over the config's [columns]).",
         ),
     ] = None,
     nz_units: Annotated[

@@ -6,7 +6,8 @@ import os
 import signal
 import sys
 import traceback
-from collections.abc import Callable
+import typing
+from pathlib import Path
 
 import typer
 from rich.console import Console
@@ -57,7 +58,31 @@ def _os_message(e: OSError) -> str:
     return f"{where}: {e.strerror or e}"
 
 
-def run_app(app: Callable[[], object]) -> None:
+_METAVARS = {Path: "PATH", float: "NUMBER", int: "INTEGER", str: "TEXT"}
+
+
+def tidy_metavars(command):
+    """Readable help placeholders everywhere: arguments by their name (``RUN...``), options by
+    their type (``PATH``, ``NUMBER``, ``TEXT``) where no explicit metavar was given (typer's own
+    read ``{db}`` and ``<list[Path]>``). ``command`` is the command tree typer builds (typer
+    vendors click: it is handled through its attributes, with a fallback to typer's own)."""
+    for param in getattr(command, "params", []):
+        if getattr(param, "metavar", "given") is not None or getattr(param, "is_flag", False):
+            continue
+        if getattr(param, "param_type_name", None) == "argument":
+            param.metavar = (param.name or "arg").upper() + ("..." if param.nargs == -1 else "")
+            continue
+        ann = getattr(getattr(param, "type_descriptor", None), "annotation", None)
+        if typing.get_origin(ann) is list:
+            ann = (typing.get_args(ann) or (str,))[0]
+        if ann in _METAVARS:
+            param.metavar = _METAVARS[ann]
+    for sub in getattr(command, "commands", {}).values():
+        tidy_metavars(sub)
+    return command
+
+
+def run_app(app: typer.Typer) -> None:
     """Run a typer app as a command line: errors end in ``error: ...`` and exit status 2, never
     in a traceback (``COHAM_DEBUG=1`` prints it for a bug report); SIGTERM cleans up like
     Ctrl-C (exit 143; Ctrl-C 130); a closed pipe (``coham ... | head``) ends quietly with 0."""
@@ -65,7 +90,7 @@ def run_app(app: Callable[[], object]) -> None:
     debug = os.environ.get("COHAM_DEBUG", "") not in ("", "0")
     try:
         try:
-            app()
+            tidy_metavars(typer.main.get_command(app))()
         finally:
             sys.stdout.flush()  # a closed pipe shows here, inside the handlers below
     except BrokenPipeError:

@@ -29,7 +29,11 @@ from coham.experiment.storage import ExperimentError, SaveError, Store
 from coham.experiment.tables import RENDERERS, compute_tables, to_rich
 from coham.io import write_text
 
-app = typer.Typer(help="Experiment ratings: MISC, AWS, PBWS, ALAC, AMS, preference.", no_args_is_help=True)
+app = typer.Typer(
+    help="Experiment ratings: MISC, AWS, PBWS, ALAC, AMS, preference.",
+    no_args_is_help=True,
+    rich_markup_mode=None,  # plain help: units in brackets are not markup
+)
 
 DbArg = Annotated[Path, typer.Argument(help="Experiment database (SQLite file).")]
 
