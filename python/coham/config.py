@@ -257,15 +257,52 @@ def load_config(path: str | Path, platform: str | None = None, filter: str | Non
     return merge(base, doc, str(path))
 
 
-def schema_table() -> list[tuple[str, str, str]]:
-    """``(dotted field, unit, meaning)`` for every field, in TOML order (for docs and help)."""
+def schema_table() -> list[tuple[str, str, str, str]]:
+    """``(dotted field, unit, accepted range, meaning)`` for every field, in TOML order (for docs
+    and help; the ranges are the core's, as its error messages state them)."""
     rows = []
     for f in SCHEMA:
         if f["kind"] == "table":
-            rows.append((f"{f['section']}.{f['x_name']}, .{f['y_name']}", "", f["doc"]))
+            rows.append((f"{f['section']}.{f['x_name']}, .{f['y_name']}", "", f.get("range") or "", f["doc"]))
         elif f["kind"] == "choice":
             name = f"{f['section']}.{f['name']}" if f["section"] else f["name"]
-            rows.append((name, "", f"{f['doc']} One of: {', '.join(f['options'])}."))
+            rows.append((name, "", f"one of: {', '.join(f['options'])}", f["doc"]))
         else:
-            rows.append((f"{f['section']}.{f['name']}", f["unit"], f["doc"]))
+            rows.append((f"{f['section']}.{f['name']}", f["unit"], f.get("range") or "", f["doc"]))
     return rows
+
+
+def config_reference() -> str:
+    """``docs/configuration.md``: every field with its unit, accepted range, default (Desdemona,
+    COHAM) and meaning, generated from the core's schema (``tools/gen_config_doc.py``; a test
+    keeps the committed file current)."""
+    defaults = default_config("desdemona", "coham").to_dict()
+
+    def default(dotted: str) -> str:
+        section, _, name = dotted.partition(".")
+        if not name:
+            return str(defaults.get(section, ""))
+        if "," in name:  # a table: both lists
+            sec = defaults.get(section, {})
+            return "; ".join(f"{k} = {v}" for k, v in sec.items())
+        v = defaults.get(section, {}).get(name, "")
+        return f"{v:g}" if isinstance(v, float) else str(v)
+
+    lines = [
+        "# Configuration reference",
+        "",
+        "Generated from the core's schema by `tools/gen_config_doc.py` (do not edit by hand; a test",
+        "checks it is current). Every field can be set in a TOML file (`[section]` then `name = value`),",
+        "from Python (`coham.default_config(...).replace(section={...})`) and from C",
+        '(`coham_config_set(cfg, "section.name", value)`). A value outside its accepted range is refused',
+        "with the field named and the range stated; the ranges keep every output finite. Defaults are",
+        "those of the `desdemona` preset running `coham`; the sample time `dt_s` must lie in",
+        "1e-5 to 1 s.",
+        "",
+        "| field | unit | accepted | default | meaning |",
+        "|---|---|---|---|---|",
+    ]
+    for name, unit, rng, doc in schema_table():
+        cells = [f"`{name}`", unit, rng, default(name), doc]
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    return "\n".join(lines) + "\n"

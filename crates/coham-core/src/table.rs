@@ -38,6 +38,9 @@ impl Table {
                     return Err(ConfigError::TableNotIncreasing(field));
                 }
                 table.slope[i] = (y[i] - y[i - 1]) / (x[i] - x[i - 1]);
+                if !table.slope[i].is_finite() {
+                    return Err(ConfigError::OutOfRange(field)); // x too close for its y step
+                }
             }
         }
         Ok(table)
@@ -116,6 +119,15 @@ mod tests {
         assert_eq!(
             Table::try_new(&[0.0, f64::NAN], &[0.0, 1.0], "g").unwrap_err(),
             ConfigError::NonFinite("g")
+        );
+        // x values a subnormal apart: the slope overflows, so the table is refused.
+        assert_eq!(
+            Table::try_new(&[0.0, 5e-324], &[1.0, 40.0], "g").unwrap_err(),
+            ConfigError::OutOfRange("g")
+        );
+        assert_eq!(
+            Table::try_new(&[-1e300, 1e300], &[-1e300, 1e300], "g").map(|t| t.eval(0.0)),
+            Ok(0.0)
         );
     }
 }

@@ -401,3 +401,104 @@ proptest! {
         }
     }
 }
+
+/// Sets one number field by its dotted name (the schema's visitor, as the C ABI does).
+struct SetField<'a>(&'a str, f64, bool);
+
+impl coham_core::schema::Visitor for SetField<'_> {
+    type Error = ();
+    fn number(&mut self, f: &coham_core::schema::NumberField, value: &mut f64) -> Result<(), ()> {
+        if format!("{}.{}", f.section, f.name) == self.0 {
+            *value = self.1;
+            self.2 = true;
+        }
+        Ok(())
+    }
+    fn table(
+        &mut self,
+        _: &coham_core::schema::TableField,
+        _: &mut coham_core::Table,
+    ) -> Result<(), ()> {
+        Ok(())
+    }
+    fn choice(&mut self, _: &coham_core::schema::ChoiceField, _: &mut usize) -> Result<(), ()> {
+        Ok(())
+    }
+}
+
+fn with_field(name: &str, value: f64) -> CueConfig {
+    let mut cfg = CueConfig::preset("desdemona", FilterKind::Predictive).unwrap();
+    let mut v = SetField(name, value, false);
+    cfg.visit(&mut v).unwrap();
+    assert!(v.2, "no field {name}");
+    cfg
+}
+
+/// Every field has a stated range (`error::RANGES`, shown in error messages), every stated
+/// range is a field, and each simple numeric bound holds on both sides: the value at the bound
+/// is accepted, one just beyond it is refused naming the field.
+#[test]
+fn stated_ranges_are_the_accepted_ranges() {
+    use coham_core::error::{accepted_range, RANGES};
+    use coham_core::schema::{fields, Field};
+    let mut names = Vec::new();
+    fields(|f| match f {
+        Field::Number(n) => names.push(format!("{}.{}", n.section, n.name)),
+        Field::Table(t) => names.push(t.section.to_string()),
+        Field::Choice(_) => {}
+    });
+    for n in &names {
+        assert!(accepted_range(n).is_some(), "no stated range for {n}");
+    }
+    for (field, _) in RANGES {
+        assert!(
+            names.iter().any(|n| n == field) || ["dt_s", "caz.half_width_deg"].contains(field),
+            "{field} is stated but is no field"
+        );
+    }
+    let msg = Cue::try_build(&with_field("platform.arm_radius_m", 0.05), 0.01).unwrap_err();
+    assert!(
+        msg.to_string().ends_with("(accepted: 0.1 to 100 m)"),
+        "{msg}"
+    );
+    // (field, accepted value at the bound, refused value just beyond it)
+    let bounds: &[(&str, f64, f64)] = &[
+        ("platform.arm_radius_m", 0.1, 0.099),
+        ("platform.arm_radius_m", 100.0, 100.01),
+        ("coham.lp2_damping", 100.0, 100.01),
+        ("coham.lp2_natural_freq_rad_s", 1000.0, 1000.1),
+        ("coham.g_low_g", 1.0, 0.999),
+        ("coham_smooth.soft_clamp_width_norm", 1.0, 1.001),
+        ("coham_smooth.acc_reserve_norm", 0.949, 0.95),
+        ("coham_smooth.restore_factor", 1.0, 0.999),
+        ("predictive.horizon_s", 8.0, 10.01),
+        ("predictive.stick_lead_s", 5.0, 5.01),
+        ("predictive.aircraft_natural_freq_rad_s", 100.0, 100.1),
+        ("predictive.aircraft_damping", 10.0, 10.01),
+        ("predictive.rate_weight", 1e6, 1.01e6),
+        ("predictive.max_iterations", 100.0, 101.0),
+        ("predictive.max_iterations", 1.0, 0.0),
+        ("predictive.acc_reserve_norm", 0.949, 0.95),
+        ("input_limits.fault_hold_s", 60.0, 60.01),
+    ];
+    for &(field, good, bad) in bounds {
+        let mut ok = with_field(field, good);
+        if field == "predictive.horizon_s" {
+            ok.predictive.knots = 40.0; // 8 s over 40 knots: 0.2 s apart
+        }
+        assert!(
+            Cue::try_build(&ok, 0.01).is_ok(),
+            "{field} = {good} refused: {:?}",
+            Cue::try_build(&ok, 0.01).err()
+        );
+        let e = Cue::try_build(&with_field(field, bad), 0.01).unwrap_err();
+        assert_eq!(e.field(), field, "{field} = {bad}");
+    }
+    assert!(Cue::try_build(&with_field("coham.g_low_g", 1.0), 1e-5).is_ok());
+    assert_eq!(
+        Cue::try_build(&with_field("coham.g_low_g", 1.0), 0.99e-5)
+            .unwrap_err()
+            .field(),
+        "dt_s"
+    );
+}

@@ -290,6 +290,8 @@ fn config_schema<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
                     d.set_item("name", n.name)?;
                     d.set_item("unit", n.unit)?;
                     d.set_item("doc", n.doc)?;
+                    let dotted = format!("{}.{}", n.section, n.name);
+                    d.set_item("range", coham_core::error::accepted_range(&dotted))?;
                 }
                 Field::Table(t) => {
                     d.set_item("kind", "table")?;
@@ -298,6 +300,7 @@ fn config_schema<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
                     d.set_item("x_name", t.x_name)?;
                     d.set_item("y_name", t.y_name)?;
                     d.set_item("doc", t.doc)?;
+                    d.set_item("range", coham_core::error::accepted_range(t.section))?;
                 }
                 Field::Choice(c) => {
                     d.set_item("kind", "choice")?;
