@@ -18,8 +18,8 @@ use std::cell::Cell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Once;
 
-use coham_core::schema::{ChoiceField, NumberField, TableField, Visitor};
-use coham_core::table::{Table, TABLE_MAX_POINTS};
+use coham_core::schema::{self, Access};
+use coham_core::table::TABLE_MAX_POINTS;
 use coham_core::{Cue, CueConfig, CueInput, CueState, FilterKind};
 
 pub use coham_core::CueOutput;
@@ -227,103 +227,10 @@ pub unsafe extern "C" fn coham_config_default(
     })
 }
 
-/// Finds one field by its dotted name and reads or writes it.
-struct ByName<'a> {
-    name: &'a str,
-    action: Action<'a>,
-    found: bool,
-}
-
-enum Action<'a> {
-    SetNumber(f64),
-    GetNumber(f64),
-    SetChoice(&'a str),
-    SetTable(&'a [f64], &'a [f64]),
-}
-
-/// The ways a by-name access fails.
-enum Miss {
-    BadValue,
-}
-
-fn dotted_eq(section: &str, name: &str, dotted: &str) -> bool {
-    if section.is_empty() {
-        return dotted == name;
-    }
-    dotted.len() == section.len() + 1 + name.len()
-        && dotted.starts_with(section)
-        && dotted.as_bytes()[section.len()] == b'.'
-        && dotted.ends_with(name)
-}
-
-impl Visitor for ByName<'_> {
-    type Error = Miss;
-    fn number(&mut self, f: &NumberField, value: &mut f64) -> Result<(), Miss> {
-        if dotted_eq(f.section, f.name, self.name) {
-            self.found = true;
-            match self.action {
-                Action::SetNumber(v) => *value = v,
-                Action::GetNumber(ref mut out) => *out = *value,
-                _ => return Err(Miss::BadValue),
-            }
-        }
-        Ok(())
-    }
-    fn table(&mut self, f: &TableField, value: &mut Table) -> Result<(), Miss> {
-        if f.section == self.name {
-            self.found = true;
-            match self.action {
-                Action::SetTable(x, y) => {
-                    *value = Table::try_new(x, y, f.section).map_err(|_| Miss::BadValue)?
-                }
-                _ => return Err(Miss::BadValue),
-            }
-        }
-        Ok(())
-    }
-    fn choice(&mut self, f: &ChoiceField, index: &mut usize) -> Result<(), Miss> {
-        if dotted_eq(f.section, f.name, self.name) {
-            self.found = true;
-            match self.action {
-                Action::SetChoice(option) => {
-                    let option = if f.name == "filter" {
-                        FilterKind::from_name(option)
-                            .map(|k| k.name())
-                            .unwrap_or(option)
-                    } else {
-                        option
-                    };
-                    *index = f
-                        .options
-                        .iter()
-                        .position(|o| *o == option)
-                        .ok_or(Miss::BadValue)?
-                }
-                _ => return Err(Miss::BadValue),
-            }
-        }
-        Ok(())
-    }
-}
-
-/// Apply `action` to the field `name` of `config`; `Err` for an unknown field or a bad value.
-fn by_name(config: &mut CueConfig, name: &str, action: Action<'_>) -> Result<f64, CohamResult> {
-    let mut v = ByName {
-        name,
-        action,
-        found: false,
-    };
-    let mut copy = *config;
-    match copy.visit(&mut v) {
-        Ok(()) if v.found => {
-            *config = copy;
-            Ok(match v.action {
-                Action::GetNumber(x) => x,
-                _ => 0.0,
-            })
-        }
-        _ => Err(CohamResult::CohamInvalidArgument),
-    }
+/// Apply `access` to the field `name` of `config` (the core's [`schema::by_name`]);
+/// `COHAM_INVALID_ARGUMENT` for an unknown field or a bad value.
+fn by_name(config: &mut CueConfig, name: &str, access: Access<'_>) -> Result<f64, CohamResult> {
+    schema::by_name(config, name, access).map_err(|_| CohamResult::CohamInvalidArgument)
 }
 
 /// Set the number field `field` (dotted, e.g. `"platform.tilt_acc_max_deg_s2"`, units in its
@@ -348,7 +255,7 @@ pub unsafe extern "C" fn coham_config_set(
             Ok(s) => s,
             Err(r) => return r,
         };
-        match by_name(&mut inner.config, name, Action::SetNumber(value)) {
+        match by_name(&mut inner.config, name, Access::SetNumber(value)) {
             Ok(_) => CohamResult::CohamOk,
             Err(r) => r,
         }
@@ -379,7 +286,7 @@ pub unsafe extern "C" fn coham_config_get(
             Err(r) => return r,
         };
         let mut copy = inner.config;
-        match by_name(&mut copy, name, Action::GetNumber(0.0)) {
+        match by_name(&mut copy, name, Access::GetNumber) {
             Ok(x) => {
                 // SAFETY: checked non-NULL; the caller guarantees validity for writes.
                 unsafe { value.write(x) };
@@ -411,7 +318,7 @@ pub unsafe extern "C" fn coham_config_set_choice(
             (Ok(n), Ok(o)) => (n, o),
             (Err(r), _) | (_, Err(r)) => return r,
         };
-        match by_name(&mut inner.config, name, Action::SetChoice(opt)) {
+        match by_name(&mut inner.config, name, Access::SetChoice(opt)) {
             Ok(_) => CohamResult::CohamOk,
             Err(r) => r,
         }
@@ -455,7 +362,7 @@ pub unsafe extern "C" fn coham_config_set_table(
                 core::slice::from_raw_parts(y, n),
             )
         };
-        match by_name(&mut inner.config, name, Action::SetTable(xs, ys)) {
+        match by_name(&mut inner.config, name, Access::SetTable(xs, ys)) {
             Ok(_) => CohamResult::CohamOk,
             Err(r) => r,
         }

@@ -118,6 +118,119 @@ pub fn fields(mut f: impl FnMut(Field)) {
     let Ok(()) = cfg.visit(&mut Lister(&mut f));
 }
 
+/// What [`by_name`] does with the field it finds.
+#[derive(Clone, Copy, Debug)]
+pub enum Access<'a> {
+    /// Set a number field.
+    SetNumber(f64),
+    /// Read a number field (the value comes back from [`by_name`]).
+    GetNumber,
+    /// Set a choice field to the option of this name (`filter` also takes `rm`).
+    SetChoice(&'a str),
+    /// Set a table from its x and y lists.
+    SetTable(&'a [f64], &'a [f64]),
+}
+
+/// Why [`by_name`] refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ByNameError {
+    /// No field of that name (or of that kind).
+    UnknownField,
+    /// The field exists, but the value does not fit it (unknown option, bad table).
+    BadValue,
+}
+
+struct ByName<'a> {
+    name: &'a str,
+    access: Access<'a>,
+    got: f64,
+    found: bool,
+}
+
+fn dotted_eq(section: &str, name: &str, dotted: &str) -> bool {
+    if section.is_empty() {
+        return dotted == name;
+    }
+    dotted.len() == section.len() + 1 + name.len()
+        && dotted.starts_with(section)
+        && dotted.as_bytes()[section.len()] == b'.'
+        && dotted.ends_with(name)
+}
+
+impl Visitor for ByName<'_> {
+    type Error = ByNameError;
+    fn number(&mut self, f: &NumberField, value: &mut f64) -> Result<(), ByNameError> {
+        if dotted_eq(f.section, f.name, self.name) {
+            self.found = true;
+            match self.access {
+                Access::SetNumber(v) => *value = v,
+                Access::GetNumber => self.got = *value,
+                _ => return Err(ByNameError::UnknownField),
+            }
+        }
+        Ok(())
+    }
+    fn table(&mut self, f: &TableField, value: &mut Table) -> Result<(), ByNameError> {
+        if f.section == self.name {
+            self.found = true;
+            match self.access {
+                Access::SetTable(x, y) => {
+                    *value = Table::try_new(x, y, f.section).map_err(|_| ByNameError::BadValue)?
+                }
+                _ => return Err(ByNameError::UnknownField),
+            }
+        }
+        Ok(())
+    }
+    fn choice(&mut self, f: &ChoiceField, index: &mut usize) -> Result<(), ByNameError> {
+        if dotted_eq(f.section, f.name, self.name) {
+            self.found = true;
+            match self.access {
+                Access::SetChoice(option) => {
+                    let option = if f.name == "filter" {
+                        crate::FilterKind::from_name(option)
+                            .map(|k| k.name())
+                            .unwrap_or(option)
+                    } else {
+                        option
+                    };
+                    *index = f
+                        .options
+                        .iter()
+                        .position(|o| *o == option)
+                        .ok_or(ByNameError::BadValue)?
+                }
+                _ => return Err(ByNameError::UnknownField),
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Read or write one field of `config` by its name as the TOML files spell it
+/// (`"platform.tilt_acc_max_deg_s2"`, a table's section `"caz"`, `"filter"`): what the C ABI's
+/// setters and the live server's config reader use, so no field is listed by hand anywhere.
+/// `config` changes only on success; a number read comes back as `Ok(value)` (0 otherwise).
+pub fn by_name(
+    config: &mut crate::CueConfig,
+    name: &str,
+    access: Access<'_>,
+) -> Result<f64, ByNameError> {
+    let mut v = ByName {
+        name,
+        access,
+        got: 0.0,
+        found: false,
+    };
+    let mut copy = *config;
+    copy.visit(&mut v)?;
+    if !v.found {
+        return Err(ByNameError::UnknownField);
+    }
+    *config = copy;
+    Ok(v.got)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
