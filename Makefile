@@ -9,7 +9,7 @@ RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml C
 CC ?= cc
 SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
 
-.PHONY: all install browser demo test rust-test c-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers golden header clean
+.PHONY: all install browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers golden header clean
 
 all: test
 
@@ -20,6 +20,8 @@ $(BIN)/python:
 $(STAMP): $(BIN)/python pyproject.toml constraints.txt $(RUST_SRC)
 	@echo "building coham into $(VENV) (Rust core in release mode; a few minutes the first time)"
 	$(BIN)/python -m pip install -q -c constraints.txt -e '.[dev]'
+	cargo build --release -q -p coham-serve
+	install -m 755 target/release/coham-serve $(BIN)/coham-serve
 	@touch $@
 
 install: $(STAMP)
@@ -27,7 +29,7 @@ install: $(STAMP)
 demo: install
 	$(BIN)/coham demo
 
-test: install browser rust-test c-example fuzz-ci py-test
+test: install browser rust-test c-example c-serve-example fuzz-ci py-test
 
 # The report test loads the HTML in headless Chromium (Debian's package); installed here as root.
 browser:
@@ -45,6 +47,15 @@ c-example:
 	$(CC) -std=c11 -Wall -Wextra -Werror -O1 -g $(SAN) -Icrates/coham-capi/include \
 		examples/c/replay.c target/release/libcoham.a -lm -lpthread -ldl -o examples/c/build/replay
 	ASAN_OPTIONS=detect_leaks=1 examples/c/build/replay testdata/golden
+
+# The wire-format client in C against the real server (lockstep), under the sanitizers.
+c-serve-example:
+	cargo build --release -q -p coham-serve
+	@mkdir -p examples/c/build
+	$(CC) -std=c11 -D_DEFAULT_SOURCE -Wall -Wextra -Werror -O1 -g $(SAN) -Icrates/coham-serve/include \
+		examples/c/serve_client.c -lm -o examples/c/build/serve_client
+	@target/release/coham-serve --listen 127.0.0.1:47820 --send 127.0.0.1:47821 --report-s 0 & pid=$$!; \
+	  sleep 0.3; examples/c/build/serve_client 47820 47821; rc=$$?; kill $$pid; wait $$pid 2>/dev/null; exit $$rc
 
 # Random valid configurations and faulty inputs through the C ABI; every output checked against
 # the drive's limits (crates/coham-capi/examples/fuzz.rs). `make fuzz`: 10^8 steps (~1 min on 2

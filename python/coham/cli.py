@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import sys
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any
@@ -541,6 +543,60 @@ def report_cmd(
     except CohamError as e:
         raise _fail(e) from None
     console.print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, works offline)")
+
+
+@app.command("serve")
+def serve_cmd(
+    listen: Annotated[
+        str, typer.Option("--listen", help="HOST:PORT input packets arrive on.")
+    ] = "127.0.0.1:47800",
+    send: Annotated[str, typer.Option("--send", help="HOST:PORT output packets go to.")] = "127.0.0.1:47801",
+    clock: Annotated[
+        str, typer.Option("--clock", help="input (lockstep with the host) or internal (the server's clock).")
+    ] = "input",
+    rate_hz: Annotated[
+        float, typer.Option("--rate-hz", help="Cycle rate [Hz]; the core's dt = 1 / rate.")
+    ] = 100.0,
+    watchdog_ms: Annotated[
+        float,
+        typer.Option(
+            "--watchdog-ms", help="Internal clock: no valid input this long is an input fault [ms]."
+        ),
+    ] = 100.0,
+    filter: Annotated[
+        str | None, typer.Option("--filter", help=f"One of: {', '.join(FILTERS)}, or rm.")
+    ] = None,
+    platform: Annotated[str | None, _platform_option()] = None,
+    config: Annotated[Path | None, typer.Option("--config", help="TOML as for `coham cue --config`.")] = None,
+    record: Annotated[
+        Path | None,
+        typer.Option("--record", help="Record every cycle (.csv, run format, provenance beside it)."),
+    ] = None,
+    realtime: Annotated[bool, typer.Option("--realtime", help="Try SCHED_FIFO and mlockall.")] = False,
+) -> None:
+    """Serve live cueing to a simulator host over UDP (wire format v1, docs/protocol.md): the
+    Rust server coham-serve, with a watchdog that brings the centrifuge to its safe state when
+    the host falls silent. Prints a line with `listening` once bound; Ctrl-C stops it."""
+    from coham.serve import binary
+
+    try:
+        exe = binary()
+    except CohamError as e:
+        raise _fail(e) from None
+    args = [str(exe), "--listen", listen, "--send", send, "--clock", clock, "--rate-hz", repr(rate_hz)]
+    args += ["--watchdog-ms", repr(watchdog_ms)]
+    for flag, value in (
+        ("--filter", filter),
+        ("--platform", platform),
+        ("--config", config),
+        ("--record", record),
+    ):
+        if value is not None:
+            args += [flag, str(value)]
+    if realtime:
+        args.append("--realtime")
+    sys.stdout.flush()
+    os.execv(exe, args)  # the server takes over this process: signals reach it directly
 
 
 def _flight_log(df) -> dict[str, Any]:
