@@ -9,7 +9,7 @@ RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml C
 CC ?= cc
 SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
 
-.PHONY: all install browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers golden header clean
+.PHONY: all install browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve golden header clean
 
 all: test
 
@@ -85,6 +85,10 @@ bench: bench-rust bench-latency bench-py bench-sim bench-filters bench-bound
 
 bench-rust:
 	cargo bench -p coham-core --bench step
+
+# The live server on loopback: round-trip latency, output-period jitter at 100 Hz and 1 kHz.
+bench-serve:
+	cargo run --release -q -p coham-serve --example latency -- --seconds 10
 
 # Per-step latency percentiles of every filter, core and C ABI, at 100 Hz and 1 kHz.
 bench-latency:

@@ -41,7 +41,9 @@ def free_port() -> int:
 
 def serve(*args: str) -> tuple[subprocess.Popen, int, int]:
     listen, send = free_port(), free_port()
-    proc = start_server(["--listen", f"127.0.0.1:{listen}", "--send", f"127.0.0.1:{send}", "--report-s", "0", *args])
+    proc = start_server(
+        ["--listen", f"127.0.0.1:{listen}", "--send", f"127.0.0.1:{send}", "--report-s", "0", *args]
+    )
     return proc, listen, send
 
 
@@ -54,7 +56,9 @@ def stop(proc: subprocess.Popen) -> str:
 def test_lockstep_gives_the_commands_of_coham_cue(filter, tmp_path):
     log = pd.read_csv(EXAMPLE).iloc[:3000]
     record = tmp_path / "live.csv"
-    proc, listen, send = serve("--clock", "input", "--rate-hz", "100", "--filter", filter, "--record", str(record))
+    proc, listen, send = serve(
+        "--clock", "input", "--rate-hz", "100", "--filter", filter, "--record", str(record)
+    )
     with Client(("127.0.0.1", listen), ("127.0.0.1", send)) as c:
         outs = [c.step(r.t_s, r.nz_g, r.stick_pitch_lbf) for r in log.itertuples()]
     err = stop(proc)
@@ -94,7 +98,12 @@ def test_bad_packets_are_never_answered_and_are_counted(tmp_path):
     assert (first.in_seq, second.in_seq) == (1, 2) and second.seq == first.seq + 1
     meta = json.loads((tmp_path / "r.csv.json").read_text())
     counters = meta["serve"]["counters"]
-    assert (counters["valid"], counters["malformed"], counters["duplicate"], counters["out_of_order"]) == (2, 3, 1, 1)
+    assert (counters["valid"], counters["malformed"], counters["duplicate"], counters["out_of_order"]) == (
+        2,
+        3,
+        1,
+        1,
+    )
 
 
 def test_config_errors_name_the_field(tmp_path):

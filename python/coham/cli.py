@@ -599,6 +599,51 @@ def serve_cmd(
     os.execv(exe, args)  # the server takes over this process: signals reach it directly
 
 
+@app.command("bridge")
+def bridge_cmd(
+    simulator: Annotated[str, typer.Argument(help="jsbsim (its SOCKET output) or xplane (DATA or RREF).")],
+    listen: Annotated[
+        str, typer.Option("--listen", help="HOST:PORT the simulator sends to.")
+    ] = "127.0.0.1:5138",
+    server: Annotated[
+        str, typer.Option("--server", help="HOST:PORT of `coham serve --listen`.")
+    ] = "127.0.0.1:47800",
+    jsbsim_xml: Annotated[
+        Path | None,
+        typer.Option("--jsbsim-xml", help="Write the JSBSim output directive for --listen here, then run."),
+    ] = None,
+) -> None:
+    """Forward a flight simulator's own UDP output to `coham serve` as wire-format input
+    (mappings and their sign conventions: coham.serve.bridge). Ctrl-C stops it."""
+    from coham.serve.bridge import jsbsim_bridge, jsbsim_output_xml, xplane_bridge
+
+    def hostport(flag: str, v: str) -> tuple[str, int]:
+        host, _, port = v.rpartition(":")
+        if not host or not port.isdigit():
+            raise InputError(f"{flag}: expected HOST:PORT, got {v!r}")
+        return host, int(port)
+
+    try:
+        src, dst = hostport("--listen", listen), hostport("--server", server)
+        if simulator not in ("jsbsim", "xplane"):
+            raise InputError(f"simulator: expected jsbsim or xplane, got {simulator!r}")
+        if jsbsim_xml is not None:
+            write_text(jsbsim_output_xml(src[0], src[1], 100.0), jsbsim_xml)
+            console.print(
+                f"wrote {jsbsim_xml}: load it with FGFDMExec.set_output_directive or <output file=...>"
+            )
+        bridge = (jsbsim_bridge if simulator == "jsbsim" else xplane_bridge)(src, dst)
+    except (CohamError, OSError) as e:
+        raise _fail(e if isinstance(e, CohamError) else CohamError(f"--listen {listen}: {e}")) from None
+    console.print(f"bridging {simulator} on {listen} to {server}")
+    try:
+        bridge.run()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        console.print(f"forwarded {bridge.forwarded} samples")
+
+
 def _flight_log(df) -> dict[str, Any]:
     """The cueing input of a simulated flight (the cueing does not act back on the aircraft)."""
     return {"t_s": df["t_s"], "nz_g": df["nz_pilot_g"], "stick_pitch_lbf": df["stick_pitch_lbf"]}
