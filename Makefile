@@ -9,7 +9,7 @@ RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml C
 CC ?= cc
 SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
 
-.PHONY: all install browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve golden header clean
+.PHONY: all install install-capi capi-install-check browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve golden header clean
 
 all: test
 
@@ -29,7 +29,7 @@ install: $(STAMP)
 demo: install
 	$(BIN)/coham demo
 
-test: install browser rust-test c-example c-serve-example fuzz-ci py-test
+test: install browser rust-test c-example c-serve-example capi-install-check fuzz-ci py-test
 
 # The report test loads the HTML in headless Chromium (Debian's package); installed here as root.
 browser:
@@ -47,6 +47,27 @@ c-example:
 	$(CC) -std=c11 -Wall -Wextra -Werror -O1 -g $(SAN) -Icrates/coham-capi/include \
 		examples/c/replay.c target/release/libcoham.a -lm -lpthread -ldl -o examples/c/build/replay
 	ASAN_OPTIONS=detect_leaks=1 examples/c/build/replay testdata/golden
+
+# The C library, its headers and a pkg-config file under PREFIX (docs/c-abi.md).
+PREFIX ?= /usr/local
+install-capi:
+	cargo build --release -q -p coham-capi
+	install -d $(PREFIX)/lib/pkgconfig $(PREFIX)/include
+	install -m 644 target/release/libcoham.a $(PREFIX)/lib/
+	install -m 755 target/release/libcoham.so $(PREFIX)/lib/
+	install -m 644 crates/coham-capi/include/coham.h crates/coham-serve/include/coham_wire.h $(PREFIX)/include/
+	printf 'prefix=%s\nlibdir=$${prefix}/lib\nincludedir=$${prefix}/include\n\nName: coham\nDescription: Real-time centrifuge motion cueing (coham core, C ABI)\nVersion: %s\nCflags: -I$${includedir}\nLibs: -L$${libdir} -lcoham\nLibs.private: -lm -lpthread -ldl\n' \
+		"$(abspath $(PREFIX))" "$$(sed -n 's/^version = "\(.*\)"/\1/p' Cargo.toml | head -1)" > $(PREFIX)/lib/pkgconfig/coham.pc
+
+# The installed library, used as a host would: pkg-config, static link, the replay example.
+capi-install-check:
+	$(MAKE) -s install-capi PREFIX=examples/c/build/prefix
+	$(CC) -std=c11 -Wall -Wextra -Werror -O1 examples/c/replay.c \
+		$$(PKG_CONFIG_PATH=examples/c/build/prefix/lib/pkgconfig pkg-config --static --cflags coham) \
+		examples/c/build/prefix/lib/libcoham.a \
+		$$(PKG_CONFIG_PATH=examples/c/build/prefix/lib/pkgconfig pkg-config --static --libs-only-l coham | sed 's/-lcoham//') \
+		-o examples/c/build/replay_installed
+	examples/c/build/replay_installed testdata/golden > /dev/null && echo "installed C ABI: replay passed"
 
 # The wire-format client in C against the real server (lockstep), under the sanitizers.
 c-serve-example:
