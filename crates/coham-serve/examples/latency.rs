@@ -5,7 +5,8 @@
 //!   the period) and the input-to-output latency (a sample's send to the first command that
 //!   uses it: the zero-order hold adds up to one period by design).
 //!
-//! Prints p50 / p99 / max per measure. Usage: `cargo run --release -p coham-serve --example
+//! The server's clock thread and the measuring thread both ask for SCHED_FIFO (granted to
+//! root). Prints p50 / p99 / max per measure. Usage: `cargo run --release -p coham-serve --example
 //! latency -- [--seconds S]`.
 
 use std::net::{SocketAddr, UdpSocket};
@@ -140,7 +141,7 @@ fn internal(rate_hz: f64, seconds: f64) {
         })
     };
     let mut buf = [0u8; OUTPUT_LEN];
-    let mut arrivals: Vec<(Instant, u32)> = Vec::new();
+    let mut arrivals: Vec<(Instant, u32)> = Vec::with_capacity((seconds * rate_hz * 1.2) as usize);
     let until = Instant::now() + Duration::from_secs_f64(seconds);
     while Instant::now() < until {
         if let Ok(k) = client.recv(&mut buf) {
@@ -182,6 +183,9 @@ fn internal(rate_hz: f64, seconds: f64) {
 }
 
 fn main() {
+    // The measuring thread asks for the same real-time priority as the server's clock, so the
+    // jitter is the pipeline's, not the measuring thread's scheduling.
+    println!("measuring thread: {}", server::make_realtime());
     let args: Vec<String> = std::env::args().collect();
     let seconds = args
         .iter()
