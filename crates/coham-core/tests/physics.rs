@@ -491,14 +491,62 @@ fn stated_ranges_are_the_accepted_ranges() {
             "{field} = {good} refused: {:?}",
             Cue::try_build(&ok, 0.01).err()
         );
+        assert_finite_run(&ok, 0.01, field);
         let e = Cue::try_build(&with_field(field, bad), 0.01).unwrap_err();
         assert_eq!(e.field(), field, "{field} = {bad}");
     }
     assert!(Cue::try_build(&with_field("coham.g_low_g", 1.0), 1e-5).is_ok());
+    // Corners of the sample time and of the LP2's discretisation range, every filter.
+    for filter in FilterKind::ALL {
+        let mut c = with_field("coham.lp2_damping", 100.0);
+        c.filter = *filter;
+        c.coham.lp2_natural_freq_rad_s = 0.5; // damping x frequency x dt = 50 at dt = 1 s
+        c.coham_smooth.coham = c.coham;
+        c.coham_smooth.deviation_filter_freq_rad_s = 0.5;
+        assert_finite_run(&c, 1e-5, "dt 1e-5 s");
+        if *filter != FilterKind::Predictive {
+            // (predictive's knots must be at least a sample apart: at dt = 1 s no horizon fits)
+            assert_finite_run(&c, 1.0, "dt 1 s");
+        }
+    }
     assert_eq!(
         Cue::try_build(&with_field("coham.g_low_g", 1.0), 0.99e-5)
             .unwrap_err()
             .field(),
         "dt_s"
     );
+}
+
+/// Run `cfg` (which must be accepted at `dt`) over a pull with faults; every output column
+/// must be finite.
+fn assert_finite_run(cfg: &CueConfig, dt: f64, what: &str) {
+    let c = Cue::try_build(cfg, dt)
+        .unwrap_or_else(|e| panic!("{what} ({}): refused: {e}", cfg.filter.name()));
+    let first = CueInput {
+        nz_g: 1.0,
+        stick_pitch_lbf: 0.0,
+    };
+    let mut st = CueState::trimmed(&c, first);
+    for k in 0..400 {
+        let nz = match k {
+            150..=155 => f64::NAN,
+            _ => 1.0 + 6.0 * ((k as f64) * 0.05).sin().abs(),
+        };
+        let stick = 30.0 * ((k as f64) * 0.05).cos();
+        let o = c.step(
+            &mut st,
+            CueInput {
+                nz_g: nz,
+                stick_pitch_lbf: stick,
+            },
+        );
+        for col in COLUMNS {
+            assert!(
+                (col.get)(&o).is_finite(),
+                "{what} ({}): {} non-finite at step {k}",
+                cfg.filter.name(),
+                col.name
+            );
+        }
+    }
 }
