@@ -644,6 +644,53 @@ def bridge_cmd(
         console.print(f"forwarded {bridge.forwarded} samples")
 
 
+@app.command("sweep")
+def sweep_cmd(
+    spec: Annotated[Path, typer.Argument(help="The sweep's TOML ([sweep], [grid], [random]).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Results: a Parquet dataset (folder).")],
+    scheduler: Annotated[
+        str | None, typer.Option("--scheduler", help="An existing Dask scheduler (tcp://HOST:PORT).")
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option("--workers", min=1, help="Local cluster: worker processes (default: cores).")
+    ] = None,
+    batch_size: Annotated[
+        int | None, typer.Option("--batch-size", min=1, help="Runs per task (default: about 1 s of work).")
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="Extend OUTPUT: run only what is not in it.")
+    ] = False,
+) -> None:
+    """Sweep filters, config fields, logs and flights on Dask; one row per run (and per onset)."""
+    from coham.sweep import load, sweep
+
+    try:
+        sp = load(spec)
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+        bar = Progress(
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeRemainingColumn(),
+            console=console,
+            transient=True,
+        )
+        with bar:
+            task = bar.add_task("sweep", total=None)
+
+            def update(done: int, total: int, note: str) -> None:
+                bar.update(task, completed=done, total=total, description=escape(note))
+
+            r = sweep(sp, output, scheduler, workers, batch_size, resume, progress=update)
+    except CohamError as e:
+        raise _fail(e) from None
+    console.print(
+        f"{r['runs']} runs ({r['skipped']} already in {escape(str(output))}), {r['batches']} batches "
+        f"of {r['batch_size']}, {r['seconds']:.1f} s"
+    )
+
+
 def _flight_log(df) -> dict[str, Any]:
     """The cueing input of a simulated flight (the cueing does not act back on the aircraft)."""
     return {"t_s": df["t_s"], "nz_g": df["nz_pilot_g"], "stick_pitch_lbf": df["stick_pitch_lbf"]}

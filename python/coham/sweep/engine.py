@@ -1,0 +1,225 @@
+"""Running a sweep on Dask: flights flown once per (scenario, seed), runs cued in batches on the
+workers, results streamed to Parquet as each batch finishes.
+
+Output layout (``-o RESULTS.parquet`` is a Parquet dataset, a folder):
+
+- ``RESULTS.parquet/runs/part-*.parquet``: one row per run (``run_id``, ``filter``, ``input``,
+  ``platform``, each swept field by its dotted name, ``worker``, and ``coham summary``'s
+  whole-run measures); each part carries the sweep's provenance;
+- ``RESULTS.parquet/onsets/part-*.parquet``: one row per run and G onset;
+- ``RESULTS.parquet/flights/``: the flown logs (the cueing does not act on the aircraft, so one
+  flight serves every configuration);
+- ``RESULTS.parquet/sweep.json``: the specification and how the sweep was made.
+
+Every part is written whole (temporary file, then rename) by the driver when its batch
+completes, and names its runs; ``--resume`` reads the run ids already written and runs only the
+others, so a sweep killed at any point loses at most the batches in flight and never holds a run
+twice. A worker that dies mid-batch has its batch retried by Dask on another worker.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import time
+from collections.abc import Callable
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from coham import provenance
+from coham.errors import CohamError, InputError
+from coham.io import write_table, write_text
+from coham.metrics import METRIC_KEYS, json_safe
+from coham.sweep.spec import Run, Spec, expand
+
+#: Whole-run keys of ``coham summary`` kept per run besides :data:`METRIC_KEYS`.
+EXTRA_KEYS = ("duration_s", "samples", "fault_samples")
+ONSET_KEYS = ("t_start_s", "t_end_s", "t_peak_s", "peak_g_sim_g", *METRIC_KEYS)
+
+
+def _flight_path(out: Path, name: str, seed: int) -> Path:
+    return out / "flights" / f"{name}-seed{seed}.parquet"
+
+
+def fly(spec: Spec, out: Path, progress: Callable[[str], None] | None = None) -> dict[str, Path]:
+    """Fly each (scenario, seed) once (kept in ``out/flights``; reused when there) and return
+    the log of every input by its key."""
+    logs = {i: Path(i) for i in spec.inputs}
+    for name, seed in spec.scenarios:
+        path = _flight_path(out, name, seed)
+        if not path.is_file():
+            from coham.sim import load_scenario, simulate
+
+            if progress:
+                progress(f"flying {name} seed {seed}")
+            df, _ = simulate(load_scenario(name), seed=seed, platform=spec.platform, filters=("rocketman",))
+            log = pd.DataFrame(
+                {"t_s": df["t_s"], "nz_g": df["nz_pilot_g"], "stick_pitch_lbf": df["stick_pitch_lbf"]}
+            )
+            meta = provenance.make("flight", spec.platform, None, None, None, scenario=name, seed=seed)
+            write_table(log, path, meta)
+        logs[f"scenario:{name}:{seed}"] = path
+    return logs
+
+
+@lru_cache(maxsize=16)
+def _log(path: str) -> pd.DataFrame:
+    """A log, read once per worker process."""
+    from coham.io import read_table
+
+    return read_table(path)
+
+
+def _worker_name() -> str:
+    try:
+        from distributed import get_worker
+
+        return str(get_worker().name)
+    except (ImportError, ValueError):
+        return "local"
+
+
+def run_one(run: Run, log_path: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Cue one run and summarise it: its row and its onset rows."""
+    from coham.config import CueConfig
+    from coham.cueing import cue
+    from coham.metrics import summarize
+
+    out = cue(_log(log_path), config=CueConfig.from_dict(run.config))
+    s = summarize(out)
+    row = {"run_id": run.run_id, "filter": run.filter, "input": run.input, "platform": run.platform}
+    row.update(run.params)
+    row["worker"] = _worker_name()
+    row.update({k: s[k] for k in (*METRIC_KEYS, *EXTRA_KEYS)})
+    row["onsets"] = len(s["onsets"])
+    onsets = [
+        {"run_id": run.run_id, "onset": i, **{k: o[k] for k in ONSET_KEYS}} for i, o in enumerate(s["onsets"])
+    ]
+    return row, onsets
+
+
+def run_batch(runs: list[Run], logs: dict[str, str]) -> tuple[list[dict], list[dict]]:
+    """A task: every run of a batch (on a worker)."""
+    rows, onsets = [], []
+    for r in runs:
+        row, ons = run_one(r, logs[r.input])
+        rows.append(row)
+        onsets.extend(ons)
+    return rows, onsets
+
+
+def done_ids(out: Path) -> set[str]:
+    """Run ids already in the results."""
+    parts = sorted((out / "runs").glob("part-*.parquet"))
+    if not parts:
+        return set()
+    return set(pd.read_parquet(out / "runs", columns=["run_id"])["run_id"])
+
+
+def read_results(out: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The runs table and the onsets table of a sweep, sorted by run id (and onset)."""
+    out = Path(out)
+    if not (out / "runs").is_dir():
+        raise InputError(f"{out}: not a sweep's results (no runs/ folder)")
+    runs = pd.read_parquet(out / "runs").sort_values("run_id", kind="stable").reset_index(drop=True)
+    onsets_dir = out / "onsets"
+    ons = (
+        pd.read_parquet(onsets_dir) if any(onsets_dir.glob("*.parquet")) else pd.DataFrame(columns=["run_id"])
+    )
+    if len(ons):
+        # A sweep killed between a batch's two parts leaves its onsets without runs; resumed,
+        # the batch may be regrouped: keep each run's onsets once, and only for runs present.
+        ons = ons[ons["run_id"].isin(set(runs["run_id"]))].drop_duplicates(["run_id", "onset"])
+        ons = ons.sort_values(["run_id", "onset"], kind="stable").reset_index(drop=True)
+    return runs, ons
+
+
+def _batches(runs: list[Run], size: int) -> list[list[Run]]:
+    return [runs[i : i + size] for i in range(0, len(runs), size)]
+
+
+def _client(scheduler: str | None, workers: int | None):
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise CohamError(
+            "sweeps run on Dask, which is not installed: pip install 'coham[sweep]' (make install does this)"
+        ) from None
+    if scheduler:
+        return Client(scheduler, timeout="10s"), None
+    n = workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+    return Client(cluster), cluster
+
+
+def sweep(
+    spec: Spec,
+    out: str | Path,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    batch_size: int | None = None,
+    resume: bool = False,
+    progress: Callable[[int, int, str], None] | None = None,
+) -> dict[str, Any]:
+    """Run ``spec`` into ``out``; returns counts (``runs``, ``skipped``, ``batches``,
+    ``seconds``, ``batch_size``). ``progress(done, total, note)`` is called as batches finish."""
+    out = Path(out)
+    if out.exists() and not resume:
+        raise InputError(f"{out}: exists; --resume extends it (only the runs not yet in it), or remove it")
+    if out.exists() and not (out / "sweep.json").is_file():
+        raise InputError(f"{out}: exists but is not a sweep's results; refusing to write into it")
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    logs = fly(spec, out, (lambda note: progress(0, 1, note)) if progress else None)
+    digests = {k: provenance.sha256_file(p) for k, p in logs.items()}
+    runs = expand(spec, digests)
+    record = {
+        "spec": json_safe(dataclasses.asdict(spec)),
+        "version": provenance.make("sweep", spec.platform, None)["version"],
+        "created_utc": provenance.make("sweep", spec.platform, None)["created_utc"],
+        "inputs": {k: {"path": str(p), "sha256": digests[k]} for k, p in logs.items()},
+        "runs": len(runs),
+    }
+    write_text(json.dumps(record, indent=1), out / "sweep.json")
+    done = done_ids(out) if resume else set()
+    todo = [r for r in runs if r.run_id not in done]
+    if not todo:
+        return {"runs": len(runs), "skipped": len(runs), "batches": 0, "seconds": 0.0, "batch_size": 0}
+    if batch_size is None:  # about a second per task: the scheduler's overhead is ~1 ms per task
+        t = time.perf_counter()
+        run_one(todo[0], str(logs[todo[0].input]))
+        batch_size = max(1, min(1000, int(1.0 / max(time.perf_counter() - t, 1e-3))))
+    meta = {"sweep": record["spec"], "version": record["version"], "created_utc": record["created_utc"]}
+    client, cluster = _client(scheduler, workers)
+    try:
+        str_logs = {k: str(p) for k, p in logs.items()}
+        batches = _batches(todo, batch_size)
+        futures = client.map(run_batch, batches, logs=str_logs, retries=3, pure=False)
+        from distributed import as_completed
+
+        finished = 0
+        for fut in as_completed(futures):
+            rows, onsets = fut.result()
+            name = hashlib.sha256("".join(r["run_id"] for r in rows).encode()).hexdigest()[:16]
+            if onsets:
+                write_table(pd.DataFrame(onsets), out / "onsets" / f"part-{name}.parquet", meta)
+            write_table(pd.DataFrame(rows), out / "runs" / f"part-{name}.parquet", meta)
+            finished += len(rows)
+            if progress:
+                progress(finished, len(todo), f"{len(rows)} runs on {rows[0]['worker']}")
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return {
+        "runs": len(runs),
+        "skipped": len(runs) - len(todo),
+        "batches": len(batches),
+        "seconds": time.perf_counter() - t0,
+        "batch_size": batch_size,
+    }

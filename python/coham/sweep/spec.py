@@ -1,0 +1,207 @@
+"""A sweep's specification (TOML) and the runs it expands to.
+
+```toml
+[sweep]
+inputs = ["logs/a.csv"]                              # recorded logs, and/or
+scenarios = [{ name = "canyon", seeds = [1, 2] }]   # flights flown once per (scenario, seed)
+filters = ["coham"]
+platform = "desdemona"
+[grid]                                               # any config field by its dotted name
+"coham.caz_deg" = [3.0, 4.0, 5.0]                    # (CAZ: the [caz] table's half-widths,
+"coham.lp2_natural_freq_rad_s" = [0.5, 1.0, 2.0]     #  written "caz.half_width_deg")
+[random]                                             # optional: n samples from ranges
+n = 20
+seed = 1
+"coham_smooth.acc_reserve_norm" = [0.0, 0.5]
+```
+
+Every run is one (input, filter, configuration); its ``run_id`` is a hash of the input's
+content, the filter and the full resolved configuration, so the same run always has the same id
+(``--resume`` skips ids already in the results) and a changed input or default is a new run.
+Grid points and random samples combine: each random sample is crossed with the grid.
+``caz.half_width_deg`` sets a constant CAZ (every point of the ``[caz]`` table).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from coham.config import FILTERS, PLATFORMS, CueConfig, default_config
+from coham.errors import ConfigError
+
+SWEEP_FIELDS = ("inputs", "scenarios", "filters", "platform")
+
+
+@dataclass(frozen=True)
+class Run:
+    """One run of a sweep."""
+
+    run_id: str
+    input: str  # a log's path, or "scenario:NAME:SEED"
+    filter: str
+    platform: str
+    params: dict[str, float]  # the swept fields, by dotted name
+    config: dict[str, Any] = field(repr=False)  # the full resolved config (CueConfig.to_dict())
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A parsed, validated sweep specification."""
+
+    inputs: tuple[str, ...]
+    scenarios: tuple[tuple[str, int], ...]
+    filters: tuple[str, ...]
+    platform: str
+    grid: dict[str, tuple[float, ...]]
+    random_n: int
+    random_seed: int
+    random_ranges: dict[str, tuple[float, float]]
+    source: str
+
+
+def _numbers(values: Any, where: str) -> tuple[float, ...]:
+    if not isinstance(values, list) or not values:
+        raise ConfigError(f"{where}: expected a non-empty list of numbers")
+    out = []
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v):
+            raise ConfigError(f"{where}: expected finite numbers, got {v!r}")
+        out.append(float(v))
+    return tuple(out)
+
+
+def parse(doc: dict[str, Any], source: str, base: Path) -> Spec:
+    """Validate a parsed TOML document; log paths are relative to ``base``."""
+    unknown = set(doc) - {"sweep", "grid", "random"}
+    if unknown:
+        raise ConfigError(
+            f"{source}: unknown section(s) {sorted(unknown)}; expected [sweep], [grid], [random]"
+        )
+    sw = doc.get("sweep")
+    if not isinstance(sw, dict):
+        raise ConfigError(f"{source}: missing [sweep]")
+    bad = set(sw) - set(SWEEP_FIELDS)
+    if bad:
+        raise ConfigError(
+            f"{source}: [sweep]: unknown field(s) {sorted(bad)}; expected {', '.join(SWEEP_FIELDS)}"
+        )
+    inputs = sw.get("inputs", [])
+    if not isinstance(inputs, list) or not all(isinstance(i, str) for i in inputs):
+        raise ConfigError(f"{source}: sweep.inputs: expected a list of file paths")
+    resolved = []
+    for i in inputs:
+        p = (base / i) if not Path(i).is_absolute() else Path(i)
+        if not p.is_file():
+            raise ConfigError(f"{source}: sweep.inputs: no such file {i!r}")
+        resolved.append(str(p))
+    scenarios = []
+    for k, s in enumerate(sw.get("scenarios", [])):
+        where = f"{source}: sweep.scenarios[{k}]"
+        if not isinstance(s, dict) or not isinstance(s.get("name"), str):
+            raise ConfigError(f'{where}: expected {{ name = "canyon", seeds = [1, 2] }}')
+        seeds = s.get("seeds", [1])
+        if not isinstance(seeds, list) or not seeds or not all(isinstance(x, int) and x >= 0 for x in seeds):
+            raise ConfigError(f"{where}: seeds: expected a list of non-negative integers")
+        scenarios += [(s["name"], int(x)) for x in seeds]
+    if not resolved and not scenarios:
+        raise ConfigError(f"{source}: [sweep] needs inputs, scenarios or both")
+    filters = sw.get("filters", ["coham"])
+    if not isinstance(filters, list) or not filters:
+        raise ConfigError(f"{source}: sweep.filters: expected a non-empty list")
+    filters = ["rocketman" if f == "rm" else f for f in filters]
+    for f in filters:
+        if f not in FILTERS:
+            raise ConfigError(f"{source}: sweep.filters: unknown filter {f!r}; expected {', '.join(FILTERS)}")
+    platform = sw.get("platform", "desdemona")
+    if platform not in PLATFORMS:
+        raise ConfigError(f"{source}: sweep.platform: unknown {platform!r}; expected {', '.join(PLATFORMS)}")
+    grid = {k: _numbers(v, f"{source}: grid.{k}") for k, v in (doc.get("grid") or {}).items()}
+    rnd = dict(doc.get("random") or {})
+    n = rnd.pop("n", 0)
+    seed = rnd.pop("seed", 0)
+    if not isinstance(n, int) or n < 0 or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f"{source}: random.n and random.seed: expected non-negative integers")
+    ranges = {}
+    for k, v in rnd.items():
+        lo, hi = (_numbers(v, f"{source}: random.{k}") + (None,))[:2]
+        if hi is None or not lo <= hi:
+            raise ConfigError(f"{source}: random.{k}: expected [low, high] with low <= high")
+        ranges[k] = (lo, hi)
+    if ranges and n == 0:
+        raise ConfigError(f"{source}: [random] has ranges but n = 0")
+    spec = Spec(tuple(resolved), tuple(scenarios), tuple(filters), platform, grid, n, seed, ranges, source)
+    for name in list(grid) + list(ranges):  # every swept field must exist: fail before flying
+        _apply(default_config(platform, filters[0]), {name: (grid.get(name) or ranges[name])[0]}, source)
+    return spec
+
+
+def load(path: str | Path) -> Spec:
+    """Read and validate a sweep specification file."""
+    p = Path(path)
+    try:
+        doc = tomllib.loads(p.read_text())
+    except OSError as e:
+        raise ConfigError(f"{p}: cannot read it: {e.strerror or e}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{p}: not valid TOML: {e}") from None
+    return parse(doc, str(p), p.parent)
+
+
+def _apply(base: CueConfig, params: dict[str, float], source: str) -> CueConfig:
+    """``base`` with each dotted field set (``caz.half_width_deg``: the whole CAZ table)."""
+    d = base.to_dict()
+    for name, value in params.items():
+        section, _, key = name.partition(".")
+        if section not in d or not isinstance(d[section], dict) or key not in d[section]:
+            raise ConfigError(f"{source}: unknown config field {name!r} (see docs/configuration.md)")
+        if isinstance(d[section][key], list):  # a table's y list: a constant
+            d[section][key] = [value] * len(d[section][key])
+        else:
+            d[section][key] = value
+    try:
+        return CueConfig.from_dict(d)
+    except ConfigError as e:
+        raise ConfigError(f"{source}: {params}: {e}") from None
+
+
+def run_id(input_digest: str, filter: str, config: dict[str, Any]) -> str:
+    """A run's identity: the input's content, the filter and the full config."""
+    text = json.dumps(
+        {"input": input_digest, "filter": filter, "config": config}, sort_keys=True, default=str
+    )
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def points(spec: Spec) -> list[dict[str, float]]:
+    """Every parameter point: the grid, crossed with each random sample."""
+    names = list(spec.grid)
+    grid = [dict(zip(names, vals, strict=True)) for vals in itertools.product(*spec.grid.values())] or [{}]
+    if not spec.random_ranges:
+        return grid
+    rng = np.random.default_rng(spec.random_seed)
+    samples = [
+        {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in spec.random_ranges.items()}
+        for _ in range(spec.random_n)
+    ]
+    return [{**g, **r} for r in samples for g in grid]
+
+
+def expand(spec: Spec, digests: dict[str, str]) -> list[Run]:
+    """Every run of the sweep; ``digests`` maps each input (log path or flight key) to the
+    sha256 of its content. A point a filter's config refuses is an error naming the point."""
+    runs = []
+    for inp in list(spec.inputs) + [f"scenario:{n}:{s}" for n, s in spec.scenarios]:
+        for filter in spec.filters:
+            base = default_config(spec.platform, filter)
+            for p in points(spec):
+                cfg = _apply(base, p, spec.source).to_dict()
+                runs.append(Run(run_id(digests[inp], filter, cfg), inp, filter, spec.platform, p, cfg))
+    return runs

@@ -1,0 +1,212 @@
+"""`coham sweep` on Dask: a real cluster (a scheduler and two worker processes started here)
+gives the default engine's rows; a row is `coham cue` + `coham summary` of its configuration;
+a killed sweep resumes without losing or repeating a run; a killed worker loses nothing."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import coham
+import pandas as pd
+import pytest
+from coham.errors import ConfigError, InputError
+from coham.metrics import METRIC_KEYS, summarize
+from coham.sweep import expand, load, read_results, sweep
+from coham.sweep.spec import parse
+
+EXAMPLE = Path(__file__).parents[1] / "python" / "coham" / "data" / "example_pulls.csv"
+COHAM = [sys.executable, "-c", "from coham.cli import main; main()"]
+
+
+def spec_file(tmp_path: Path, grid: str, filters: str = '["coham", "coham-smooth"]') -> Path:
+    short = tmp_path / "short.csv"
+    if not short.exists():
+        pd.read_csv(EXAMPLE).iloc[:2500].to_csv(short, index=False)  # 25 s: fast runs
+    p = tmp_path / "spec.toml"
+    p.write_text(
+        f'[sweep]\ninputs = ["short.csv"]\nfilters = {filters}\nplatform = "desdemona"\n[grid]\n{grid}\n'
+    )
+    return p
+
+
+GRID = '"caz.half_width_deg" = [3.0, 5.0]\n"coham.lp2_natural_freq_rad_s" = [0.5, 1.0, 2.0]'
+
+
+@pytest.mark.parametrize(
+    ("doc", "needle"),
+    [
+        ({"sweep": {"inputs": [], "filters": ["coham"]}}, "needs inputs, scenarios"),
+        ({"sweep": {"inputs": ["nope.csv"]}}, "no such file 'nope.csv'"),
+        ({"sweep": {"scenarios": [{"name": "canyon"}], "filters": ["x"]}}, "unknown filter 'x'"),
+        (
+            {"sweep": {"scenarios": [{"name": "canyon"}]}, "grid": {"coham.nope": [1.0]}},
+            "unknown config field 'coham.nope'",
+        ),
+        (
+            {"sweep": {"scenarios": [{"name": "canyon"}]}, "grid": {"coham.lp2_damping": []}},
+            "grid.coham.lp2_damping",
+        ),
+        (
+            {"sweep": {"scenarios": [{"name": "canyon"}]}, "random": {"coham.lp2_damping": [0.5, 2.0]}},
+            "n = 0",
+        ),
+        ({"sweep": {"scenarios": [{"name": "canyon", "seeds": [-1]}]}}, "seeds"),
+        ({"sweep": {"scenarios": [{"name": "canyon"}], "speed": 1}}, "unknown field(s) ['speed']"),
+    ],
+)
+def test_bad_specs_name_the_field(doc, needle, tmp_path):
+    with pytest.raises(ConfigError) as e:
+        parse(doc, "spec.toml", tmp_path)
+    assert needle in str(e.value)
+
+
+def test_grid_and_random_points_and_stable_ids(tmp_path):
+    sp = parse(
+        {
+            "sweep": {"inputs": [str(EXAMPLE)], "filters": ["coham"]},
+            "grid": {"coham.lp2_damping": [0.7, 1.0]},
+            "random": {"n": 3, "seed": 5, "coham.lp2_natural_freq_rad_s": [0.5, 2.0]},
+        },
+        "s",
+        tmp_path,
+    )
+    runs = expand(sp, {str(EXAMPLE): "abc"})
+    assert len(runs) == 6 and len({r.run_id for r in runs}) == 6
+    assert all(0.5 <= r.params["coham.lp2_natural_freq_rad_s"] <= 2.0 for r in runs)
+    assert [r.run_id for r in expand(sp, {str(EXAMPLE): "abc"})] == [r.run_id for r in runs], "stable"
+    assert expand(sp, {str(EXAMPLE): "abd"})[0].run_id != runs[0].run_id, "a changed input is a new run"
+
+
+def test_a_row_is_cue_and_summary_of_its_config(tmp_path):
+    sp = load(spec_file(tmp_path, GRID))
+    r = sweep(sp, tmp_path / "res.parquet", workers=2, batch_size=4)
+    assert (r["runs"], r["skipped"], r["batches"]) == (12, 0, 3)
+    runs, onsets = read_results(tmp_path / "res.parquet")
+    assert len(runs) == 12 and runs["run_id"].is_unique
+    assert set(runs["worker"]) <= {"0", "1"} and len(set(runs["worker"])) >= 1
+    row = runs[(runs["filter"] == "coham") & (runs["caz.half_width_deg"] == 3.0)].iloc[0]
+    cfg = coham.default_config("desdemona", "coham").replace(
+        caz={"half_width_deg": [3.0, 3.0]},
+        coham={"lp2_natural_freq_rad_s": row["coham.lp2_natural_freq_rad_s"]},
+    )
+    s = summarize(coham.cue(pd.read_csv(tmp_path / "short.csv"), config=cfg))
+    for k in METRIC_KEYS:
+        assert row[k] == s[k], k
+    mine = onsets[onsets["run_id"] == row["run_id"]]
+    assert len(mine) == len(s["onsets"]) == row["onsets"]
+    meta = json.loads((tmp_path / "res.parquet" / "sweep.json").read_text())
+    assert meta["runs"] == 12 and meta["inputs"][str(tmp_path / "short.csv")]["sha256"]
+    with pytest.raises(InputError, match="--resume extends it"):
+        sweep(sp, tmp_path / "res.parquet", workers=1)
+    assert sweep(sp, tmp_path / "res.parquet", workers=1, resume=True)["skipped"] == 12
+
+
+@pytest.fixture()
+def cluster(tmp_path):
+    """A Dask scheduler and two worker processes, as on a lab's machines."""
+    sched_file = tmp_path / "scheduler.json"
+    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+    sched = subprocess.Popen(
+        [sys.executable, "-m", "dask", "scheduler", "--port", "0", "--scheduler-file", str(sched_file),
+         "--dashboard-address", ":0", "--no-show"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
+    )  # fmt: skip
+    deadline = time.monotonic() + 60
+    while not sched_file.exists():
+        assert time.monotonic() < deadline, "the scheduler did not start"
+        time.sleep(0.1)
+    address = json.loads(sched_file.read_text())["address"]
+    workers = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "dask",
+                "worker",
+                address,
+                "--nthreads",
+                "1",
+                "--name",
+                f"w{k}",
+                "--no-nanny",
+                "--no-dashboard",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            env=env,
+        )  # fmt: skip
+        for k in range(2)
+    ]
+    from distributed import Client
+
+    with Client(address, timeout="30s") as c:
+        c.wait_for_workers(2, timeout=60)
+    yield address, workers
+    for p in [*workers, sched]:
+        p.kill()
+        p.wait()
+
+
+def test_a_real_cluster_gives_the_default_engines_rows(cluster, tmp_path):
+    address, _ = cluster
+    sp = load(spec_file(tmp_path, GRID))
+    sweep(sp, tmp_path / "local.parquet", workers=2, batch_size=2)
+    sweep(sp, tmp_path / "remote.parquet", scheduler=address, batch_size=2)
+    a, ao = read_results(tmp_path / "local.parquet")
+    b, bo = read_results(tmp_path / "remote.parquet")
+    assert set(b["worker"]) == {"w0", "w1"}, "both workers of the cluster ran batches"
+    pd.testing.assert_frame_equal(a.drop(columns="worker"), b.drop(columns="worker"))
+    pd.testing.assert_frame_equal(ao, bo)
+
+
+def _parts(out: Path) -> int:
+    return len(list((out / "runs").glob("part-*.parquet")))
+
+
+def test_a_killed_worker_loses_nothing(cluster, tmp_path):
+    address, workers = cluster
+    spec = spec_file(tmp_path, '"coham.lp2_natural_freq_rad_s" = [0.3, 0.5, 0.7, 1.0, 1.5, 2.0, 3.0, 4.0]')
+    out = tmp_path / "res.parquet"
+    driver = subprocess.Popen(
+        [*COHAM, "sweep", str(spec), "-o", str(out), "--scheduler", address, "--batch-size", "1"]
+    )
+    deadline = time.monotonic() + 120
+    while _parts(out) < 2:
+        assert time.monotonic() < deadline and driver.poll() is None, "no progress"
+        time.sleep(0.02)
+    workers[0].kill()  # mid-sweep: its batch in flight is retried on the other worker
+    assert driver.wait(timeout=300) == 0
+    runs, _ = read_results(out)
+    assert len(runs) == 16 and runs["run_id"].is_unique
+
+
+def test_resume_after_a_kill_neither_loses_nor_repeats(tmp_path):
+    spec = spec_file(tmp_path, '"coham.lp2_natural_freq_rad_s" = [0.3, 0.5, 0.7, 1.0, 1.5, 2.0, 3.0, 4.0]')
+    out = tmp_path / "res.parquet"
+    driver = subprocess.Popen(
+        [*COHAM, "sweep", str(spec), "-o", str(out), "--workers", "1", "--batch-size", "1"]
+    )
+    deadline = time.monotonic() + 120
+    while _parts(out) < 3:
+        assert time.monotonic() < deadline and driver.poll() is None, "no progress"
+        time.sleep(0.02)
+    driver.send_signal(signal.SIGKILL)
+    driver.wait()
+    before = _parts(out)
+    assert 3 <= before < 16, before
+    r = subprocess.run(
+        [*COHAM, "sweep", str(spec), "-o", str(out), "--workers", "1", "--resume"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+    runs, onsets = read_results(out)
+    assert len(runs) == 16 and runs["run_id"].is_unique
+    assert not onsets.duplicated(["run_id", "onset"]).any()
