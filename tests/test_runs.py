@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import re
 from pathlib import Path
 
 import coham
@@ -114,6 +113,7 @@ def test_report_and_figures_of_a_recorded_log(cue_pair, tmp_path):
     assert r.exit_code == 0, r.output
     assert len(list((tmp_path / "figs").glob("*.png"))) >= 8
     r = cli("report", str(cue_pair[1]), "-o", str(tmp_path / "one.html"))
-    assert r.exit_code == 2 and re.search(r"give a run of each", r.output)
+    assert r.exit_code == 0, r.output  # any set of runs: one COHAM run alone too
+    assert meta["input"]["sha256"][:12] in (tmp_path / "one.html").read_text()
     r = cli("report", str(cue_pair[1]), "-o", str(cue_pair[1]))
     assert r.exit_code == 2 and "onto one of its runs" in r.output

@@ -508,18 +508,69 @@ def simulate_cmd(
         console.print(_comparison({platform: (summary["rm"], summary["coham"])}))
 
 
+def _experiment_source(experiment: Path | None, dataset: str | None):
+    """The experiment a figures or report command draws: a database file, or the shipped
+    paper dataset (``--dataset paper``)."""
+    if dataset is not None:
+        if dataset != "paper":
+            raise InputError(f"--dataset: expected 'paper', got {dataset!r}")
+        return "paper"
+    if experiment is not None and not experiment.is_file():
+        raise InputError(f"{experiment}: no such experiment database")
+    return experiment
+
+
+EXPERIMENT_HELP = "An experiment database (coham experiment): add its rating charts."
+DATASET_HELP = "'paper': the rating charts of the paper's own data."
+
+
 @app.command("figures")
 def figures_cmd(
-    runs: Annotated[list[Path], typer.Argument(help=RUNS_HELP)],
-    out_dir: Annotated[Path, typer.Option("-o", "--out-dir", help="Folder for the PNG and SVG files.")],
+    runs: Annotated[
+        list[Path] | None, typer.Argument(help=RUNS_HELP + " Runs of several logs are compared.")
+    ] = None,
+    out_dir: Annotated[Path, typer.Option("-o", "--out-dir", help="Folder for the figure files.")] = Path(
+        "figures"
+    ),
+    fmt: Annotated[
+        str, typer.Option("--format", help="png, svg or pdf, or several comma-separated.")
+    ] = "png,svg",
+    onset: Annotated[
+        int | None,
+        typer.Option(
+            "--onset", help="Which G onset (1-based) the onset figures zoom on (default: the highest peak)."
+        ),
+    ] = None,
+    t0: Annotated[
+        float | None, typer.Option("--t0", help="Zoom window start instead of an onset [s].")
+    ] = None,
+    t1: Annotated[float | None, typer.Option("--t1", help="Zoom window end [s].")] = None,
+    experiment: Annotated[Path | None, typer.Option("--experiment", help=EXPERIMENT_HELP)] = None,
+    dataset: Annotated[str | None, typer.Option("--dataset", help=DATASET_HELP)] = None,
 ) -> None:
-    """The paper's figures from a run: CAZ, onset lead/lag, traces, G coordination, rates, Holly, boxplots."""
+    """The paper's figures from runs (CAZ, onset, lead/lag/TTPF, G coordination, lookup, traces,
+    rates, Holly, G peaks, boxplots) and the rating charts of an experiment."""
     from coham.viz.figures import FIGURES, figures
+    from coham.viz.ratings import RATING_FIGURES
 
     try:
-        bar, update = _progress_runner(f"drawing {len(FIGURES)} figures")
+        if onset is not None and (t0 is not None or t1 is not None):
+            raise InputError("--onset or --t0/--t1: give one")
+        source = _experiment_source(experiment, dataset)
+        formats = tuple(f.strip().lower() for f in fmt.split(",") if f.strip())
+        count = (len(FIGURES) if runs else 0) + (len(RATING_FIGURES) if source is not None else 0)
+        bar, update = _progress_runner(f"drawing {count} figures")
         with bar:
-            paths = figures(runs, out_dir, progress=update)
+            paths = figures(
+                runs or None,
+                out_dir,
+                progress=update,
+                formats=formats,
+                onset=onset,
+                t0_s=t0,
+                t1_s=t1,
+                experiment=source,
+            )
     except CohamError as e:
         raise _fail(e) from None
     console.print(f"wrote {len(paths)} files to {out_dir}: " + ", ".join(sorted({p.stem for p in paths})))
@@ -527,20 +578,46 @@ def figures_cmd(
 
 @app.command("report")
 def report_cmd(
-    runs: Annotated[list[Path], typer.Argument(help=RUNS_HELP)],
-    output: Annotated[Path, typer.Option("-o", "--output", help="The HTML file to write.")],
+    runs: Annotated[
+        list[Path] | None, typer.Argument(help=RUNS_HELP + " Runs of several logs are compared.")
+    ] = None,
+    output: Annotated[Path, typer.Option("-o", "--output", help="The HTML file to write.")] = Path(
+        "report.html"
+    ),
+    experiment: Annotated[
+        Path | None, typer.Option("--experiment", help="An experiment database: report its ratings instead.")
+    ] = None,
+    dataset: Annotated[
+        str | None, typer.Option("--dataset", help="'paper': report the paper's own ratings.")
+    ] = None,
+    plotly: Annotated[
+        str, typer.Option("--plotly", help="inline (works offline) or cdn (smaller; needs the network).")
+    ] = "inline",
 ) -> None:
-    """One self-contained, offline HTML report: summary, linked time series, onsets, animation."""
-    from coham.viz.html import report
+    """One self-contained HTML report of any set of runs (provenance, summary, linked time
+    series, onsets, animation), or of an experiment's ratings (--experiment)."""
+    from coham.viz.html import experiment_report, report
 
     try:
-        if any(output.resolve() == r.resolve() for r in runs):
+        source = _experiment_source(experiment, dataset)
+        if any(
+            output.resolve() == r.resolve() for r in [*(runs or []), *([experiment] if experiment else [])]
+        ):
             raise InputError(f"{output}: refusing to write the report onto one of its runs")
+        if source is not None and runs:
+            raise InputError("give runs or --experiment, not both (two reports)")
+        if source is None and not runs:
+            raise InputError("give runs to report, or --experiment DB")
         with console.status("writing the report"):
-            path = report(runs, output)
+            path = (
+                experiment_report(source, output)
+                if source is not None
+                else report(runs, output, plotly=plotly)
+            )
     except CohamError as e:
         raise _fail(e) from None
-    console.print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, works offline)")
+    offline = "works offline" if plotly == "inline" or source is not None else "loads plotly.js from its CDN"
+    console.print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, {offline})")
 
 
 def _flight_log(df) -> dict[str, Any]:

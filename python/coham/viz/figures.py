@@ -36,6 +36,7 @@ from pathlib import Path
 
 import matplotlib
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from coham.errors import InputError
@@ -74,8 +75,11 @@ def _styled(make: Callable[..., Figure]) -> Callable[..., Figure]:
 
 
 def new_figure(width_in: float, height_in: float) -> Figure:
-    """A figure with constrained layout (no pyplot: nothing to close, nothing global)."""
-    return Figure(figsize=(width_in, height_in), layout="constrained")
+    """A figure with constrained layout on an Agg canvas (no pyplot: nothing to close, nothing
+    global; it still draws, saves and shows in a notebook)."""
+    fig = Figure(figsize=(width_in, height_in), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
 
 
 def _note(ax, text: str) -> None:
@@ -228,11 +232,17 @@ def warp(t: np.ndarray, theta: np.ndarray, src_s: Sequence[float], dst_s: Sequen
 
 
 def _rise(t: np.ndarray, th: np.ndarray) -> tuple[float, float]:
-    """When the onset's rotation starts (2 % of the rise) and completes (98 %)."""
-    base, top = th[0], th.max()
-    start = t[np.flatnonzero(th > base + 0.02 * (top - base))[0]]
-    full = t[np.flatnonzero(th >= base + 0.98 * (top - base))[0]]
-    return float(start), float(full)
+    """When the onset's rotation starts and ends: around its fastest moment, the last and the
+    first sample turning at under 2 % of that peak rate. Outside them the path is (nearly) at
+    rest, so re-timing it there adds no rate of its own."""
+    rate = np.abs(np.gradient(th, t))
+    pk = int(np.argmax(rate))
+    slow = rate < 0.02 * rate[pk]
+    before = np.flatnonzero(slow[:pk])
+    after = np.flatnonzero(slow[pk:])
+    start = t[before[-1]] if before.size else t[0]
+    end = t[pk + after[0]] if after.size else t[-1]
+    return float(start), float(end)
 
 
 def _largest(ok: Callable[[float], bool]) -> float:
@@ -260,9 +270,10 @@ def lead_lag_paths(t: np.ndarray, th: np.ndarray, caz: float) -> dict[str, np.nd
 
     lead = _largest(lambda e: inside(e, 0.0))
     lag = _largest(lambda e: inside(0.0, e))
-    both = (lead, lag)
-    while not inside(*both) and both[0] + both[1] > 0:  # the two tails rarely interact
-        both = (max(0.0, both[0] - STRETCH_STEP_S), max(0.0, both[1] - STRETCH_STEP_S))
+    # TTPF: the split of lead and lag with the longest total stretch (on a short onset the two
+    # tails share the CAZ, so the single-sided optima do not simply add up).
+    splits = [(x, _largest(lambda e, x=x: inside(x, e))) for x in np.arange(0.0, lead + 1e-9, STRETCH_STEP_S)]
+    both = max(splits, key=lambda s: s[0] + s[1])
     return {"nominal": th, "lead": path(lead, 0.0), "lag": path(0.0, lag), "ttpf": path(*both)}
 
 

@@ -1,145 +1,287 @@
-"""``coham report RUN -o report.html``: one self-contained HTML file that works offline.
+"""``coham report RUN [RUN ...] -o report.html``: one self-contained HTML file of any set of runs
+(cue outputs, simulate runs, bounds, a sweep's best runs), and ``coham report --experiment DB``:
+the rating tables and charts of a campaign.
 
-plotly.js is inlined once (no network fetches). Sections: the summary table RM against COHAM
-with ratios; linked, zoomable time series; the per-onset table; and an animated top view of the
-arm with side views of the tilted cabins (RM and COHAM) and the GIA, driven by a time slider and
-a play button.
+The page opens with each run's provenance (platform, filter, config, input and its sha256,
+scenario, seed, version), then the summary and per-onset tables, computed from the full data;
+then linked, zoomable time series with one legend group per run, decimated per bucket to its
+minimum and maximum (:mod:`coham.viz.decimate`) so every peak is drawn at its true height; the
+perception panel when the runs carry ``perceived_*`` columns; and an animated top view of the
+arm with side views of the cabins and the GIA. plotly.js is inlined once (facilities are often
+offline); ``plotly="cdn"`` links it instead, for a smaller file.
 """
 
 from __future__ import annotations
 
+import hashlib
 import html
+import json
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 import plotly.graph_objects as go
 import plotly.io as pio
-from plotly.offline import get_plotlyjs
+from plotly.offline import get_plotlyjs, get_plotlyjs_version
 from plotly.subplots import make_subplots
 
+from coham import provenance
+from coham.errors import InputError
 from coham.io import write_text
-from coham.metrics import METRIC_KEYS, METRIC_LABELS, compare, g_peaks, summarize
-from coham.viz.runs import COLOR, FILTERS, LABEL, load_runs, view
+from coham.metrics import METRIC_KEYS, METRIC_LABELS, g_peaks, summarize
+from coham.runs import Run
+from coham.viz import style
+from coham.viz.decimate import minmax
+from coham.viz.runs import AnyRuns, as_runs, caz_deg, flight_labels, group_logs, nz_aircraft_g
 
-MAX_POINTS = 6000  # per trace in the time series: keeps the file small, zoom stays useful
+#: Points per trace in the time series (per-bucket min/max: peaks are kept exactly).
+MAX_POINTS = 4000
 ANIMATION_FRAMES = 240
+#: Most cabins drawn side by side in the animation.
+ANIMATION_CABINS = 4
+PLOTLY_MODES = ("inline", "cdn")
+#: Digits of a sha256 shown in the provenance table (8 are enough to tell files apart by eye).
+SHA_DIGITS = 12
 
 
-def _stride(n: int, most: int) -> int:
-    return max(1, math.ceil(n / most))
+def _esc(v: Any) -> str:
+    return html.escape(str(v))
 
 
-def _summary_table(s: dict[str, dict[str, Any]]) -> str:
-    ratio = compare(s["rm"], s["coham"])
-    rows = "".join(
-        f"<tr><td>{html.escape(METRIC_LABELS[k])}</td><td>{s['rm'][k]:.2f}</td><td>{s['coham'][k]:.2f}</td>"
-        f"<td>{'–' if ratio[k] is None else f'{ratio[k]:.2f}'}</td></tr>"
-        for k in METRIC_KEYS
-    )
-    return (
-        "<table><thead><tr><th>measure</th><th>Rocket Man</th><th>COHAM</th><th>COHAM / RM</th></tr>"
-        f"</thead><tbody>{rows}</tbody></table>"
-    )
+def _table(head: list[str], rows: list[list[Any]], cls: str = "") -> str:
+    """An HTML table in a horizontally scrolling box (wide tables stay readable on a phone)."""
+    th = "".join(f"<th>{_esc(h)}</th>" for h in head)
+    body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in rows)
+    table = f'<table class="{cls}"><thead><tr>{th}</tr></thead><tbody>{body}</tbody></table>'
+    return f'<div class="scroll">{table}</div>'
 
 
-def _onset_table(s: dict[str, dict[str, Any]]) -> str:
-    head = (
-        "<tr><th>t peak [s]</th><th>peak G</th><th>RM peak rate [deg/s]</th><th>COHAM peak rate [deg/s]</th>"
-        "<th>ratio</th><th>RM peak |Ω·θ̇| [deg/s²]</th><th>COHAM peak |Ω·θ̇| [deg/s²]</th>"
-        "<th>COHAM max |mismatch| [deg]</th></tr>"
-    )
+# -- provenance --------------------------------------------------------------------------------
+
+
+def _file_sha(path: str | None) -> str:
+    if not path or path == "run" or not Path(path).is_file():
+        return "-"
+    return provenance.sha256_file(path)[:SHA_DIGITS]
+
+
+def _config_cell(meta: dict[str, Any]) -> str:
+    """The config's digest, its CAZ and COHAM fields, and the whole config on a click."""
+    cfg = meta.get("config") or (meta.get("bound") or {}).get("caz")
+    if not cfg:
+        return "-"
+    text = json.dumps(cfg, sort_keys=True, default=str)
+    digest = hashlib.sha256(text.encode()).hexdigest()[:SHA_DIGITS]
+    caz = (cfg.get("caz") or cfg) if isinstance(cfg, dict) else {}
+    widths = caz.get("half_width_deg") if isinstance(caz, dict) else None
+    summary = f"CAZ {min(widths):g}-{max(widths):g}°" if widths else ""
+    full = html.escape(json.dumps(cfg, indent=1, sort_keys=True, default=str))
+    return f"<details><summary><code>{digest}</code> {summary}</summary><pre>{full}</pre></details>"
+
+
+def _provenance_row(r: Run) -> list[str]:
+    m = r.meta or {}
+    inp = m.get("input") or {}
+    scen = m.get("scenario")
+    seed = m.get("seed")
+    made = f"{scen} / seed {seed if seed is not None else 'none'}" if scen else "-"
+    return [
+        _esc(r.label),
+        _esc(Path(r.path).name if r.path and r.path != "run" else "-"),
+        f"<code>{_file_sha(r.path)}</code>",
+        _esc(r.filter),
+        _esc((m.get("platform") or {}).get("name") or "-"),
+        _config_cell(m),
+        _esc(Path(inp["path"]).name if inp.get("path") else "-"),
+        f"<code>{_esc((inp.get('sha256') or '-')[:SHA_DIGITS])}</code>",
+        _esc(made),
+        _esc(f"{m.get('version', '-')} {(m.get('git_revision') or '')[:8]}".strip()),
+        _esc(m.get("created_utc") or "-"),
+    ]
+
+
+def _provenance_table(runs: list[Run]) -> str:
+    """One row per run: its file and the file's sha256, filter, platform, config (digest, CAZ,
+    the full record on a click), input and its sha256, scenario and seed, coham version and git
+    revision, creation time: what is needed to make the run again."""
+    head = [
+        "run",
+        "file",
+        "file sha256",
+        "filter",
+        "platform",
+        "config",
+        "input",
+        "input sha256",
+        "scenario / seed",
+        "coham",
+        "created (UTC)",
+    ]
+    return _table(head, [_provenance_row(r) for r in runs], "provenance")
+
+
+# -- tables ------------------------------------------------------------------------------------
+
+
+def _summaries(runs: list[Run]) -> dict[str, dict[str, Any]]:
+    return {r.label: summarize(r.data, caz_deg=float(np.median(caz_deg(r))), source=r.label) for r in runs}
+
+
+def _reference_of(group: list[Run]) -> Run | None:
+    return next((r for r in group if r.filter == "rocketman"), None)
+
+
+def _summary_table(runs: list[Run], s: dict[str, dict[str, Any]]) -> str:
+    """Measures per run (columns), with the ratio to Rocket Man of the same log in brackets."""
+    ref_of = {r.label: _reference_of(g) for g in group_logs(runs) for r in g}
     rows = []
-    for a, b in zip(s["rm"]["onsets"], s["coham"]["onsets"], strict=False):
-        r = (
-            b["peak_cabin_rate_deg_s"] / a["peak_cabin_rate_deg_s"]
-            if a["peak_cabin_rate_deg_s"]
-            else float("nan")
-        )
-        rows.append(
-            f"<tr><td>{a['t_peak_s']:.1f}</td><td>{a['peak_g_sim_g']:.2f}</td><td>{a['peak_cabin_rate_deg_s']:.1f}</td>"
-            f"<td>{b['peak_cabin_rate_deg_s']:.1f}</td><td>{r:.2f}</td><td>{a['peak_coriolis_deg_s2']:.1f}</td>"
-            f"<td>{b['peak_coriolis_deg_s2']:.1f}</td><td>{b['max_abs_mismatch_deg']:.2f}</td></tr>"
-        )
-    return f"<table><thead>{head}</thead><tbody>{''.join(rows)}</tbody></table>"
+    for k in METRIC_KEYS:
+        cells = [_esc(METRIC_LABELS[k])]
+        for r in runs:
+            v = s[r.label][k]
+            ref = ref_of[r.label]
+            ratio = ""
+            if ref is not None and ref.label != r.label and s[ref.label][k]:
+                ratio = f' <span class="ratio">({v / s[ref.label][k]:.2f})</span>'
+            cells.append(f"{v:.2f}{ratio}")
+        rows.append(cells)
+    return _table(["measure", *(r.label for r in runs)], rows)
 
 
-def time_series(df: pd.DataFrame) -> go.Figure:
-    k = _stride(len(df), MAX_POINTS)
-    d = df.iloc[::k]
-    rm, co = view(d, "rm"), view(d, "coham")
+def _onset_table(runs: list[Run], s: dict[str, dict[str, Any]]) -> str:
+    """Per G onset of the first log: its peak, and per run the peak rate, peak |Ω·θ̇| and the
+    largest mismatch in it."""
+    group = group_logs(runs)[0]
+    ref = _reference_of(group) or group[0]
+    head = ["#", "t peak [s]", "peak G [G]"]
+    for r in group:
+        head += [
+            f"{r.label} peak rate [deg/s]",
+            f"{r.label} peak |Ω·θ̇| [deg/s²]",
+            f"{r.label} max |mismatch| [deg]",
+        ]
+    rows = []
+    for i, o in enumerate(s[ref.label]["onsets"]):
+        row = [str(i + 1), f"{o['t_peak_s']:.1f}", f"{o['peak_g_sim_g']:.2f}"]
+        for r in group:
+            ons = s[r.label]["onsets"]
+            if i < len(ons):
+                x = ons[i]
+                row += [
+                    f"{x['peak_cabin_rate_deg_s']:.1f}",
+                    f"{x['peak_coriolis_deg_s2']:.1f}",
+                    f"{x['max_abs_mismatch_deg']:.2f}",
+                ]
+            else:
+                row += ["-", "-", "-"]
+        rows.append(row)
+    return _table(head, rows)
+
+
+# -- time series -------------------------------------------------------------------------------
+
+PANELS = ("G-levels", "Cabin pitch", "Mismatch and CAZ", "Cabin pitch rate", "Ω·θ̇")
+UNITS = ("[G]", "[deg]", "[deg]", "[deg/s]", "[deg/s²]")
+
+
+def _perception_columns(runs: list[Run]) -> list[str]:
+    cols: list[str] = []
+    for r in runs:
+        cols += [c for c in r.data.columns if c.startswith("perceived_") and c not in cols]
+    return cols
+
+
+def _line(
+    t: np.ndarray,
+    y: np.ndarray,
+    name: str,
+    group: str,
+    color: str,
+    dash: str = "solid",
+    width: float = 1.0,
+    **kw,
+) -> go.Scattergl | go.Scatter:
+    """One decimated trace, in a legend group; ``meta`` names what it draws (the tests compare
+    its extrema with the data's)."""
+    x, v = minmax(t, np.asarray(y, dtype=float), MAX_POINTS)
+    return go.Scatter(
+        x=x,
+        y=v,
+        name=name,
+        legendgroup=group,
+        legendgrouptitle_text=group,
+        line=dict(color=color, dash=dash, width=width),
+        meta=kw.pop("meta", None),
+        **kw,
+    )
+
+
+def _flight_traces(fig, group: list[Run], name: str) -> None:
+    """A log's own traces, once: the aircraft's G, the simulator G, θ_true and the CAZ lines."""
+    ref = _reference_of(group) or group[0]
+    t = ref.data["t_s"].to_numpy(float)
+    lg = f"flight: {name}"
+    caz = caz_deg(ref)
+    th = ref.data["theta_true_deg"].to_numpy(float)
+    for row, y, label, color, dash in (
+        (1, nz_aircraft_g(ref), "aircraft Nz [G]", style.SIGNAL_COLOR["nz_aircraft"], "solid"),
+        (1, ref.data["g_sim_g"], "simulator G [G]", style.SIGNAL_COLOR["g_act"], "solid"),
+        (2, th, "θ_true [deg]", style.SIGNAL_COLOR["theta_true"], "solid"),
+        (3, caz, "+CAZ [deg]", style.SIGNAL_COLOR["caz"], "dash"),
+        (3, -caz, "-CAZ [deg]", style.SIGNAL_COLOR["caz"], "dash"),
+    ):
+        fig.add_trace(_line(t, y, label, lg, color, dash, meta=[ref.label, label]), row, 1)
+
+
+def _run_traces(fig, r: Run, dash: str, perception: list[str]) -> None:
+    t = r.data["t_s"].to_numpy(float)
+    c = style.color(r.filter)
+    cols = [
+        (1, "g_lead_g", "G_lead [G]"),
+        (1, "g_max_filt_g", "G_max [G]"),
+        (2, "theta_cabin_deg", "cabin [deg]"),
+        (3, "mismatch_deg", "mismatch [deg]"),
+        (4, "cabin_rate_deg_s", "rate [deg/s]"),
+        (5, "coriolis_deg_s2", "Ω·θ̇ [deg/s²]"),
+    ] + [(6, p, p) for p in perception]
+    for row, col, label in cols:
+        if col not in r.data or (row == 1 and r.filter == "rocketman"):
+            continue  # RM has no G coordination of its own (its G_lead is the log's)
+        width = 0.8 if row == 1 else 1.2
+        fig.add_trace(_line(t, r.data[col], label, r.label, c, dash, width, meta=[r.label, col]), row, 1)
+
+
+def time_series(runs: AnyRuns) -> go.Figure:
+    """Linked time series of every run, one legend group per run (click a group's title to hide
+    it), the flight's own traces in a group per log."""
+    rs = as_runs(runs)
+    perception = _perception_columns(rs)
+    titles = PANELS + (("Perception",) if perception else ())
     fig = make_subplots(
-        rows=5,
-        cols=1,
-        shared_xaxes=True,
-        vertical_spacing=0.03,
-        subplot_titles=("G-levels", "Cabin pitch", "Mismatch", "Cabin pitch rate", "Ω·θ̇"),
+        rows=len(titles), cols=1, shared_xaxes=True, vertical_spacing=0.03, subplot_titles=titles
     )
-    t = d["t_s"]
-    fig.add_trace(go.Scatter(x=t, y=d["nz_cg_g"], name="F-16 Nz [G]", line=dict(color="#999", width=1)), 1, 1)
-    fig.add_trace(go.Scatter(x=t, y=co["g_act_g"], name="G_act [G]", line=dict(color=COLOR["rm"])), 1, 1)
-    fig.add_trace(
-        go.Scatter(x=t, y=co["g_lead_g"], name="G_lead [G]", line=dict(color="#e6ab02", width=1)), 1, 1
-    )
-    fig.add_trace(
-        go.Scatter(x=t, y=co["g_max_filt_g"], name="G_max [G]", line=dict(color="black", width=1)), 1, 1
-    )
-    fig.add_trace(
-        go.Scatter(x=t, y=rm["theta_true_deg"], name="θ_true [deg]", line=dict(color=COLOR["true"])), 2, 1
-    )
-    for f, v in (("rm", rm), ("coham", co)):
-        fig.add_trace(
-            go.Scatter(
-                x=t,
-                y=v["theta_cabin_deg"],
-                name=f"{LABEL[f]} cabin [deg]",
-                line=dict(color=COLOR[f], width=1.2),
-            ),
-            2,
-            1,
-        )
-        fig.add_trace(
-            go.Scatter(
-                x=t,
-                y=v["mismatch_deg"],
-                name=f"{LABEL[f]} mismatch [deg]",
-                line=dict(color=COLOR[f], width=1),
-            ),
-            3,
-            1,
-        )
-        fig.add_trace(
-            go.Scatter(
-                x=t,
-                y=v["cabin_rate_deg_s"],
-                name=f"{LABEL[f]} rate [deg/s]",
-                line=dict(color=COLOR[f], width=1),
-            ),
-            4,
-            1,
-        )
-        fig.add_trace(
-            go.Scatter(
-                x=t,
-                y=v["coriolis_deg_s2"],
-                name=f"{LABEL[f]} Ω·θ̇ [deg/s²]",
-                line=dict(color=COLOR[f], width=1),
-            ),
-            5,
-            1,
-        )
-    for row, unit in enumerate(("[G]", "[deg]", "[deg]", "[deg/s]", "[deg/s²]"), start=1):
+    groups = group_logs(rs)
+    seen: dict[str, int] = {}
+    for group, name in zip(groups, flight_labels(groups), strict=True):
+        _flight_traces(fig, group, name)
+        for r in group:
+            n = seen.get(style.base_filter(r.filter), 0)
+            seen[style.base_filter(r.filter)] = n + 1
+            _run_traces(fig, r, style.dash_plotly(n + groups.index(group)), perception)
+    for row, unit in enumerate(UNITS + (("[as recorded]",) if perception else ()), start=1):
         fig.update_yaxes(title_text=unit, row=row, col=1)
-    fig.update_xaxes(title_text="Time [s]", row=5, col=1)
+    fig.update_xaxes(title_text="Time [s]", row=len(titles), col=1)
     fig.update_layout(
-        height=1100,
+        height=230 * len(titles) + 150,
         margin=dict(l=60, r=20, t=40, b=40),
-        legend=dict(orientation="h", y=-0.05),
+        legend=dict(groupclick="togglegroup", tracegroupgap=6),
         hovermode="x unified",
     )
     return fig
+
+
+# -- animation -----------------------------------------------------------------------------------
 
 
 def _cabin_shapes(theta_deg: float, x0: float) -> tuple[list[float], list[float], list[float], list[float]]:
@@ -155,82 +297,75 @@ def _cabin_shapes(theta_deg: float, x0: float) -> tuple[list[float], list[float]
     return [p[0] for p in box], [p[1] for p in box], [p[0] for p in body], [p[1] for p in body]
 
 
-def animation(df: pd.DataFrame) -> go.Figure:
-    t = df["t_s"].to_numpy()
-    rm, co = view(df, "rm"), view(df, "coham")
-    omega = rm["omega_centrifuge_rad_s"].to_numpy()
+def _cabin_traces(r: Run, i: int, x0: float) -> list[go.Scatter]:
+    theta = float(r.data["theta_cabin_deg"].iloc[i])
+    bx, bz, px, pz = _cabin_shapes(theta, x0)
+    gt = math.radians(float(r.data["theta_true_deg"].iloc[i]))
+    common = dict(showlegend=False, xaxis="x2", yaxis="y2")
+    return [
+        go.Scatter(x=bx, y=bz, mode="lines", fill="toself", line=dict(color=style.color(r.filter)), **common),
+        go.Scatter(
+            x=px,
+            y=pz,
+            mode="lines+markers",
+            line=dict(color="white", width=5),
+            marker=dict(size=[4, 14], color="white"),
+            **common,
+        ),
+        go.Scatter(
+            x=[x0, x0 + 1.4 * math.sin(gt)],
+            y=[0, 1.4 * math.cos(gt)],
+            mode="lines",
+            line=dict(color=style.OKABE_ITO["bluish_green"], width=2, dash="dot"),
+            **common,
+        ),
+    ]
+
+
+def animation(runs: AnyRuns) -> go.Figure:
+    """Top view of the arm and side views of up to :data:`ANIMATION_CABINS` cabins of the first
+    log with the GIA direction, driven by a time slider and a play button."""
+    group = group_logs(as_runs(runs))[0][:ANIMATION_CABINS]
+    ref = _reference_of(group) or group[0]
+    t = ref.data["t_s"].to_numpy(float)
+    omega = ref.data["omega_centrifuge_rad_s"].to_numpy(float)
     psi = np.concatenate(([0.0], np.cumsum(omega[1:] * np.diff(t))))
     idx = np.linspace(0, len(t) - 1, min(ANIMATION_FRAMES, len(t))).astype(int)
-    radius = 1.0
+    x0s = [3.2 * (k - (len(group) - 1) / 2) for k in range(len(group))]
+    names = ", ".join(style.label(r.filter) for r in group)
     fig = make_subplots(
         rows=1,
         cols=2,
-        column_widths=[0.4, 0.6],
-        subplot_titles=("Top view: arm", "Side view: cabins and GIA (RM left, COHAM right)"),
+        column_widths=[0.35, 0.65],
+        subplot_titles=("Top view: arm", f"Side view, left to right: {names}"),
     )
 
     def traces(i: int) -> list[go.Scatter]:
         p = psi[i]
         out = [
             go.Scatter(
-                x=[0, radius * math.cos(p)],
-                y=[0, radius * math.sin(p)],
+                x=[0, math.cos(p)],
+                y=[0, math.sin(p)],
                 mode="lines+markers",
                 line=dict(color="black", width=4),
                 marker=dict(size=[6, 16]),
                 showlegend=False,
             )
         ]
-        for f, v, x0 in (("rm", rm, -1.6), ("coham", co, 1.6)):
-            bx, bz, px, pz = _cabin_shapes(float(v["theta_cabin_deg"].iloc[i]), x0)
-            out.append(
-                go.Scatter(
-                    x=bx,
-                    y=bz,
-                    mode="lines",
-                    fill="toself",
-                    line=dict(color=COLOR[f]),
-                    name=f"{LABEL[f]} cabin",
-                    showlegend=False,
-                    xaxis="x2",
-                    yaxis="y2",
-                )
-            )
-            out.append(
-                go.Scatter(
-                    x=[px[0], px[1]],
-                    y=[pz[0], pz[1]],
-                    mode="lines+markers",
-                    line=dict(color="white", width=5),
-                    marker=dict(size=[4, 14], color="white"),
-                    showlegend=False,
-                    xaxis="x2",
-                    yaxis="y2",
-                )
-            )
-            gt = math.radians(float(v["theta_true_deg"].iloc[i]))
-            out.append(
-                go.Scatter(
-                    x=[x0, x0 + 1.4 * math.sin(gt)],
-                    y=[0, 1.4 * math.cos(gt)],
-                    mode="lines",
-                    line=dict(color="#2ca02c", width=2, dash="dot"),
-                    showlegend=False,
-                    xaxis="x2",
-                    yaxis="y2",
-                )
-            )
+        for r, x0 in zip(group, x0s, strict=True):
+            out += _cabin_traces(r, i, x0)
         return out
 
     for tr in traces(0):
-        axes = {"xaxis": "x", "yaxis": "y"} if tr.xaxis is None else {}
-        fig.add_trace(tr.update(**axes))
+        fig.add_trace(tr.update(xaxis=tr.xaxis or "x", yaxis=tr.yaxis or "y"))
 
     def title(i: int) -> str:
+        cabins = "   ".join(
+            f"{style.label(r.filter)} {r.data['theta_cabin_deg'].iloc[i]:.1f}°" for r in group
+        )
         return (
-            f"t = {t[i]:.1f} s   F-16 Nz {df['nz_cg_g'].iloc[i]:.1f} G   sim G {rm['g_sim_g'].iloc[i]:.2f}   "
-            f"RM {rm['theta_cabin_deg'].iloc[i]:.1f}°   COHAM {co['theta_cabin_deg'].iloc[i]:.1f}°   "
-            f"true {rm['theta_true_deg'].iloc[i]:.1f}°"
+            f"t = {t[i]:.1f} s   sim G {ref.data['g_sim_g'].iloc[i]:.2f}   "
+            f"true {ref.data['theta_true_deg'].iloc[i]:.1f}°   {cabins}"
         )
 
     frames = [
@@ -248,12 +383,14 @@ def animation(df: pd.DataFrame) -> go.Figure:
         )
         for f in frames
     ]
+    half = 1.6 * len(group) + 0.2
     fig.update_layout(
         height=520,
-        margin=dict(l=40, r=20, t=80, b=40),
+        margin=dict(l=40, r=20, t=90, b=40),
+        title=dict(text=frames[0].layout.title.text if frames else "", y=0.98, font=dict(size=13)),
         xaxis=dict(range=[-1.3, 1.3], scaleanchor="y", title="x [arm radii]"),
         yaxis=dict(range=[-1.3, 1.3], title="y [arm radii]"),
-        xaxis2=dict(range=[-3.2, 3.2], scaleanchor="y2", title="towards the arm's centre → [m, schematic]"),
+        xaxis2=dict(range=[-half, half], scaleanchor="y2", title="towards the arm's centre → [m, schematic]"),
         yaxis2=dict(range=[-1.6, 1.8], title="up [m, schematic]"),
         updatemenus=[
             dict(
@@ -286,100 +423,142 @@ def animation(df: pd.DataFrame) -> go.Figure:
         sliders=[
             dict(active=0, y=-0.05, x=0.12, len=0.88, currentvalue=dict(prefix="t [s] = "), steps=steps)
         ],
-        title_text=frames[0].layout.title.text if frames else "",
-    )
-    fig.add_annotation(
-        text="dotted green: GIA direction (θ_true)",
-        xref="paper",
-        yref="paper",
-        x=1.0,
-        y=1.08,
-        showarrow=False,
-        font=dict(size=11),
     )
     return fig
 
 
+# -- pages ---------------------------------------------------------------------------------------
+
+CSS = """
+*, *::before, *::after { box-sizing: border-box; }
+body { font-family: system-ui, sans-serif; margin: 1.5rem auto; max-width: 1200px; padding: 0 1.5rem;
+       color: #222; line-height: 1.4; }
+h1 { font-size: 1.6rem; } h2 { font-size: 1.25rem; margin-top: 2rem; }
+.scroll { overflow-x: auto; margin: 0.5rem 0 1.5rem; }
+table { border-collapse: collapse; font-size: 0.88rem; }
+th, td { border-bottom: 1px solid #ddd; padding: 0.25rem 0.6rem; text-align: right; vertical-align: top; }
+th:first-child, td:first-child { text-align: left; }
+table.provenance td, table.provenance th { text-align: left; }
+details pre { max-height: 20rem; overflow: auto; font-size: 0.75rem; text-align: left; }
+.ratio { color: #666; }
+.note { color: #555; font-size: 0.9rem; }
+figure { margin: 1rem 0; } figure svg { max-width: 100%; height: auto; }
+@media (max-width: 960px) { body { padding: 0 1rem; margin-top: 1rem; } h1 { font-size: 1.3rem; } }
+"""
+
 PAGE = """<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>{title}</title>
-<style>
-body {{ font-family: system-ui, sans-serif; margin: 1.5rem auto; max-width: 1200px; color: #222; }}
-table {{ border-collapse: collapse; margin: 0.5rem 0 1.5rem; font-size: 0.9rem; }}
-th, td {{ border-bottom: 1px solid #ddd; padding: 0.25rem 0.6rem; text-align: right; }}
-th:first-child, td:first-child {{ text-align: left; }}
-.note {{ color: #555; font-size: 0.9rem; }}
-</style>
-<script>{plotlyjs}</script></head>
+<html lang="en"><head><meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>{title}</title>
+<style>{css}</style>
+{script}</head>
 <body>
 <h1>{title}</h1>
-<p class="note">{meta}</p>
-<h2>Runs: how each was made</h2>
-{provenance}
-<h2>Summary: Rocket Man against COHAM</h2>
-{summary}
-<h2>Time series (drag to zoom; the axes are linked)</h2>
-{series}
-<h2>Per G onset</h2>
-{onsets}
-<h2>Arm and cabins</h2>
-{anim}
-<p class="note">Generated by coham {version}. Measures are computed from what the platform achieves.</p>
+{body}
+<p class="note">Generated by coham {version}.</p>
 </body></html>
 """
 
 
-def _provenance_table(runs) -> str:
-    """One row per run: its file, filter, platform, input (and the first 12 hex digits of its
-    sha256), scenario and seed, coham version and creation time, from its provenance."""
-    head = ("run", "file", "filter", "platform", "input", "sha256", "scenario / seed", "coham", "created")
-    rows = []
-    for r in runs:
-        m = r.meta or {}
-        inp = m.get("input") or {}
-        scen = m.get("scenario")
-        rows.append(
-            (
-                r.label,
-                Path(r.path).name if r.path and r.path != "run" else "-",
-                r.filter,
-                (m.get("platform") or {}).get("name") or "-",
-                Path(inp["path"]).name if inp.get("path") else "-",
-                (inp.get("sha256") or "-")[:12],
-                f"{scen} / {m.get('seed')}" if scen else "-",
-                f"{m.get('version', '-')} {(m.get('git_revision') or '')[:8]}".strip(),
-                m.get("created_utc") or "-",
-            )
-        )
-    cells = "".join(
-        "<tr>" + "".join(f"<td>{html.escape(str(v))}</td>" for v in row) + "</tr>" for row in rows
-    )
-    return "<table><tr>" + "".join(f"<th>{h}</th>" for h in head) + f"</tr>{cells}</table>"
+def _script(plotly: str) -> str:
+    if plotly not in PLOTLY_MODES:
+        raise InputError(f"--plotly: expected inline or cdn, got {plotly!r}")
+    if plotly == "cdn":
+        url = f"https://cdn.plot.ly/plotly-{get_plotlyjs_version()}.min.js"
+        return f'<script src="{url}" charset="utf-8"></script>'
+    return f"<script>{get_plotlyjs()}</script>"
 
 
-def report(run, output: str | Path, title: str | None = None) -> Path:
-    """Write the self-contained HTML report of runs of one log (a ``coham simulate`` run, or
-    ``coham cue`` outputs of Rocket Man and COHAM, ...); returns its path."""
+def _page(title: str, body: str, script: str) -> str:
     from coham import __version__
 
-    df, runs = load_runs(run)
-    s = {f: summarize(view(df, f)) for f in FILTERS}
-    files = sorted({Path(r.path).name for r in runs if r.path and r.path != "run"})
-    name = title or (f"coham report: {', '.join(files)}" if files else "coham report")
-    peaks = g_peaks(df["nz_cg_g"].to_numpy())
-    meta = (
-        f"{len(df):,} samples over {df['t_s'].iloc[-1]:.0f} s; {len(peaks)} aircraft G peaks above 2 G "
-        f"(highest {max(peaks, default=0):.1f} G)"
-    )
+    return PAGE.format(title=html.escape(title), css=CSS, script=script, body=body, version=__version__)
+
+
+def _plot(fig: go.Figure, **kw) -> str:
     cfg = {"displaylogo": False, "responsive": True}
-    page = PAGE.format(
-        title=html.escape(name),
-        meta=html.escape(meta),
-        plotlyjs=get_plotlyjs(),
-        summary=_summary_table(s),
-        provenance=_provenance_table(runs),
-        series=pio.to_html(time_series(df), include_plotlyjs=False, full_html=False, config=cfg),
-        onsets=_onset_table(s),
-        anim=pio.to_html(animation(df), include_plotlyjs=False, full_html=False, config=cfg, auto_play=False),
-        version=__version__,
+    return pio.to_html(fig, include_plotlyjs=False, full_html=False, config=cfg, **kw)
+
+
+def report_html(runs: AnyRuns, title: str | None = None, plotly: str = "inline") -> str:
+    """The report page of :func:`report`, as text."""
+    rs = as_runs(runs)
+    s = _summaries(rs)
+    files = list(dict.fromkeys(Path(r.path).name for r in rs if r.path and r.path != "run"))
+    name = title or (f"coham report: {', '.join(files)}" if files else "coham report")
+    groups = group_logs(rs)
+    first = groups[0][0]
+    peaks = g_peaks(nz_aircraft_g(first))
+    meta = (
+        f"{len(rs)} run(s) of {len(groups)} log(s); first log: {len(first.data):,} samples over "
+        f"{first.data['t_s'].iloc[-1]:.0f} s, {len(peaks)} aircraft G peaks above 2 G "
+        f"(highest {max(peaks, default=0):.1f} G). Measures are computed from the full data, of what the "
+        "platform achieves."
     )
-    return write_text(page, output)
+    perception = (
+        "" if _perception_columns(rs) else " (no perception model output in these runs: no perception panel)"
+    )
+    body = "\n".join(
+        [
+            f'<p class="note">{_esc(meta)}</p>',
+            "<h2>Runs: how each was made</h2>",
+            _provenance_table(rs),
+            "<h2>Summary</h2>",
+            '<p class="note">In brackets: the ratio to Rocket Man of the same log.</p>'
+            if any(r.filter == "rocketman" for r in rs)
+            else "",
+            _summary_table(rs, s),
+            f"<h2>Time series (drag to zoom; the axes are linked){_esc(perception)}</h2>",
+            f'<p class="note">Each trace is drawn from the minimum and maximum of every bucket of '
+            f"samples (at most {MAX_POINTS} points): every peak shows at its true height.</p>",
+            _plot(time_series(rs)),
+            "<h2>Per G onset</h2>",
+            _onset_table(rs, s),
+            "<h2>Arm and cabins</h2>",
+            '<p class="note">Dotted green: the GIA direction (θ_true).</p>',
+            _plot(animation(rs), auto_play=False),
+        ]
+    )
+    return _page(name, body, _script(plotly))
+
+
+def report(run, output: str | Path, title: str | None = None, plotly: str = "inline") -> Path:
+    """Write the self-contained HTML report of any set of runs (a ``coham simulate`` run,
+    ``coham cue`` outputs, bounds, ... of one log or several); returns its path."""
+    return write_text(report_html(run, title, plotly), output)
+
+
+def _svg(fig) -> str:
+    """A matplotlib figure as inline SVG (no script, no external file)."""
+    import io
+
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg")
+    text = buf.getvalue()
+    return text[text.index("<svg") :]
+
+
+CHART_TITLES = {
+    "ratings_misc": "MISC over the rounds, per subject and filter",
+    "ratings_aws": "Accumulated Well-being Scores (AWS)",
+    "ratings_pbws": "Preference-Based Well-being Scores (PBWS)",
+    "ratings_alac": "Accumulated G-ALignment Coherency (ALAC)",
+}
+
+
+def experiment_report(experiment, output: str | Path, title: str | None = None) -> Path:
+    """Write the HTML report of an experiment campaign: the paper's rating tables (MISC, AWS,
+    PBWS, ALAC, AMS, preference) and the rating charts, from a database, a
+    :class:`~coham.experiment.storage.Store` or ``"paper"`` (the shipped dataset)."""
+    from coham.viz import ratings
+
+    with ratings.opened(experiment) as store:
+        tabs, _ = ratings.tables(store)
+        charts = [(n, f(store)) for n, f in ratings.RATING_FIGURES.items()]
+    where = "database" if hasattr(experiment, "query") else Path(str(experiment)).name
+    name = title or f"coham experiment report: {where}"
+    parts = [f"<h2>{_esc(CHART_TITLES.get(n, n))}</h2><figure>{_svg(fig)}</figure>" for n, fig in charts]
+    for t in tabs.values():
+        rows = [[_esc(c) for c in row] for row in t.rows + t.footer]
+        parts.append(f"<h2>{_esc(t.title)}</h2>" + _table(t.columns, rows))
+    return write_text(_page(name, "\n".join(parts), ""), output)
