@@ -520,18 +520,18 @@ def _experiment_source(experiment: Path | None, dataset: str | None):
     return experiment
 
 
+ANY_RUNS_HELP = (
+    "Runs: `coham simulate` runs, `coham cue` outputs, bounds, in any mix (.parquet or .csv); "
+    "runs of several logs (flights) are compared."
+)
 EXPERIMENT_HELP = "An experiment database (coham experiment): add its rating charts."
 DATASET_HELP = "'paper': the rating charts of the paper's own data."
 
 
 @app.command("figures")
 def figures_cmd(
-    runs: Annotated[
-        list[Path] | None, typer.Argument(help=RUNS_HELP + " Runs of several logs are compared.")
-    ] = None,
-    out_dir: Annotated[Path, typer.Option("-o", "--out-dir", help="Folder for the figure files.")] = Path(
-        "figures"
-    ),
+    out_dir: Annotated[Path, typer.Option("-o", "--out-dir", help="Folder for the figure files.")],
+    runs: Annotated[list[Path] | None, typer.Argument(help=ANY_RUNS_HELP)] = None,
     fmt: Annotated[
         str, typer.Option("--format", help="png, svg or pdf, or several comma-separated.")
     ] = "png,svg",
@@ -578,12 +578,8 @@ def figures_cmd(
 
 @app.command("report")
 def report_cmd(
-    runs: Annotated[
-        list[Path] | None, typer.Argument(help=RUNS_HELP + " Runs of several logs are compared.")
-    ] = None,
-    output: Annotated[Path, typer.Option("-o", "--output", help="The HTML file to write.")] = Path(
-        "report.html"
-    ),
+    output: Annotated[Path, typer.Option("-o", "--output", help="The HTML file to write.")],
+    runs: Annotated[list[Path] | None, typer.Argument(help=ANY_RUNS_HELP)] = None,
     experiment: Annotated[
         Path | None, typer.Option("--experiment", help="An experiment database: report its ratings instead.")
     ] = None,
