@@ -9,7 +9,7 @@ RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml C
 CC ?= cc
 SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
 
-.PHONY: all install install-capi capi-install-check browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve golden header clean
+.PHONY: all install install-capi capi-install-check browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve bench-sweep golden header clean
 
 all: test
 
@@ -106,6 +106,11 @@ bench: bench-rust bench-latency bench-py bench-sim bench-filters bench-bound
 
 bench-rust:
 	cargo bench -p coham-core --bench step
+
+# coham sweep on a local Dask cluster, 1 and 2 workers (10^4 runs; BENCH_SWEEP_RUNS to change).
+BENCH_SWEEP_RUNS ?= 10000
+bench-sweep: install
+	$(BIN)/python benchmarks/bench_sweep.py --runs $(BENCH_SWEEP_RUNS)
 
 # The live server on loopback: round-trip latency, output-period jitter at 100 Hz and 1 kHz.
 bench-serve:

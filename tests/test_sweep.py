@@ -210,3 +210,30 @@ def test_resume_after_a_kill_neither_loses_nor_repeats(tmp_path):
     runs, onsets = read_results(out)
     assert len(runs) == 16 and runs["run_id"].is_unique
     assert not onsets.duplicated(["run_id", "onset"]).any()
+
+
+def test_pareto_front_and_figure(tmp_path):
+    from coham.cli import app
+    from coham.sweep.pareto import pareto_figure, pareto_front
+    from typer.testing import CliRunner
+
+    d = pd.DataFrame(
+        {
+            "filter": ["coham"] * 5,
+            "a.x": [1, 2, 3, 4, 5],
+            "m": [1.0, 2.0, 2.0, 3.0, 0.5],
+            "r": [9.0, 5.0, 6.0, 4.0, 9.5],
+        }
+    )
+    assert pareto_front(d, "m", "r")["a.x"].tolist() == [5, 1, 2, 4], "dominated (3) left out"
+    fig = pareto_figure(d, "m", "r")
+    assert fig.axes[0].get_xlabel() == "m"
+    with pytest.raises(KeyError, match="no measure 'nope'"):
+        pareto_figure(d, "nope", "r")
+    sp = load(spec_file(tmp_path, '"coham.lp2_natural_freq_rad_s" = [0.5, 2.0]', '["coham"]'))
+    sweep(sp, tmp_path / "res.parquet", workers=1)
+    r = CliRunner().invoke(
+        app, ["sweep-pareto", str(tmp_path / "res.parquet"), "-o", str(tmp_path / "p.png")]
+    )
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "p.png").stat().st_size > 10_000 and "Pareto front" in r.output

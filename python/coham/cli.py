@@ -764,6 +764,42 @@ def sweep_cmd(
     )
 
 
+@app.command("sweep-pareto")
+def sweep_pareto_cmd(
+    results: Annotated[Path, typer.Argument(help="A sweep's results (`coham sweep -o`).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="The figure (.png, .svg or .pdf).")],
+    x: Annotated[str, typer.Option("--x", help="Measure on x (lower is better).")] = "max_abs_mismatch_deg",
+    y: Annotated[str, typer.Option("--y", help="Measure on y (lower is better).")] = "peak_cabin_rate_deg_s",
+) -> None:
+    """The sweep's trade-off: every run, and the Pareto front per filter (printed too)."""
+    from coham.sweep import read_results
+    from coham.sweep.pareto import pareto_figure, pareto_front
+
+    try:
+        runs, _ = read_results(results)
+        try:
+            fig = pareto_figure(runs, x, y)
+        except KeyError as e:
+            raise InputError(str(e.args[0])) from None
+        if output.suffix.lower() not in (".png", ".svg", ".pdf"):
+            raise InputError(f"{output}: expected a .png, .svg or .pdf file")
+        output.parent.mkdir(parents=True, exist_ok=True)
+        tmp = output.with_name(f".{output.name}.tmp{output.suffix}")
+        fig.savefig(tmp, dpi=130)
+        tmp.replace(output)
+    except CohamError as e:
+        raise _fail(e) from None
+    table = Table(title=f"Pareto front ({x} against {y})", title_justify="left")
+    swept = [c for c in runs.columns if "." in c]
+    for col in ["filter", *swept, x, y]:
+        table.add_column(escape(col))
+    for filt, d in runs.groupby("filter", sort=True):
+        for _, r in pareto_front(d, x, y).iterrows():
+            table.add_row(str(filt), *(f"{r[c]:g}" for c in [*swept, x, y]))
+    console.print(table)
+    console.print(f"wrote {escape(str(output))}")
+
+
 def _flight_log(df) -> dict[str, Any]:
     """The cueing input of a simulated flight (the cueing does not act back on the aircraft)."""
     return {"t_s": df["t_s"], "nz_g": df["nz_pilot_g"], "stick_pitch_lbf": df["stick_pitch_lbf"]}

@@ -139,6 +139,18 @@ def read_results(out: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
     return runs, ons
 
 
+def _auto_batch(todo: list[Run], logs: dict[str, Path], n_workers: int) -> int:
+    """Runs per task: about a second of work (the scheduler's overhead is about a millisecond
+    per task), but at least four tasks per worker so the load spreads. Timed on a second run
+    (the first pays for reading the log)."""
+    run_one(todo[0], str(logs[todo[0].input]))
+    t = time.perf_counter()
+    run_one(todo[0], str(logs[todo[0].input]))
+    per_second = int(1.0 / max(time.perf_counter() - t, 1e-3))
+    spread = -(-len(todo) // (4 * n_workers))
+    return max(1, min(1000, per_second, spread))
+
+
 def _batches(runs: list[Run], size: int) -> list[list[Run]]:
     return [runs[i : i + size] for i in range(0, len(runs), size)]
 
@@ -190,13 +202,11 @@ def sweep(
     todo = [r for r in runs if r.run_id not in done]
     if not todo:
         return {"runs": len(runs), "skipped": len(runs), "batches": 0, "seconds": 0.0, "batch_size": 0}
-    if batch_size is None:  # about a second per task: the scheduler's overhead is ~1 ms per task
-        t = time.perf_counter()
-        run_one(todo[0], str(logs[todo[0].input]))
-        batch_size = max(1, min(1000, int(1.0 / max(time.perf_counter() - t, 1e-3))))
     meta = {"sweep": record["spec"], "version": record["version"], "created_utc": record["created_utc"]}
     client, cluster = _client(scheduler, workers)
     try:
+        if batch_size is None:
+            batch_size = _auto_batch(todo, logs, len(client.scheduler_info()["workers"]) or 1)
         str_logs = {k: str(p) for k, p in logs.items()}
         batches = _batches(todo, batch_size)
         futures = client.map(run_batch, batches, logs=str_logs, retries=3, pure=False)
