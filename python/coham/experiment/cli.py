@@ -366,3 +366,274 @@ def _record(store: Store, subject: str, day: str, sess: int) -> None:
     for comp in sorted({r["comparison"] for r in rounds if r["comparison"]}):
         _questionnaire(store, subject, day, sess, comp)
     console.print(f"recorded {subject}/{day}")
+
+
+# -- tilt detection: the CAZ from data ---------------------------------------------------
+
+
+def _numbers(text: str, option: str, kind: type = float) -> list:
+    """A comma-separated list of numbers, refused naming the option and the item."""
+    out = []
+    for item in (x.strip() for x in text.split(",")):
+        try:
+            out.append(kind(item))
+        except ValueError:
+            what = "integers" if kind is int else "numbers"
+            raise ExperimentError(
+                f"{option}: expected comma-separated {what}, got {item!r} in {text!r}"
+            ) from None
+    return out
+
+
+def _progress(label: str, total: int):
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    bar = Progress(
+        TextColumn(label),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+        console=err,
+        transient=True,
+    )
+    task = bar.add_task(label, total=total)
+    return bar, task
+
+
+@app.command("tilt-protocol")
+@_guarded
+def tilt_protocol(
+    output: Annotated[Path, typer.Option("-o", "--output", help="Folder for tilt_trials.csv and commands/.")],
+    subjects: Annotated[int, typer.Option("--subjects", "-n", help="Number of subjects (S1..Sn).")] = 6,
+    g_levels: Annotated[str, typer.Option("--g-levels", help="G-levels [G], comma-separated.")] = "1,1.4",
+    axes: Annotated[str, typer.Option("--axes", help="pitch and/or roll, comma-separated.")] = "pitch,roll",
+    rates: Annotated[str, typer.Option("--rates", help="Tilt rates [deg/s], comma-separated.")] = "0.4",
+    max_tilt_deg: Annotated[float, typer.Option("--max-tilt-deg", help="Maximum tilt [deg].")] = 20.0,
+    repeats: Annotated[int, typer.Option("--repeats", help="Repeats of each axis x direction x rate.")] = 3,
+    catch_frac: Annotated[float, typer.Option("--catch-frac", help="Share of catch trials per block.")] = 0.1,
+    yaw_rate_deg_s: Annotated[
+        float, typer.Option("--yaw-rate-deg-s", help="Add a 1 G block with the cabin yawing [deg/s].")
+    ] = 0.0,
+    platform: Annotated[str, typer.Option("--platform", help="Platform preset (limits).")] = "desdemona",
+    rate_hz: Annotated[float, typer.Option("--rate-hz", help="Command sample rate [Hz].")] = 20.0,
+    settle_s: Annotated[float, typer.Option("--settle-s", help="Settling at the G-level [s].")] = 30.0,
+    hold_s: Annotated[float, typer.Option("--hold-s", help="Hold at the maximum tilt [s].")] = 5.0,
+    fmt: Annotated[str, typer.Option("--format", help="Command files: parquet or csv.")] = "parquet",
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the trial order.")] = 0,
+) -> None:
+    """Randomised, counterbalanced tilt-detection trials and each trial's platform motion."""
+    from coham.config import PLATFORMS
+    from coham.experiment.tilt_protocol import make_trials, write_protocol
+
+    if platform not in PLATFORMS:
+        raise ExperimentError(f"--platform: expected one of {', '.join(PLATFORMS)}, got {platform!r}")
+    if fmt not in ("parquet", "csv"):
+        raise ExperimentError(f"--format: expected parquet or csv, got {fmt!r}")
+    if not 1 <= rate_hz <= 1000:
+        raise ExperimentError(f"--rate-hz: expected 1-1000 [Hz], got {rate_hz:g}")
+    if settle_s < 0 or hold_s < 0:
+        raise ExperimentError("--settle-s and --hold-s: expected 0 or more [s]")
+    trials = make_trials(
+        subjects,
+        _numbers(g_levels, "--g-levels"),
+        [a.strip() for a in axes.split(",")],
+        _numbers(rates, "--rates"),
+        max_tilt_deg,
+        repeats,
+        catch_frac,
+        seed,
+        yaw_rate_deg_s,
+    )
+    bar, task = _progress("command files", len(trials))
+    with bar:
+        paths = write_protocol(
+            trials,
+            output,
+            platform,
+            rate_hz,
+            settle_s,
+            hold_s,
+            yaw_rate_deg_s=yaw_rate_deg_s,
+            suffix=f".{fmt}",
+            progress=lambda: bar.advance(task),
+        )
+    n_catch = sum(t.catch for t in trials)
+    console.print(
+        f"wrote {paths[0]} ({len(trials)} trials, {n_catch} catch) and {len(paths) - 1} command files "
+        f"in {output / 'commands'}"
+    )
+
+
+@app.command()
+@_guarded
+def thresholds(
+    db: DbArg,
+    method: Annotated[str, typer.Option("--method", help="median, psychometric or all.")] = "all",
+    function: Annotated[str, typer.Option("--function", help="Psychometric F: gauss or weibull.")] = "gauss",
+    direction_errors: Annotated[
+        str, typer.Option("--direction-errors", help="In the fit: detected or censored.")
+    ] = "detected",
+    n_boot: Annotated[int, typer.Option("--boot", help="Bootstrap resamples over subjects.")] = 2000,
+    seed: Annotated[int, typer.Option("--seed", help="Bootstrap seed.")] = 0,
+    level: Annotated[float, typer.Option("--ci", help="Confidence level of the intervals.")] = 0.95,
+    as_json: Annotated[bool, typer.Option("--json", help="Print thresholds and subjects as JSON.")] = False,
+    fmt: Annotated[str, typer.Option("--format", help="terminal, markdown, csv or latex.")] = "terminal",
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="Write the tables to a file.")] = None,
+    per_subject: Annotated[bool, typer.Option("--per-subject", help="Also the per-subject table.")] = False,
+    figure: Annotated[Path | None, typer.Option("--figure", help="Write a figure (PNG).")] = None,
+    caz_table: Annotated[
+        Path | None, typer.Option("--caz-table", help="Write a [caz] TOML table for the filters.")
+    ] = None,
+    margin_deg: Annotated[
+        float | None, typer.Option("--margin-deg", help="CAZ: threshold less M [deg].")
+    ] = None,
+    margin_frac: Annotated[
+        float | None, typer.Option("--margin-frac", help="CAZ: threshold times (1 - F).")
+    ] = None,
+) -> None:
+    """Tilt-detection thresholds per subject and population (axis, condition, G-level), by the
+    median angle at detection and by a psychometric ML fit with bootstrap CIs over subjects;
+    optionally a figure and the CAZ table they imply (default margin: lower CI bound)."""
+    from coham.experiment import tilt, tilt_report
+
+    methods = {"all": tilt.METHODS, "median": ("median", "median-correct"), "psychometric": ("psychometric",)}
+    if method not in methods:
+        raise ExperimentError(f"--method: expected median, psychometric or all; got {method!r}")
+    if function not in tilt.FUNCTIONS:
+        raise ExperimentError(f"--function: expected gauss or weibull, got {function!r}")
+    if direction_errors not in ("detected", "censored"):
+        raise ExperimentError(f"--direction-errors: expected detected or censored, got {direction_errors!r}")
+    if not 0 <= n_boot <= 100_000:
+        raise ExperimentError(f"--boot: expected 0-100000 resamples, got {n_boot}")
+    if not 0.5 <= level < 1:
+        raise ExperimentError(f"--ci: expected a level in [0.5, 1), got {level:g}")
+    if fmt not in ("terminal", *RENDERERS):
+        raise ExperimentError(f"--format: expected terminal, markdown, csv or latex; got {fmt!r}")
+    with Store.open(db) as s:
+        df = tilt.trials_frame(s)
+    result = tilt.analyse(df, methods[method], function, direction_errors, n_boot, seed, level)
+    if caz_table is not None:
+        text = tilt_report.caz_toml(result, str(db), None, margin_deg, margin_frac)
+        tilt_report.write_caz_table(caz_table, text)
+        err.print(f"wrote {caz_table}", highlight=False)
+    elif margin_deg is not None or margin_frac is not None:
+        raise ExperimentError("--margin-deg/--margin-frac: only with --caz-table")
+    if figure is not None:
+        tilt_report.figure(df, result, figure)
+        err.print(f"wrote {figure}", highlight=False)
+    if as_json:
+        typer.echo(json.dumps(result, indent=1, allow_nan=False))
+        return
+    tabs = [tilt_report.threshold_table(result)] + (
+        [tilt_report.subject_table(result)] if per_subject else []
+    )
+    if fmt == "terminal" and output is None:
+        for t in tabs:
+            console.print(to_rich(t))
+        for fa in result["false_alarms"]:
+            console.print(
+                f"catch trials {fa['condition']} {fa['g_level_g']:g} G: "
+                f"{fa['n_false_alarms']} false alarm(s) "
+                f"in {fa['n_catch']} ({fa['false_alarm_rate']:.0%})",
+                highlight=False,
+            )
+        return
+    render = RENDERERS["markdown" if fmt == "terminal" else fmt]
+    text = "\n".join(render(t) for t in tabs)
+    if output is not None:
+        write_text(text, output)
+        console.print(f"wrote {output}")
+    else:
+        typer.echo(text)
+
+
+@app.command("tilt-power")
+@_guarded
+def tilt_power(
+    subjects: Annotated[
+        str, typer.Option("--subjects", help="Subject counts, comma-separated.")
+    ] = "4,6,8,12,16",
+    trials: Annotated[str, typer.Option("--trials", help="Trials per subject and G-level.")] = "10,20",
+    studies: Annotated[int, typer.Option("--studies", help="Simulated studies per point.")] = 100,
+    threshold_deg: Annotated[
+        float, typer.Option("--threshold-deg", help="Mean threshold at 1 G [deg].")
+    ] = 5.0,
+    g_effect: Annotated[float, typer.Option("--g-effect-deg-per-g", help="G effect [deg/G].")] = -2.0,
+    sd_between: Annotated[float, typer.Option("--sd-between-deg", help="Between-subject SD [deg].")] = 1.0,
+    slope_sd: Annotated[
+        float, typer.Option("--slope-sd-deg-per-g", help="Between-subject SD of the G effect [deg/G].")
+    ] = 1.0,
+    spread_deg: Annotated[float, typer.Option("--spread-deg", help="Trial-to-trial SD [deg].")] = 1.5,
+    lapse: Annotated[float, typer.Option("--lapse", help="Lapse rate (no response).")] = 0.02,
+    false_alarm: Annotated[float, typer.Option("--false-alarm", help="False-alarm rate per trial.")] = 0.03,
+    g_levels: Annotated[str, typer.Option("--g-levels", help="G-levels [G], comma-separated.")] = "1,1.4",
+    alpha: Annotated[float, typer.Option("--alpha", help="Significance level (two-sided).")] = 0.05,
+    target: Annotated[float, typer.Option("--target", help="Target power.")] = 0.8,
+    method: Annotated[str, typer.Option("--method", help="psychometric or median.")] = "psychometric",
+    seed: Annotated[int, typer.Option("--seed", help="Seed of the simulation.")] = 0,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
+    figure: Annotated[
+        Path | None, typer.Option("--figure", help="Write power against subjects (PNG).")
+    ] = None,
+) -> None:
+    """Simulate tilt-detection studies: the power to detect a G effect on the threshold, per
+    number of subjects and trials (paired t-test of the subjects' slopes against G)."""
+    from coham.experiment.tilt_power import Assumptions, power_curve, power_figure
+
+    if method not in ("psychometric", "median"):
+        raise ExperimentError(f"--method: expected psychometric or median, got {method!r}")
+    a = Assumptions(
+        threshold_deg,
+        g_effect,
+        sd_between,
+        slope_sd,
+        spread_deg,
+        lapse,
+        false_alarm,
+        tuple(_numbers(g_levels, "--g-levels")),
+    )
+    ns, ts = _numbers(subjects, "--subjects", int), _numbers(trials, "--trials", int)
+    bar, task = _progress("simulated studies", len(ns) * len(ts) * max(studies, 1))
+    with bar:
+        result = power_curve(
+            ns,
+            ts,
+            a,
+            studies,
+            alpha,
+            target,
+            method,
+            seed,
+            lambda d, n: bar.update(task, completed=d, total=n),
+        )
+    if figure is not None:
+        power_figure(result, figure)
+        err.print(f"wrote {figure}", highlight=False)
+    if as_json:
+        typer.echo(json.dumps(result, indent=1, allow_nan=False))
+        return
+    from rich.table import Table
+
+    t = Table(
+        title=f"Power to detect a G effect of {g_effect:g} deg/G (alpha {alpha:g})", title_justify="left"
+    )
+    for c in ("subjects", "trials per G-level", "power", "95% CI"):
+        t.add_column(c, justify="right")
+    for r in result["power"]:
+        t.add_row(
+            str(r["n_subjects"]),
+            str(r["trials_per_g_level"]),
+            f"{r['power']:.2f}",
+            f"{r['ci_low']:.2f}-{r['ci_high']:.2f}",
+        )
+    console.print(t)
+    for k, n in result["required_subjects"].items():
+        console.print(
+            f"{k} trials per G-level: "
+            + (
+                f"{n} subjects reach {target:.0%} power"
+                if n
+                else f"none of {subjects} reach {target:.0%} power"
+            ),
+            highlight=False,
+        )

@@ -1,6 +1,7 @@
 """CSV import and export of experiment data: one file per kind, named by its kind
 (``rounds.csv``, ``misc.csv``, ``aws.csv``, ``pbws.csv``, ``alac.csv``, ``ams.csv``,
-``preference.csv``, ``comments.csv``). Exports are written to temporary files and renamed into
+``preference.csv``, ``comments.csv``, and ``tilt_trials.csv``: the tilt-detection trials of
+:mod:`coham.experiment.tilt`). Exports are written to temporary files and renamed into
 place, from one snapshot of the database.
 
 An import is one transaction: any error leaves the database as it was, and names the file,
@@ -40,6 +41,20 @@ KINDS: dict[str, tuple[str, ...]] = {
     "ams": ("subject", "day", "comparison", "experienced", "forward", "backward", "left", "right"),
     "preference": ("subject", "day", "comparison", "choice"),
     "comments": ("subject", "day", "comparison", "text"),
+    "tilt_trials": (
+        "subject",
+        "session",
+        "trial",
+        "condition",
+        "axis",
+        "g_level_g",
+        "direction",
+        "tilt_rate_deg_s",
+        "max_tilt_deg",
+        "response_time_s",
+        "detected",
+        "reported_direction",
+    ),
 }
 #: Columns an import may lack: ``run`` (the attached run file) came with schema version 2.
 OPTIONAL: dict[str, tuple[str, ...]] = {"rounds": ("run",)}
@@ -55,6 +70,7 @@ KEYS: dict[str, tuple[str, ...]] = {
     "ams": ("subject", "day", "comparison"),
     "preference": ("subject", "day", "comparison"),
     "comments": ("subject", "day", "comparison", "text"),
+    "tilt_trials": ("subject", "session", "trial"),
 }
 #: Import order: rounds before the ratings that refer to them.
 ORDER = tuple(KINDS)
@@ -236,11 +252,11 @@ def _key(kind: str, row: Row) -> tuple:
         try:
             if c == "subject":
                 v = normalise_label(v, "subject", 32)
-            elif c == "day":
-                v = normalise_label(v, "day", 16)
+            elif c in ("day", "session"):
+                v = normalise_label(v, c, 16)
         except ExperimentError as e:
             raise InputError(f"{row.where(c)}: {e}") from None
-        if c == "round" and v.isdigit():
+        if c in ("round", "trial") and v.isdigit():
             v = int(v)
         if c == "simulator":
             v = v or "centrifuge"
@@ -250,7 +266,10 @@ def _key(kind: str, row: Row) -> tuple:
 
 def _label(kind: str, key: tuple) -> str:
     """A key for people: ``misc S1/N2 round 1 A``."""
-    rest = [f"round {v}" if c == "round" else str(v) for c, v in zip(KEYS[kind][2:], key[2:], strict=True)]
+    rest = [
+        f"{c} {v}" if c in ("round", "trial") else str(v)
+        for c, v in zip(KEYS[kind][2:], key[2:], strict=True)
+    ]
     text = " ".join(v for v in rest if v and v != "centrifuge")
     return f"{kind} {key[0]}/{key[1]}" + (f" {text[:40]}" if text else "")
 
@@ -275,6 +294,9 @@ _STORED: dict[str, str] = {
     "AND x.comparison = ?",
     "comments": f"SELECT x.text FROM comment x {_J} WHERE j.code = ? AND s.day = ? "
     "AND COALESCE(x.comparison, '') = ? AND x.text = ?",
+    "tilt_trials": "SELECT x.condition, x.axis, x.g_level_g, x.direction, x.tilt_rate_deg_s, "
+    "x.max_tilt_deg, x.response_time_s, x.detected, x.reported_direction FROM tilt_trial x "
+    "JOIN subject j ON j.id = x.subject_id WHERE j.code = ? AND x.session = ? AND x.trial = ?",
 }
 
 
@@ -348,6 +370,13 @@ def _apply(store: Store, kind: str, row: dict[str, str]) -> None:
         store.record_preference(g("subject"), g("day"), g("comparison"), g("choice"))
     elif kind == "comments":
         store.add_comment(g("subject"), g("day"), g("text"), g("comparison") or None)
+    elif kind == "tilt_trials":
+        store.record_tilt_trial(
+            g("subject"),
+            g("session"),
+            g("trial"),
+            **{c: g(c) for c in KINDS[kind][3:]},
+        )
 
 
 def _column_of(kind: str, err: ExperimentError) -> str | None:
@@ -500,7 +529,28 @@ def export_rows(store: Store) -> dict[str, list[dict[str, object]]]:
                 + base.format(t="comment")
                 + " ORDER BY x.id"
             ),
+            "tilt_trials": [
+                _tilt_row(r)
+                for r in q(
+                    "SELECT j.code subject, x.session, x.trial, x.condition, x.axis, x.g_level_g, "
+                    "x.direction, x.tilt_rate_deg_s, x.max_tilt_deg, x.response_time_s, x.detected, "
+                    "x.reported_direction FROM tilt_trial x JOIN subject j ON j.id = x.subject_id "
+                    "ORDER BY j.code, x.session, x.trial"
+                )
+            ],
         }
+
+
+def _tilt_row(row: dict[str, object]) -> dict[str, object]:
+    """A stored tilt trial in the import format: signs written ``+1``/``-1``, no response time
+    empty, numbers as Python writes them (shortest text that reads back the same)."""
+    out = dict(row)
+    for c in ("direction", "reported_direction"):
+        out[c] = f"{out[c]:+d}" if out[c] else "0"
+    out["response_time_s"] = "" if out["response_time_s"] is None else repr(float(out["response_time_s"]))
+    for c in ("g_level_g", "tilt_rate_deg_s", "max_tilt_deg"):
+        out[c] = repr(float(out[c]))
+    return out
 
 
 def to_csv(kind: str, rows: list[dict[str, object]]) -> str:

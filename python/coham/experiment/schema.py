@@ -100,6 +100,34 @@ MIGRATIONS: tuple[tuple[int, str], ...] = (
         CREATE UNIQUE INDEX comment_identity ON comment (session_id, COALESCE(comparison, ''), text);
         """,
     ),
+    (
+        3,
+        # Tilt-detection trials (the experiment that sets the CAZ, coham.experiment.tilt). They
+        # belong to a subject, not to a ratings session: a tilt session ("B1") is a block of
+        # trials, and keeping it apart leaves the paper's tables untouched. A catch trial has
+        # max_tilt_deg = 0 and tilt_rate_deg_s = 0 (both, never one alone); a response time is
+        # given exactly when the subject responded; reported_direction is 0 exactly then not.
+        """
+        CREATE TABLE tilt_trial (
+            subject_id  INTEGER NOT NULL REFERENCES subject(id),
+            session     TEXT NOT NULL CHECK (length(session) BETWEEN 1 AND 16),
+            trial       INTEGER NOT NULL CHECK (trial BETWEEN 1 AND 9999),
+            condition   TEXT NOT NULL CHECK (length(condition) BETWEEN 1 AND 32),
+            axis        TEXT NOT NULL CHECK (axis IN ('pitch', 'roll')),
+            g_level_g   REAL NOT NULL CHECK (g_level_g BETWEEN 1 AND 15),
+            direction   INTEGER NOT NULL CHECK (direction IN (-1, 1)),
+            tilt_rate_deg_s REAL NOT NULL CHECK (tilt_rate_deg_s BETWEEN 0 AND 90),
+            max_tilt_deg    REAL NOT NULL CHECK (max_tilt_deg BETWEEN 0 AND 90),
+            response_time_s REAL CHECK (response_time_s IS NULL OR response_time_s >= 0),
+            detected    INTEGER NOT NULL CHECK (detected IN (0, 1)),
+            reported_direction INTEGER NOT NULL CHECK (reported_direction IN (-1, 0, 1)),
+            CHECK ((tilt_rate_deg_s = 0) = (max_tilt_deg = 0)),
+            CHECK ((detected = 1) = (response_time_s IS NOT NULL)),
+            CHECK ((detected = 1) = (reported_direction != 0)),
+            PRIMARY KEY (subject_id, session, trial)
+        );
+        """,
+    ),
 )
 
 #: The tables of schema version 1: a file with exactly these and no application id is a

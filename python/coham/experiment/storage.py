@@ -17,6 +17,7 @@ is written into it.
 
 from __future__ import annotations
 
+import re
 import sqlite3
 import time
 import unicodedata
@@ -96,6 +97,96 @@ def normalise_label(value: Any, field: str = "subject", max_len: int = 32) -> st
     if not 1 <= len(text) <= max_len:
         raise ExperimentError(f"{field}: expected 1-{max_len} characters, got {value!r}", field)
     return text
+
+
+#: Axes of a tilt-detection trial.
+TILT_AXES: tuple[str, ...] = ("pitch", "roll")
+
+
+def _real(field: str, value: Any, lo: float, hi: float, what: str) -> float:
+    """A finite number in ``[lo, hi]``; refused naming the field and the range otherwise."""
+    try:
+        v = float(str(value).strip())
+    except (TypeError, ValueError):
+        raise ExperimentError(f"{field}: expected {what}, got {value!r}", field) from None
+    if not lo <= v <= hi:  # also refuses NaN
+        raise ExperimentError(f"{field}: expected {what}, got {value!r}", field)
+    return v
+
+
+def _sign(field: str, value: Any, allowed: tuple[int, ...]) -> int:
+    text = str(value).strip()
+    shown = " or ".join(f"{a:+d}" if a else "0" for a in allowed)
+    try:
+        v = int(text)
+    except ValueError:
+        raise ExperimentError(f"{field}: expected {shown}, got {value!r}", field) from None
+    if v not in allowed or text.lstrip("+-") not in ("0", "1"):
+        raise ExperimentError(f"{field}: expected {shown}, got {value!r}", field)
+    return v
+
+
+def check_tilt_trial(
+    trial: Any,
+    condition: Any,
+    axis: Any,
+    g_level_g: Any,
+    direction: Any,
+    tilt_rate_deg_s: Any,
+    max_tilt_deg: Any,
+    response_time_s: Any,
+    detected: Any,
+    reported_direction: Any,
+) -> tuple:
+    """The values of one tilt trial as stored, checked field by field and together.
+
+    A **catch trial** (no tilt) has ``tilt_rate_deg_s`` 0 and ``max_tilt_deg`` 0, both: one of
+    them 0 alone is refused as ambiguous. ``direction`` is +1 or -1 also then (the protocol
+    draws it; the analysis ignores it). A response (``detected`` 1) has a response time and a
+    reported direction +1/-1; no response has neither (empty time, direction 0), so a trial
+    list not yet run (responses empty) is refused rather than read as "not detected".
+    """
+    n = _score("trial", trial, 1, 9999)
+    cond = str(condition).strip().lower()
+    if not re.fullmatch(r"[a-z][a-z0-9_.-]{0,31}", cond):
+        raise ExperimentError(
+            f"condition: expected a lower-case name (e.g. static, yaw, centrifuge), got {condition!r}",
+            "condition",
+        )
+    ax = str(axis).strip().lower()
+    _check("axis", ax, TILT_AXES)
+    g = _real("g_level_g", g_level_g, 1.0, 15.0, "a G-level 1-15 [G]")
+    d = _sign("direction", direction, (1, -1))
+    rate = _real("tilt_rate_deg_s", tilt_rate_deg_s, 0.0, 90.0, "a tilt rate 0-90 [deg/s] (0: catch trial)")
+    top = _real("max_tilt_deg", max_tilt_deg, 0.0, 90.0, "a maximum tilt 0-90 [deg] (0: catch trial)")
+    if (rate == 0) != (top == 0):
+        zero, other = (
+            ("tilt_rate_deg_s", "max_tilt_deg") if rate == 0 else ("max_tilt_deg", "tilt_rate_deg_s")
+        )
+        raise ExperimentError(
+            f"max_tilt_deg: a catch trial has tilt_rate_deg_s 0 and max_tilt_deg 0; got {zero} 0 "
+            f"but {other} {rate if other == 'tilt_rate_deg_s' else top:g}",
+            "max_tilt_deg",
+        )
+    text = str(detected).strip()
+    if text not in ("0", "1"):
+        raise ExperimentError(
+            f"detected: expected 0 or 1 (a trial list not yet run has it empty), got {detected!r}",
+            "detected",
+        )
+    det = int(text)
+    rt_text = "" if response_time_s is None else str(response_time_s).strip()
+    if det:
+        rt = _real("response_time_s", rt_text, 0.0, 3600.0, "a response time 0-3600 [s] when detected is 1")
+    elif rt_text:
+        raise ExperimentError(
+            f"response_time_s: expected it empty when detected is 0, got {response_time_s!r}",
+            "response_time_s",
+        )
+    else:
+        rt = None
+    rep = _sign("reported_direction", reported_direction, (1, -1) if det else (0,))
+    return (n, cond, ax, g, d, rate, top, rt, det, rep)
 
 
 def _is_busy(e: sqlite3.Error) -> bool:
@@ -590,6 +681,20 @@ class Store:
             self.conn.execute(
                 "INSERT INTO comment (session_id, comparison, text) VALUES (?, ?, ?)",
                 (sess, comparison or None, text),
+            )
+
+    def record_tilt_trial(self, subject: str, session: str, trial: Any, **fields: Any) -> None:
+        """Record (or overwrite) one tilt-detection trial; ``fields`` are the columns of
+        ``tilt_trials.csv`` after subject, session and trial (see :func:`check_tilt_trial`)."""
+        values = check_tilt_trial(trial, **fields)
+        session = normalise_label(session, "session", 16)
+        with self.transaction():
+            sid = self.subject_id(subject)
+            self.conn.execute(
+                "INSERT OR REPLACE INTO tilt_trial (subject_id, session, trial, condition, axis, "
+                "g_level_g, direction, tilt_rate_deg_s, max_tilt_deg, response_time_s, detected, "
+                "reported_direction) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (sid, session, *values),
             )
 
     def attach_run(self, subject: str, day: str, number: int, path: str | Path, check: bool = True) -> str:
