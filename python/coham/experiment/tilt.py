@@ -19,7 +19,8 @@ Two estimates per subject and cell (axis, condition, G-level), and the populatio
   ``lambda`` (no response at all), as in Wichmann & Hill (2001).
 
 The population threshold of a cell is the mean of its subjects' thresholds; its confidence
-interval is a percentile bootstrap over subjects (resampled with replacement, seeded). Fitting
+interval is an expanded percentile bootstrap over subjects (resampled with replacement,
+seeded; :func:`bootstrap_mean_ci`). Fitting
 each subject once and resampling the subjects' estimates is the bootstrap over subjects: the
 subjects are the sampling unit, and the within-subject uncertainty is part of each estimate's
 spread across subjects.
@@ -34,7 +35,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy import optimize, special
+from scipy import optimize, special, stats
 
 from coham.experiment.storage import ExperimentError, Store
 
@@ -213,17 +214,17 @@ def fit_subject(
         keep = kind != 2
         df, kind, angle, top = df[keep], kind[keep], angle[keep], top[keep]
     real = ~df["catch"].to_numpy()
-    cells = sorted({tuple(r) for r in df.loc[real, list(CELL)].itertuples(index=False)})
+    keys = list(
+        zip(df["axis"].to_numpy(), df["condition"].to_numpy(), df["g_level_g"].to_numpy(), strict=True)
+    )
+    cells = sorted({k for k, r in zip(keys, real, strict=True) if r})
     if not cells:
         raise ExperimentError(f"subject {df['subject'].iloc[0]}: no trial with a tilt to fit")
     index = {c: i for i, c in enumerate(cells)}
-    cell_of = np.array([index.get(tuple(r), 0) for r in df[list(CELL)].itertuples(index=False)])
-    start = []
-    for c in cells:
-        sel = real & (cell_of == index[c])
-        start.append(float(np.clip(np.median(angle[sel]), 0.3, 60.0)))
-    n_catch = int((~real).sum())
-    fa0 = (df.loc[~real, "detected"].sum() + 0.5) / (n_catch + 10.0)
+    cell_of = np.array([index.get(k, 0) for k in keys])
+    start = [float(np.clip(np.median(angle[real & (cell_of == i)]), 0.3, 60.0)) for i in range(len(cells))]
+    detected = df["detected"].to_numpy() == 1
+    fa0 = (detected[~real].sum() + 0.5) / ((~real).sum() + 10.0)
     scale0 = 1.0 if function == "gauss" else 3.0
     x0 = np.array([*start, math.log(scale0 * max(1.0, np.median(start) / 4)), fa0, 0.01])
     lo_scale, hi_scale = (
@@ -239,7 +240,8 @@ def fit_subject(
         lik = trial_likelihood(kind, angle, top, loc, math.exp(p[-3]), p[-2], p[-1], function)
         return float(-np.sum(np.log(np.maximum(lik, 1e-300))))
 
-    res = optimize.minimize(nll, x0, method="L-BFGS-B", bounds=bounds)
+    # SLSQP: bounded, gradient-based, and here several times faster than L-BFGS-B per call.
+    res = optimize.minimize(nll, x0, method="SLSQP", bounds=bounds, options={"maxiter": 200, "ftol": 1e-9})
     p = res.x
     return SubjectFit(
         str(df["subject"].iloc[0]),
@@ -340,14 +342,21 @@ def subject_thresholds(
 def bootstrap_mean_ci(
     values: np.ndarray, n_boot: int, rng: np.random.Generator, level: float = 0.95
 ) -> tuple[float, float]:
-    """Percentile bootstrap interval of the mean of ``values`` (the subjects' thresholds),
-    resampling subjects with replacement; NaN with fewer than two subjects."""
+    """Bootstrap interval of the mean of ``values`` (the subjects' thresholds), resampling
+    subjects with replacement; NaN with fewer than two subjects.
+
+    The percentile interval is *expanded* (Hesterberg 2015): its tail probability is the one
+    at which a normal quantile equals ``sqrt(n/(n-1)) t_{n-1}``, so that with few subjects it
+    is as wide as the t interval instead of too narrow (the plain percentile interval of a
+    mean covers about 88 % instead of 95 % with ten subjects)."""
     values = np.asarray(values, float)
-    if len(values) < 2 or n_boot < 1:
+    n = len(values)
+    if n < 2 or n_boot < 1:
         return math.nan, math.nan
-    idx = rng.integers(0, len(values), size=(n_boot, len(values)))
+    idx = rng.integers(0, n, size=(n_boot, n))
     means = values[idx].mean(axis=1)
-    q = (1.0 - level) / 2.0
+    z = math.sqrt(n / (n - 1)) * stats.t.ppf(0.5 + level / 2.0, n - 1)
+    q = float(stats.norm.sf(z))
     return float(np.quantile(means, q)), float(np.quantile(means, 1.0 - q))
 
 
