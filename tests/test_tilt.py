@@ -31,7 +31,9 @@ CELL = ("pitch", "static", 1.0)
 def study(rng, n=10, mu=5.0, sd=1.0, **kw) -> pd.DataFrame:
     """One simulated study of ``n`` subjects in one cell, subject thresholds N(mu, sd)."""
     subjects = {f"S{i + 1}": {CELL: rng.normal(mu, sd)} for i in range(n)}
-    return tilt.simulate_trials(rng, subjects, **kw)
+    df = tilt.simulate_trials(rng, subjects, **kw)
+    df.attrs["truth"] = {s: cells[CELL] for s, cells in subjects.items()}
+    return df
 
 
 def write_trials(df: pd.DataFrame, path):
@@ -85,11 +87,12 @@ def test_censoring_is_in_the_likelihood_and_ignoring_it_would_bias_low():
     for _ in range(10):
         df = study(rng, n=8, mu=8.0, sd=1.0, spread_deg=3.0, max_tilt_deg=9.0)
         assert 0.2 < df.loc[~df["catch"], "censored"].mean() < 0.8
-        for _, sdf in df.groupby("subject"):
-            ours.append(tilt.fit_subject(sdf).thresholds_deg[CELL])
-            naive.append(tilt.fit_subject(sdf, censoring=False).thresholds_deg[CELL])
-    assert abs(np.mean(ours) - 8.0) < 0.4  # about 3 standard errors of the mean of 80 fits
-    assert np.mean(naive) < 8.0 - 1.0
+        for s, sdf in df.groupby("subject"):
+            truth = df.attrs["truth"][s]
+            ours.append(tilt.fit_subject(sdf).thresholds_deg[CELL] - truth)
+            naive.append(tilt.fit_subject(sdf, censoring=False).thresholds_deg[CELL] - truth)
+    assert abs(np.mean(ours)) < 3 * np.std(ours) / math.sqrt(len(ours))  # no bias to 3 standard errors
+    assert np.mean(naive) < -1.0
 
 
 def test_non_detected_trials_are_censored_at_the_maximum_tilt():
