@@ -287,14 +287,17 @@ def _clean(v: Any) -> Any:
     return v
 
 
-def median_threshold(cell: pd.DataFrame, correct_only: bool = False) -> tuple[float, bool]:
+def median_threshold(
+    angle_deg: np.ndarray, censored: np.ndarray, direction_error: np.ndarray, correct_only: bool = False
+) -> tuple[float, bool]:
     """The median angle at detection of one subject's trials in a cell (censored trials at
     their maximum), and whether more than half were censored (then it is a lower bound)."""
     if correct_only:
-        cell = cell[~cell["direction_error"]]
-    if cell.empty:
+        keep = ~direction_error
+        angle_deg, censored = angle_deg[keep], censored[keep]
+    if len(angle_deg) == 0:
         return math.nan, False
-    return float(np.median(cell["angle_deg"])), bool(cell["censored"].mean() > 0.5)
+    return float(np.median(angle_deg)), bool(censored.mean() > 0.5)
 
 
 def subject_thresholds(
@@ -304,24 +307,41 @@ def subject_thresholds(
     direction_errors: str = "detected",
 ) -> list[CellThreshold]:
     """Every subject's threshold per cell by ``method``, with counts (trials, censored,
-    direction errors) and the subject's false-alarm rate in catch trials."""
+    direction errors) and the subject's false-alarm rate in catch trials. (Plain arrays
+    rather than pandas groups: the power simulation calls this for every simulated study.)"""
     if method not in METHODS:
         raise ExperimentError(f"--method: expected one of {', '.join(METHODS)}, got {method!r}")
+    subject = df["subject"].to_numpy()
+    catch = df["catch"].to_numpy(bool)
+    detected = df["detected"].to_numpy() == 1
+    angle = df["angle_deg"].to_numpy(float)
+    censored = df["censored"].to_numpy(bool)
+    wrong = df["direction_error"].to_numpy(bool)
+    keys = list(
+        zip(df["axis"].to_numpy(), df["condition"].to_numpy(), df["g_level_g"].to_numpy(), strict=True)
+    )
     out: list[CellThreshold] = []
-    for subject, sdf in df.groupby("subject", sort=True):
-        catch = sdf[sdf["catch"]]
-        fa_rate = float(catch["detected"].mean()) if len(catch) else math.nan
-        real = sdf[~sdf["catch"]]
-        fit = fit_subject(sdf, function, direction_errors) if method == "psychometric" and len(real) else None
-        for key, cell in real.groupby(list(CELL), sort=True):
+    for s in sorted(set(subject)):
+        mine = subject == s
+        n_catch = int((mine & catch).sum())
+        fa_rate = float(detected[mine & catch].mean()) if n_catch else math.nan
+        real = mine & ~catch
+        if not real.any():
+            continue
+        fit = fit_subject(df[mine], function, direction_errors) if method == "psychometric" else None
+        cells: dict[tuple, list[int]] = {}
+        for i in np.flatnonzero(real):
+            cells.setdefault(keys[i], []).append(i)
+        for key in sorted(cells):
+            idx = np.array(cells[key])
             extra = {
-                "n_censored": int(cell["censored"].sum()),
-                "n_direction_errors": int(cell["direction_error"].sum()),
+                "n_censored": int(censored[idx].sum()),
+                "n_direction_errors": int(wrong[idx].sum()),
                 "false_alarm_rate": fa_rate,
-                "n_catch": len(catch),
+                "n_catch": n_catch,
             }
             if fit is not None:
-                value = fit.thresholds_deg[tuple(key)]
+                value = fit.thresholds_deg[key]
                 extra |= {
                     "function": function,
                     "spread": fit.scale,
@@ -330,11 +350,13 @@ def subject_thresholds(
                     "converged": fit.converged,
                 }
             else:
-                value, lower_bound = median_threshold(cell, method == "median-correct")
+                value, lower_bound = median_threshold(
+                    angle[idx], censored[idx], wrong[idx], method == "median-correct"
+                )
                 extra["lower_bound"] = lower_bound
             ax, cond, g = key
             out.append(
-                CellThreshold(ax, cond, float(g), method, value, len(cell), subject=str(subject), extra=extra)
+                CellThreshold(ax, cond, float(g), method, value, len(idx), subject=str(s), extra=extra)
             )
     return out
 
