@@ -413,3 +413,15 @@ def test_power_command_json_and_figure(tmp_path):
     assert fig.read_bytes()[:4] == b"\x89PNG"
     r = runner.invoke(app, ["experiment", "tilt-power", "--subjects", "4,x"])
     assert r.exit_code == 2 and "--subjects" in r.output
+
+
+def test_weibull_fit_agrees_with_the_gaussian_on_the_threshold(two_g_db):
+    """The 50 % point does not depend much on the shape assumed for F."""
+    with Store.open(two_g_db) as s:
+        df = tilt.trials_frame(s)
+    gauss = tilt.analyse(df, n_boot=0)["thresholds"]
+    weibull = tilt.analyse(df, function="weibull", n_boot=0)["thresholds"]
+    for a, b in zip(gauss, weibull, strict=True):
+        assert (a["axis"], a["g_level_g"]) == (b["axis"], b["g_level_g"])
+        assert abs(a["threshold_deg"] - b["threshold_deg"]) < 0.5
+        assert a["ci_low_deg"] is None  # no resamples, no interval

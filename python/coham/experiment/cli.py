@@ -512,6 +512,16 @@ def thresholds(
     with Store.open(db) as s:
         df = tilt.trials_frame(s)
     result = tilt.analyse(df, methods[method], function, direction_errors, n_boot, seed, level)
+    flagged = {}
+    for t in result["subjects"]:
+        if t.get("at_bounds") or t.get("converged") is False:
+            flagged[t["subject"]] = ", ".join(t.get("at_bounds") or []) or "did not converge"
+    for subject, what in flagged.items():
+        err.print(
+            f"[yellow]warning:[/] subject {escape(subject)}: the psychometric fit ends on a bound ({what}); "
+            "check the subject's trials (--per-subject, --json)",
+            highlight=False,
+        )
     if caz_table is not None:
         text = tilt_report.caz_toml(result, str(db), None, margin_deg, margin_frac)
         tilt_report.write_caz_table(caz_table, text)

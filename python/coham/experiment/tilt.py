@@ -189,6 +189,10 @@ class SubjectFit:
     lapse: float
     neg_log_likelihood: float
     converged: bool
+    #: Parameters that ended on a bound other than 0 (``spread``, ``false_alarm``, ``lapse``,
+    #: ``threshold``): a sign that the model does not describe this subject's trials well
+    #: (e.g. more non-responses at large angles than the lapse bound allows).
+    at_bounds: tuple[str, ...] = ()
 
 
 def fit_subject(
@@ -243,6 +247,17 @@ def fit_subject(
     # SLSQP: bounded, gradient-based, and here several times faster than L-BFGS-B per call.
     res = optimize.minimize(nll, x0, method="SLSQP", bounds=bounds, options={"maxiter": 200, "ftol": 1e-9})
     p = res.x
+    names = ["threshold"] * len(cells) + ["spread", "false_alarm", "lapse"]
+    at = {
+        n
+        for n, v, (lo, hi) in zip(names, p, bounds, strict=True)
+        if hi > 0 and v >= hi - 1e-6 * max(1, abs(hi))
+    }
+    at |= {
+        n
+        for n, v, (lo, _) in zip(names, p, bounds, strict=True)
+        if n in ("threshold", "spread") and v <= lo + 1e-6
+    }
     return SubjectFit(
         str(df["subject"].iloc[0]),
         {c: float(p[i]) for i, c in enumerate(cells)},
@@ -251,6 +266,7 @@ def fit_subject(
         float(p[-1]),
         float(res.fun),
         bool(res.success),
+        tuple(sorted(at)),
     )
 
 
@@ -348,6 +364,7 @@ def subject_thresholds(
                     "lapse_rate": fit.lapse,
                     "false_alarm_fit": fit.false_alarm,
                     "converged": fit.converged,
+                    "at_bounds": list(fit.at_bounds),
                 }
             else:
                 value, lower_bound = median_threshold(
