@@ -400,6 +400,16 @@ def test_power_rises_with_subjects():
     assert res["required_subjects"] == {"10": 12 if p[12] >= 0.8 else None}
 
 
+def test_power_interval_ends_and_a_figure_with_full_power(tmp_path):
+    assert tilt_power.wilson(30, 30) == (pytest.approx(0.886, abs=1e-3), 1.0)
+    assert tilt_power.wilson(0, 30)[0] == 0.0
+    res = tilt_power.power_curve(
+        [3, 40], [10], tilt_power.Assumptions(g_effect_deg_per_g=-6.0), 5, method="median"
+    )
+    assert res["power"][-1]["power"] == 1.0
+    assert tilt_power.power_figure(res, tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
+
+
 def test_power_command_json_and_figure(tmp_path):
     fig = tmp_path / "power.png"
     r = runner.invoke(

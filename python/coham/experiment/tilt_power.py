@@ -102,7 +102,8 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     d = 1 + z * z / n
     c = (p + z * z / (2 * n)) / d
     h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return max(0.0, c - h), min(1.0, c + h)
+    # The exact ends at k = 0 and k = n (rounding would put them a hair inside the estimate).
+    return (0.0 if k == 0 else max(0.0, c - h)), (1.0 if k == n else min(1.0, c + h))
 
 
 def power_curve(
@@ -184,7 +185,14 @@ def power_figure(result: dict[str, Any], path: str | Path) -> Path:
         p = np.array([r["power"] for r in rs])
         lo = np.array([r["ci_low"] for r in rs])
         hi = np.array([r["ci_high"] for r in rs])
-        ax.errorbar(n, p, yerr=[p - lo, hi - p], marker="o", capsize=3, label=f"{t} trials per G-level")
+        ax.errorbar(
+            n,
+            p,
+            yerr=[np.maximum(p - lo, 0), np.maximum(hi - p, 0)],
+            marker="o",
+            capsize=3,
+            label=f"{t} trials per G-level",
+        )
     ax.axhline(result["settings"]["target"], color="0.5", linestyle="--", linewidth=1)
     a = result["assumptions"]
     ax.set_title(

@@ -278,7 +278,7 @@ def figure(df: pd.DataFrame, result: dict[str, Any], path: str | Path) -> Path:
         a2.errorbar(
             g,
             y,
-            yerr=[y - lo, hi - y],
+            yerr=[np.maximum(y - lo, 0), np.maximum(hi - y, 0)],
             marker="o" if key[1] == "pitch" else "s",
             linestyle="-" if key[1] == "pitch" else "--",
             color=colours[methods.index(key[0]) % len(colours)],
