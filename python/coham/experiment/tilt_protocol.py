@@ -8,16 +8,18 @@ session per block (``B1``, ``B2``, ...). A block holds every combination of axis
 and tilt rate ``repeats`` times, plus catch trials (no tilt) making ``catch_frac`` of the
 block, in a seeded random order; each catch trial is labelled with an axis in turn.
 
-Motion of a trial (all within the platform's limits, at most :data:`LIMIT_FRACTION` of each):
+Motion of a trial (within the platform's limits: the tilt at the listed rate, which may be
+up to the drive's limit, everything else at most :data:`LIMIT_FRACTION` of each limit):
 spin-up from rest with a cosine ramp of the arm rate (within the yaw acceleration and jerk
 limits, lengthened until the aligned angle ``theta_true`` it drags along is within the tilt
 drive's rate and acceleration limits), a settling time at the G-level, the tilt (the offset
-from ``theta_true`` accelerates at a gentle :data:`ONSET_ACC_DEG_S2` to the trial's rate, runs
-to the maximum tilt, stops), a hold (the response window's end), the return to alignment, a
-settling time, and the spin-down (the spin-up reversed). The response time is counted from
-the tilt onset (column ``tilt_time_s``). A pitch trial adds the offset to the cabin angle
-(the tilt drive, whose axis carries the G-alignment); a roll trial tilts the cabin's roll axis
-(``roll_cabin_deg``), assumed to have the tilt drive's limits. A catch trial runs the same
+from ``theta_true`` accelerates gently, :data:`ONSET_ACC_DEG_S2` or enough to reach the
+trial's rate within :data:`ONSET_ANGLE_DEG`, runs to the maximum tilt and stops), a hold (the
+response window's end), the return to alignment, a settling time, and the spin-down (the
+spin-up reversed). The response time is counted from the tilt onset (column
+``tilt_time_s``). A pitch trial adds the offset to the cabin angle (the tilt drive, whose axis
+carries the G-alignment); a roll trial tilts the cabin's roll axis (``roll_cabin_deg``),
+assumed to have the tilt drive's limits. A catch trial runs the same
 phases with no offset, as long as a trial of the block's first rate.
 """
 
@@ -33,13 +35,16 @@ import pandas as pd
 from coham import _core, provenance
 from coham.config import default_config
 from coham.experiment.storage import TILT_AXES, ExperimentError
-from coham.io import write_table
+from coham.io import write_table, write_text
 
 #: Share of each drive limit the commanded motion may use (the rest is margin).
 LIMIT_FRACTION = 0.8
 #: Acceleration of the tilt offset at onset and stop [deg/s^2]: gentle, so the onset itself is
 #: not a cue (0.4 deg/s is reached in 0.4 s and 0.08 deg).
 ONSET_ACC_DEG_S2 = 1.0
+#: The tilt angle by which a fast rate is reached [deg] (the onset acceleration rises above
+#: ONSET_ACC_DEG_S2 for it): rate x time then overstates the angle by at most this much.
+ONSET_ANGLE_DEG = 0.08
 #: Shortest spin-up [s] (also on a platform without limits).
 MIN_SPIN_UP_S = 5.0
 
@@ -204,6 +209,13 @@ def ramp_time_s(rate: float, acc: float, top: float) -> float:
     return 2 * t_acc + (top - acc * t_acc**2) / rate
 
 
+def onset_acc_deg_s2(rate_deg_s: float, platform) -> float:
+    """Acceleration of the tilt offset at onset and stop: gentle (ONSET_ACC_DEG_S2), but
+    enough to reach the trial's rate within ONSET_ANGLE_DEG, and within the drive's limit."""
+    want = max(ONSET_ACC_DEG_S2, rate_deg_s**2 / (2 * ONSET_ANGLE_DEG))
+    return min(want, _limit(platform.tilt_acc_max_deg_s2))
+
+
 def check_trial(trial: Trial, platform, platform_name: str) -> float:
     """Refuse a trial the platform cannot fly, naming the limit; returns the arm rate [rad/s]
     (0 at 1 G; the ``yaw`` condition's rate is given separately)."""
@@ -253,17 +265,18 @@ def command_frame(
                 f"platform.yaw_rate_max_deg_s = {platform.yaw_rate_max_deg_s:g} of {platform_name}"
             )
     t_spin = spin_up_time_s(omega, radius, platform)
-    acc = min(ONSET_ACC_DEG_S2, _limit(platform.tilt_acc_max_deg_s2))
-    rate = min(trial.tilt_rate_deg_s, _limit(platform.tilt_rate_max_deg_s)) or 1.0
+    rate = trial.tilt_rate_deg_s or 1.0  # as listed (check_trial: within the drive's limit)
+    acc = onset_acc_deg_s2(rate, platform)
     ret = min(return_rate_deg_s, _limit(platform.tilt_rate_max_deg_s))
     top = trial.max_tilt_deg
     t_tilt = ramp_time_s(rate, acc, top) if top else sham_tilt_s
     t_back = ramp_time_s(ret, acc, top) if top else 0.0
     t0 = t_spin + settle_s  # tilt onset
     t_ret = t0 + t_tilt + hold_s
-    t_down = t_ret + t_back + 5.0
-    t_end = t_down + t_spin
-    t = np.arange(0.0, t_end + 0.5 / rate_hz, 1.0 / rate_hz)
+    # The end on a whole sample, so the last sample is at rest exactly.
+    t_end = math.ceil((t_ret + t_back + 5.0 + t_spin) * rate_hz - 1e-9) / rate_hz
+    t_down = t_end - t_spin
+    t = np.arange(round(t_end * rate_hz) + 1) / rate_hz
 
     def spin(u: np.ndarray) -> np.ndarray:
         if t_spin == 0:
@@ -354,7 +367,5 @@ def write_protocol(
         if progress is not None:
             progress()
     rows = [tr.as_row() for tr in trials]
-    from coham.io import write_text
-
     paths.insert(0, write_text(to_csv("tilt_trials", rows), folder / "tilt_trials.csv"))
     return paths
