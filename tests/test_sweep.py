@@ -237,3 +237,53 @@ def test_pareto_front_and_figure(tmp_path):
     )
     assert r.exit_code == 0, r.output
     assert (tmp_path / "p.png").stat().st_size > 10_000 and "Pareto front" in r.output
+
+
+def test_optuna_search_runs_on_the_cluster_and_resumes(tmp_path):
+    short = tmp_path / "short.csv"
+    pd.read_csv(EXAMPLE).iloc[:2500].to_csv(short, index=False)
+
+    def spec(trials: int) -> Path:
+        p = tmp_path / "opt.toml"
+        p.write_text(
+            '[sweep]\ninputs = ["short.csv"]\nfilters = ["coham-smooth"]\n'
+            f"[optuna]\ntrials = {trials}\nseed = 3\nparallel = 2\n"
+            'objectives = ["peak_cabin_rate_deg_s", "max_abs_mismatch_deg"]\n'
+            '"caz.half_width_deg" = [3.0, 6.0]\n"coham_smooth.acc_reserve_norm" = [0.0, 0.5]\n'
+        )
+        return p
+
+    out = tmp_path / "opt.parquet"
+    r = sweep(load(spec(8)), out, workers=1)
+    assert (r["runs"], r["batches"]) == (8, 8)
+    runs, _ = read_results(out)
+    assert sorted(runs["trial"]) == list(range(8)) and runs["run_id"].is_unique
+    assert runs["caz.half_width_deg"].between(3.0, 6.0).all()
+    assert (runs["max_abs_mismatch_deg"] <= runs["caz.half_width_deg"] + 1e-6).all(), (
+        "coham-smooth keeps its CAZ"
+    )
+    first = runs.set_index("trial")
+    r = sweep(load(spec(10)), out, workers=1, resume=True)
+    assert (r["skipped"], r["batches"]) == (8, 2)
+    runs, _ = read_results(out)
+    assert sorted(runs["trial"]) == list(range(10))
+    pd.testing.assert_frame_equal(runs.set_index("trial").loc[first.index], first, check_like=True)
+    with pytest.raises(ConfigError, match=r"\[optuna\] searches on its own"):
+        parse(
+            {
+                "sweep": {"inputs": [str(short)]},
+                "grid": {"coham.lp2_damping": [1.0]},
+                "optuna": {"trials": 2},
+            },
+            "s",
+            tmp_path,
+        )
+    with pytest.raises(ConfigError, match="optuna.objectives"):
+        parse(
+            {
+                "sweep": {"inputs": [str(short)]},
+                "optuna": {"trials": 2, "objectives": ["x"], "caz.half_width_deg": [3.0, 5.0]},
+            },
+            "s",
+            tmp_path,
+        )

@@ -29,13 +29,14 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from coham import provenance
 from coham.errors import CohamError, InputError
 from coham.io import write_table, write_text
 from coham.metrics import METRIC_KEYS, json_safe
-from coham.sweep.spec import Run, Spec, expand
+from coham.sweep.spec import Run, Spec, expand, runs_for
 
 #: Whole-run keys of ``coham summary`` kept per run besides :data:`METRIC_KEYS`.
 EXTRA_KEYS = ("duration_s", "samples", "fault_samples")
@@ -189,7 +190,7 @@ def sweep(
     t0 = time.perf_counter()
     logs = fly(spec, out, (lambda note: progress(0, 1, note)) if progress else None)
     digests = {k: provenance.sha256_file(p) for k, p in logs.items()}
-    runs = expand(spec, digests)
+    runs = expand(spec, digests) if not spec.optuna_trials else []
     record = {
         "spec": json_safe(dataclasses.asdict(spec)),
         "version": provenance.make("sweep", spec.platform, None)["version"],
@@ -198,6 +199,8 @@ def sweep(
         "runs": len(runs),
     }
     write_text(json.dumps(record, indent=1), out / "sweep.json")
+    if spec.optuna_trials:
+        return _optimise(spec, out, logs, digests, record, scheduler, workers, resume, progress, t0)
     done = done_ids(out) if resume else set()
     todo = [r for r in runs if r.run_id not in done]
     if not todo:
@@ -232,4 +235,96 @@ def sweep(
         "batches": len(batches),
         "seconds": time.perf_counter() - t0,
         "batch_size": batch_size,
+    }
+
+
+def _write_batch(out: Path, rows: list[dict], onsets: list[dict], meta: dict) -> None:
+    name = hashlib.sha256("".join(r["run_id"] for r in rows).encode()).hexdigest()[:16]
+    if onsets:
+        write_table(pd.DataFrame(onsets), out / "onsets" / f"part-{name}.parquet", meta)
+    write_table(pd.DataFrame(rows), out / "runs" / f"part-{name}.parquet", meta)
+
+
+def _optimise(spec, out, logs, digests, record, scheduler, workers, resume, progress, t0) -> dict[str, Any]:
+    """Adaptive search ([optuna]): per filter, a multi-objective TPE study (Optuna) whose trials
+    (one configuration on every input; objectives the means over the inputs) run as tasks on
+    the Dask cluster, ``parallel`` at a time. Rows go to the results like a grid's, with the
+    trial number; ``--resume`` tells the study the trials already there and goes on."""
+    try:
+        import optuna
+    except ImportError:
+        raise CohamError(
+            "[optuna] needs Optuna: pip install 'coham[sweep]' (make install does this)"
+        ) from None
+    from distributed import as_completed
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    meta = {"sweep": record["spec"], "version": record["version"], "created_utc": record["created_utc"]}
+    dists = {k: optuna.distributions.FloatDistribution(lo, hi) for k, (lo, hi) in spec.optuna_ranges.items()}
+    existing = pd.read_parquet(out / "runs") if resume and done_ids(out) else pd.DataFrame()
+    client, cluster = _client(scheduler, workers)
+    str_logs = {k: str(p) for k, p in logs.items()}
+    n_workers = len(client.scheduler_info()["workers"]) or 1
+    parallel = spec.optuna_parallel or 2 * n_workers
+    total = spec.optuna_trials * len(spec.filters)
+    finished = skipped = 0
+    try:
+        for filter in spec.filters:
+            mine = existing[existing["filter"] == filter] if len(existing) else existing
+            n_done = int(mine["trial"].nunique()) if len(mine) else 0
+            # A resumed study draws from a stream of its own (seed + trials done), so it does
+            # not ask again for the points of the first run's random start.
+            study = optuna.create_study(
+                directions=["minimize"] * len(spec.optuna_objectives),
+                sampler=optuna.samplers.TPESampler(seed=spec.optuna_seed + n_done, multivariate=True),
+            )
+            number = 0
+            if n_done:  # warm start: the trials already in the results
+                for _, g in mine.groupby("trial", sort=True):
+                    values = [float(g[k].mean()) for k in spec.optuna_objectives]
+                    params = {k: float(g[k].iloc[0]) for k in dists}
+                    study.add_trial(
+                        optuna.trial.create_trial(params=params, distributions=dists, values=values)
+                    )
+                    number = max(number, int(g["trial"].iloc[0]) + 1)
+                skipped += mine["trial"].nunique()
+            pending: dict[Any, Any] = {}
+            futures = as_completed()
+            while number < spec.optuna_trials or pending:
+                while number < spec.optuna_trials and len(pending) < parallel:
+                    trial = study.ask(dists)
+                    runs = runs_for(spec, filter, dict(trial.params), digests)
+                    if len(mine) and set(r.run_id for r in runs) <= set(mine["run_id"]):
+                        # The same configuration again: its values are known, nothing to run.
+                        g = mine[mine["run_id"].isin([r.run_id for r in runs])]
+                        study.tell(trial, [float(g[o].mean()) for o in spec.optuna_objectives])
+                        number += 1
+                        continue
+                    fut = client.submit(run_batch, runs, str_logs, retries=3, pure=False)
+                    pending[fut] = (trial, number)
+                    futures.add(fut)
+                    number += 1
+                if not pending:
+                    continue  # every trial asked was known already
+                fut = next(futures)
+                trial, k = pending.pop(fut)
+                rows, onsets = fut.result()
+                for r in rows:
+                    r["trial"] = k
+                values = [float(np.mean([r[o] for r in rows])) for o in spec.optuna_objectives]
+                study.tell(trial, values)
+                _write_batch(out, rows, onsets, meta)
+                finished += 1
+                if progress:
+                    progress(finished + skipped, total, f"{filter}: trial {k}")
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return {
+        "runs": total,
+        "skipped": skipped,
+        "batches": finished,
+        "seconds": time.perf_counter() - t0,
+        "batch_size": 1,
     }

@@ -18,7 +18,9 @@ seed = 1
 Every run is one (input, filter, configuration); its ``run_id`` is a hash of the input's
 content, the filter and the full resolved configuration, so the same run always has the same id
 (``--resume`` skips ids already in the results) and a changed input or default is a new run.
-Grid points and random samples combine: each random sample is crossed with the grid.
+Grid points and random samples combine: each random sample is crossed with the grid. An
+``[optuna]`` section (``trials``, ``objectives``, ``seed``, ``parallel`` and field ranges)
+searches instead (multi-objective TPE), on the same cluster.
 ``caz.half_width_deg`` sets a constant CAZ (every point of the ``[caz]`` table).
 """
 
@@ -65,6 +67,13 @@ class Spec:
     random_seed: int
     random_ranges: dict[str, tuple[float, float]]
     source: str
+    #: Adaptive search instead of a grid ([optuna]): trials per filter, the measures to
+    #: minimise (means over the inputs), the seed, trials in flight, and the ranges.
+    optuna_trials: int = 0
+    optuna_objectives: tuple[str, ...] = ()
+    optuna_seed: int = 0
+    optuna_parallel: int = 0
+    optuna_ranges: dict[str, tuple[float, float]] = field(default_factory=dict)
 
 
 def _numbers(values: Any, where: str) -> tuple[float, ...]:
@@ -80,10 +89,10 @@ def _numbers(values: Any, where: str) -> tuple[float, ...]:
 
 def parse(doc: dict[str, Any], source: str, base: Path) -> Spec:
     """Validate a parsed TOML document; log paths are relative to ``base``."""
-    unknown = set(doc) - {"sweep", "grid", "random"}
+    unknown = set(doc) - {"sweep", "grid", "random", "optuna"}
     if unknown:
         raise ConfigError(
-            f"{source}: unknown section(s) {sorted(unknown)}; expected [sweep], [grid], [random]"
+            f"{source}: unknown section(s) {sorted(unknown)}; expected [sweep], [grid], [random], [optuna]"
         )
     sw = doc.get("sweep")
     if not isinstance(sw, dict):
@@ -137,9 +146,37 @@ def parse(doc: dict[str, Any], source: str, base: Path) -> Spec:
         ranges[k] = (lo, hi)
     if ranges and n == 0:
         raise ConfigError(f"{source}: [random] has ranges but n = 0")
-    spec = Spec(tuple(resolved), tuple(scenarios), tuple(filters), platform, grid, n, seed, ranges, source)
-    for name in list(grid) + list(ranges):  # every swept field must exist: fail before flying
-        _apply(default_config(platform, filters[0]), {name: (grid.get(name) or ranges[name])[0]}, source)
+    opt = dict(doc.get("optuna") or {})
+    o_trials, o_seed, o_par = opt.pop("trials", 0), opt.pop("seed", 0), opt.pop("parallel", 0)
+    o_obj = opt.pop("objectives", ["peak_cabin_rate_deg_s", "max_abs_mismatch_deg"])
+    o_ranges: dict[str, tuple[float, float]] = {}
+    if doc.get("optuna") is not None:
+        from coham.metrics import METRIC_KEYS
+
+        if grid or ranges:
+            raise ConfigError(f"{source}: [optuna] searches on its own: leave [grid] and [random] out")
+        for name, v in (("trials", o_trials), ("seed", o_seed), ("parallel", o_par)):
+            if not isinstance(v, int) or v < 0:
+                raise ConfigError(f"{source}: optuna.{name}: expected a non-negative integer, got {v!r}")
+        if o_trials == 0:
+            raise ConfigError(f"{source}: optuna.trials: expected at least 1 trial")
+        if not isinstance(o_obj, list) or not o_obj or any(k not in METRIC_KEYS for k in o_obj):
+            raise ConfigError(
+                f"{source}: optuna.objectives: expected measures among {', '.join(METRIC_KEYS)}"
+            )
+        for k, v in opt.items():
+            lo, hi = (_numbers(v, f"{source}: optuna.{k}") + (None,))[:2]
+            if hi is None or not lo < hi:
+                raise ConfigError(f"{source}: optuna.{k}: expected [low, high] with low < high")
+            o_ranges[k] = (lo, hi)
+        if not o_ranges:
+            raise ConfigError(f"{source}: [optuna] needs at least one field range to search")
+    spec = Spec(
+        tuple(resolved), tuple(scenarios), tuple(filters), platform, grid, n, seed, ranges, source,
+        o_trials, tuple(o_obj), o_seed, o_par, o_ranges,
+    )  # fmt: skip
+    for name, values in {**grid, **ranges, **o_ranges}.items():  # each field must exist: fail before flying
+        _apply(default_config(platform, filters[0]), {name: values[0]}, source)
     return spec
 
 
@@ -192,6 +229,13 @@ def points(spec: Spec) -> list[dict[str, float]]:
         for _ in range(spec.random_n)
     ]
     return [{**g, **r} for r in samples for g in grid]
+
+
+def runs_for(spec: Spec, filter: str, params: dict[str, float], digests: dict[str, str]) -> list[Run]:
+    """The runs of one parameter point for one filter: one per input."""
+    cfg = _apply(default_config(spec.platform, filter), params, spec.source).to_dict()
+    inputs = list(spec.inputs) + [f"scenario:{n}:{s}" for n, s in spec.scenarios]
+    return [Run(run_id(digests[i], filter, cfg), i, filter, spec.platform, params, cfg) for i in inputs]
 
 
 def expand(spec: Spec, digests: dict[str, str]) -> list[Run]:
