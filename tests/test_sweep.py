@@ -287,3 +287,27 @@ def test_optuna_search_runs_on_the_cluster_and_resumes(tmp_path):
             "s",
             tmp_path,
         )
+
+
+def test_sweep_report_of_chosen_runs(tmp_path):
+    from coham.cli import app
+    from coham.io import read_meta
+    from typer.testing import CliRunner
+
+    sp = load(spec_file(tmp_path, '"caz.half_width_deg" = [3.0, 5.0]', '["coham"]'))
+    sweep(sp, tmp_path / "res.parquet", workers=1)
+    runs, _ = read_results(tmp_path / "res.parquet")
+    rid = runs.sort_values("max_abs_mismatch_deg")["run_id"].iloc[0]
+    out = tmp_path / "rep.html"
+    r = CliRunner().invoke(
+        app, ["sweep-report", str(tmp_path / "res.parquet"), "--run-id", rid, "-o", str(out)]
+    )
+    assert r.exit_code == 0, r.output
+    files = sorted((tmp_path / "rep_runs").glob("*.parquet"))
+    assert [f.name.split("-")[0] for f in files] == ["coham", "rocketman"]
+    chosen = next(f for f in files if f.name.startswith("coham"))
+    meta = read_meta(chosen)
+    assert meta["sweep_run"] == rid and meta["config"]["caz"]["half_width_deg"] == [3.0, 3.0]
+    redone = summarize(pd.read_parquet(chosen))
+    assert redone["peak_cabin_rate_deg_s"] == runs.set_index("run_id").loc[rid, "peak_cabin_rate_deg_s"]
+    assert chosen.name in out.read_text()

@@ -800,6 +800,45 @@ def sweep_pareto_cmd(
     console.print(f"wrote {escape(str(output))}")
 
 
+@app.command("sweep-report")
+def sweep_report_cmd(
+    results: Annotated[Path, typer.Argument(help="A sweep's results (`coham sweep -o`).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="The HTML report to write.")],
+    run_id: Annotated[
+        list[str] | None,
+        typer.Option("--run-id", help="A run to report (repeatable; default: the Pareto front)."),
+    ] = None,
+    best: Annotated[int, typer.Option("--best", min=1, help="At most this many front runs per filter.")] = 3,
+    x: Annotated[str, typer.Option("--x", help="Front measure on x.")] = "max_abs_mismatch_deg",
+    y: Annotated[str, typer.Option("--y", help="Front measure on y.")] = "peak_cabin_rate_deg_s",
+) -> None:
+    """`coham report` of chosen configurations of a sweep (cued again, with Rocket Man on the
+    same input for reference; the run files go beside the report)."""
+    from coham.sweep import read_results
+    from coham.sweep.engine import redo
+    from coham.sweep.pareto import pareto_front
+    from coham.viz.html import report
+
+    try:
+        runs, _ = read_results(results)
+        ids = list(run_id or [])
+        if not ids:
+            for _, d in runs.groupby("filter", sort=True):
+                front = pareto_front(d, x, y)
+                ids += front["run_id"].iloc[:: max(1, len(front) // best)].head(best).tolist()
+        run_dir = output.with_name(output.stem + "_runs")
+        with console.status(f"cueing {len(ids)} run(s) again"):
+            paths = redo(results, ids, run_dir)
+        with console.status("writing the report"):
+            path = report(paths, output)
+    except CohamError as e:
+        raise _fail(e) from None
+    console.print(
+        f"wrote {escape(str(path))} ({len(ids)} sweep runs and their Rocket Man; "
+        f"run files in {escape(str(run_dir))})"
+    )
+
+
 def _flight_log(df) -> dict[str, Any]:
     """The cueing input of a simulated flight (the cueing does not act back on the aircraft)."""
     return {"t_s": df["t_s"], "nz_g": df["nz_pilot_g"], "stick_pitch_lbf": df["stick_pitch_lbf"]}

@@ -4,8 +4,9 @@ workers, results streamed to Parquet as each batch finishes.
 Output layout (``-o RESULTS.parquet`` is a Parquet dataset, a folder):
 
 - ``RESULTS.parquet/runs/part-*.parquet``: one row per run (``run_id``, ``filter``, ``input``,
-  ``platform``, each swept field by its dotted name, ``worker``, and ``coham summary``'s
-  whole-run measures); each part carries the sweep's provenance;
+  ``platform``, each swept field by its dotted name, ``worker``, ``coham summary``'s whole-run
+  measures, and ``config``: the run's full configuration as JSON); each part carries the
+  sweep's provenance;
 - ``RESULTS.parquet/onsets/part-*.parquet``: one row per run and G onset;
 - ``RESULTS.parquet/flights/``: the flown logs (the cueing does not act on the aircraft, so one
   flight serves every configuration);
@@ -98,6 +99,7 @@ def run_one(run: Run, log_path: str) -> tuple[dict[str, Any], list[dict[str, Any
     row["worker"] = _worker_name()
     row.update({k: s[k] for k in (*METRIC_KEYS, *EXTRA_KEYS)})
     row["onsets"] = len(s["onsets"])
+    row["config"] = json.dumps(run.config, sort_keys=True)  # the run's full config, to redo it
     onsets = [
         {"run_id": run.run_id, "onset": i, **{k: o[k] for k in ONSET_KEYS}} for i, o in enumerate(s["onsets"])
     ]
@@ -328,3 +330,41 @@ def _optimise(spec, out, logs, digests, record, scheduler, workers, resume, prog
         "seconds": time.perf_counter() - t0,
         "batch_size": 1,
     }
+
+
+def redo(results: str | Path, run_ids: list[str], out_dir: str | Path) -> list[Path]:
+    """Cue chosen runs of a sweep again, with Rocket Man on each of their inputs for
+    reference, into ``out_dir`` as run files with provenance (for ``coham report``)."""
+    from coham.config import CueConfig, default_config
+    from coham.cueing import cue
+
+    results, out_dir = Path(results), Path(out_dir)
+    runs, _ = read_results(results)
+    record = json.loads((results / "sweep.json").read_text())
+    paths, refs = [], set()
+    for rid in run_ids:
+        hit = runs[runs["run_id"] == rid]
+        if hit.empty:
+            raise InputError(f"{results}: no run {rid!r}")
+        row = hit.iloc[0]
+        inp = record["inputs"][row["input"]]
+        log = _log(inp["path"])
+        cfg = CueConfig.from_dict(json.loads(row["config"]))
+        swept = {k: row[k] for k in runs.columns if "." in k and pd.notna(row[k])}
+        meta = provenance.make(
+            row["filter"],
+            row["platform"],
+            cfg.to_dict(),
+            inp["path"],
+            None,
+            sweep_run=rid,
+            swept=json_safe(swept),
+        )
+        paths.append(write_table(cue(log, config=cfg), out_dir / f"{row['filter']}-{rid}.parquet", meta))
+        if row["input"] not in refs:
+            refs.add(row["input"])
+            base = default_config(row["platform"], "rocketman")
+            meta = provenance.make("rocketman", row["platform"], base.to_dict(), inp["path"], None)
+            ref = out_dir / f"rocketman-{hashlib.sha256(row['input'].encode()).hexdigest()[:8]}.parquet"
+            paths.insert(0, write_table(cue(log, config=base), ref, meta))
+    return paths
