@@ -167,6 +167,30 @@ typedef struct CueOutput {
    */
   double caz_rad;
   /*
+   Head angular velocity, x (forward) [rad/s] ([`crate::head`]).
+   */
+  double omega_head_x_rad_s;
+  /*
+   Head angular velocity, y (left) [rad/s].
+   */
+  double omega_head_y_rad_s;
+  /*
+   Head angular velocity, z (up) [rad/s].
+   */
+  double omega_head_z_rad_s;
+  /*
+   Specific force at the head, x (forward) [m/s^2] (`(0, 0, +g)` at rest).
+   */
+  double f_head_x_m_s2;
+  /*
+   Specific force at the head, y (left) [m/s^2].
+   */
+  double f_head_y_m_s2;
+  /*
+   Specific force at the head, z (up) [m/s^2].
+   */
+  double f_head_z_m_s2;
+  /*
    [`crate::flags`] bits.
    */
   uint32_t flags;

@@ -53,6 +53,18 @@ pub struct CueOutput {
     pub u_cmd_rad: f64,
     /// CAZ half-width at `G_act` [rad].
     pub caz_rad: f64,
+    /// Head angular velocity, x (forward) [rad/s] ([`crate::head`]).
+    pub omega_head_x_rad_s: f64,
+    /// Head angular velocity, y (left) [rad/s].
+    pub omega_head_y_rad_s: f64,
+    /// Head angular velocity, z (up) [rad/s].
+    pub omega_head_z_rad_s: f64,
+    /// Specific force at the head, x (forward) [m/s^2] (`(0, 0, +g)` at rest).
+    pub f_head_x_m_s2: f64,
+    /// Specific force at the head, y (left) [m/s^2].
+    pub f_head_y_m_s2: f64,
+    /// Specific force at the head, z (up) [m/s^2].
+    pub f_head_z_m_s2: f64,
     /// [`crate::flags`] bits.
     pub flags: u32,
 }
@@ -106,7 +118,7 @@ macro_rules! col {
 
 /// The output columns, in file order (the input columns `t_s`, `nz_g`, `stick_pitch_lbf` come
 /// first in files, `status_flags` last).
-pub const COLUMNS: [Column; 21] = [
+pub const COLUMNS: [Column; 27] = [
     col!(
         "g_demand_g",
         g_demand_g,
@@ -275,6 +287,54 @@ pub const COLUMNS: [Column; 21] = [
         ALL,
         "CAZ half-width at G_act"
     ),
+    col!(
+        "omega_head_x_rad_s",
+        omega_head_x_rad_s,
+        "rad/s",
+        1.0,
+        ALL,
+        "head angular velocity, x (forward), in the rotating centrifuge (docs/physics.md §6)"
+    ),
+    col!(
+        "omega_head_y_rad_s",
+        omega_head_y_rad_s,
+        "rad/s",
+        1.0,
+        ALL,
+        "head angular velocity, y (left)"
+    ),
+    col!(
+        "omega_head_z_rad_s",
+        omega_head_z_rad_s,
+        "rad/s",
+        1.0,
+        ALL,
+        "head angular velocity, z (up)"
+    ),
+    col!(
+        "f_head_x_m_s2",
+        f_head_x_m_s2,
+        "m/s^2",
+        1.0,
+        ALL,
+        "specific force at the head, x (forward); (0, 0, +g) at rest"
+    ),
+    col!(
+        "f_head_y_m_s2",
+        f_head_y_m_s2,
+        "m/s^2",
+        1.0,
+        ALL,
+        "specific force at the head, y (left)"
+    ),
+    col!(
+        "f_head_z_m_s2",
+        f_head_z_m_s2,
+        "m/s^2",
+        1.0,
+        ALL,
+        "specific force at the head, z (up)"
+    ),
 ];
 
 /// The status column's name (the [`CueOutput::flags`] bits, see [`crate::flags`]).
@@ -290,7 +350,7 @@ mod tests {
         assert_eq!(core::mem::size_of::<CueOutput>(), 8 * COLUMNS.len() + 8);
         let mut o = CueOutput::default();
         // Distinct values per field: a column reading the wrong field would show.
-        let fields: [&mut f64; 21] = [
+        let fields: [&mut f64; 27] = [
             &mut o.g_demand_g,
             &mut o.g_act_g,
             &mut o.g_sim_g,
@@ -312,6 +372,12 @@ mod tests {
             &mut o.g_max_filt_g,
             &mut o.u_cmd_rad,
             &mut o.caz_rad,
+            &mut o.omega_head_x_rad_s,
+            &mut o.omega_head_y_rad_s,
+            &mut o.omega_head_z_rad_s,
+            &mut o.f_head_x_m_s2,
+            &mut o.f_head_y_m_s2,
+            &mut o.f_head_z_m_s2,
         ];
         for (i, f) in fields.into_iter().enumerate() {
             *f = i as f64;

@@ -20,6 +20,7 @@ use crate::caz::Caz;
 use crate::error::{finite, positive, ConfigError};
 use crate::filters::{AnyFilter, AnyFilterState, FilterInput, FilterKind};
 use crate::flags;
+use crate::head;
 use crate::holly;
 use crate::kinematics as kin;
 use crate::limiter::{Limiter, LimiterState};
@@ -66,6 +67,7 @@ pub struct Cue {
     filter: AnyFilter,
     tilt_axis: TiltAxis,
     radius_m: f64,
+    head_offset_m: f64,
     /// `g / R` [1/s^2], for the yaw rate of a G-level without a division per sample.
     g_over_r_s2: f64,
     /// `R / g` [s^2], for `theta_true` and its rate.
@@ -110,6 +112,9 @@ impl Cue {
                 ConfigError::NonPositive("platform.arm_radius_m")
             });
         }
+        if !(p.head_offset_m >= -3.0 && p.head_offset_m <= 3.0) {
+            return Err(ConfigError::OutOfRange("platform.head_offset_m"));
+        }
         let (yaw, tilt) = config.platform.try_build(dt_s)?;
         check_table_range(&config.g_scale, "g_scale", 1.0, 20.0)?;
         check_table_range(&config.stick_law, "stick_law", -20.0, 20.0)?;
@@ -147,6 +152,7 @@ impl Cue {
             filter,
             tilt_axis: config.platform.tilt_axis,
             radius_m: p.arm_radius_m,
+            head_offset_m: p.head_offset_m,
             g_over_r_s2: kin::G0_M_S2 / p.arm_radius_m,
             r_over_g_s2: p.arm_radius_m / kin::G0_M_S2,
             g_scale: config.g_scale,
@@ -266,6 +272,16 @@ impl Cue {
         let (omega, omega_dot) = (fi.omega_rad_s, fi.omega_dot_rad_s2);
         let [ax, ay, az] = holly::head_angular_acc_rad_s2(tilt.x, tilt.v, tilt.a, omega, omega_dot);
         let a_t = kin::tangential_acc_m_s2(omega_dot, self.radius_m);
+        let hm = head::head_motion(
+            self.tilt_axis,
+            self.radius_m,
+            self.head_offset_m,
+            tilt.x,
+            tilt.v,
+            tilt.a,
+            omega,
+            omega_dot,
+        );
         CueOutput {
             g_demand_g,
             g_act_g: fi.g_act_g,
@@ -293,6 +309,12 @@ impl Cue {
             g_max_filt_g: f.g_max_filt_g,
             u_cmd_rad: f.theta_cmd_rad - fi.theta_true_rad,
             caz_rad: fi.caz_rad,
+            omega_head_x_rad_s: hm.omega_rad_s[0],
+            omega_head_y_rad_s: hm.omega_rad_s[1],
+            omega_head_z_rad_s: hm.omega_rad_s[2],
+            f_head_x_m_s2: hm.f_m_s2[0],
+            f_head_y_m_s2: hm.f_m_s2[1],
+            f_head_z_m_s2: hm.f_m_s2[2],
             flags: fl,
         }
     }

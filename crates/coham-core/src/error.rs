@@ -69,6 +69,7 @@ impl fmt::Display for ConfigError {
 pub const RANGES: &[(&str, &str)] = &[
     ("dt_s", "1e-5 to 1 s"),
     ("platform.arm_radius_m", "0.1 to 100 m"),
+    ("platform.head_offset_m", "-3 to 3 m"),
     ("platform.yaw_rate_max_deg_s", "> 0, or inf (no limit)"),
     ("platform.yaw_acc_max_deg_s2", "> 0, or inf (no limit)"),
     ("platform.yaw_jerk_max_deg_s3", "> 0, or inf (no limit)"),

@@ -16,6 +16,7 @@
 //! | Rocket Man / COHAM / newer  | [`filters`]                    |
 //! | centrifuge drives           | [`platform`], [`limiter`]      |
 //! | Coriolis measures (Holly)   | [`holly`]                      |
+//! | head-frame motion           | [`head`]                       |
 //! | the whole per-sample path   | [`cue`]                        |
 //! | config and output schemas   | [`config`], [`schema`], [`columns`] |
 //!
@@ -33,6 +34,7 @@ pub mod error;
 pub mod filters;
 pub mod flags;
 pub mod gscale;
+pub mod head;
 pub mod holly;
 pub mod kinematics;
 pub mod limiter;

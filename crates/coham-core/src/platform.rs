@@ -18,8 +18,12 @@ pub enum TiltAxis {
 /// A centrifuge's geometry and drive limits, in the units people write. `inf` means no limit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlatformConfig {
-    /// Distance from the central axis to the pilot's head [m].
+    /// Distance from the central axis to the cabin's tilt centre [m] (the pilot's head when
+    /// `head_offset_m` is 0).
     pub arm_radius_m: f64,
+    /// Offset of the pilot's head from the cabin's tilt centre along the cabin's vertical
+    /// (z, up) axis [m]; + = head above the tilt axis. Enters only the head-frame columns.
+    pub head_offset_m: f64,
     /// Largest central yaw rate [deg/s].
     pub yaw_rate_max_deg_s: f64,
     /// Largest central yaw acceleration [deg/s^2].
@@ -52,8 +56,16 @@ impl PlatformConfig {
             S,
             "arm_radius_m",
             "m",
-            "Distance from the central axis to the pilot's head.",
+            "Distance from the central axis to the cabin's tilt centre (the pilot's head when head_offset_m is 0).",
             &mut self.arm_radius_m,
+        )?;
+        number(
+            v,
+            S,
+            "head_offset_m",
+            "m",
+            "Offset of the pilot's head from the cabin's tilt centre along the cabin's vertical axis (+ = above); enters only the head-frame columns (omega_head_*, f_head_*).",
+            &mut self.head_offset_m,
         )?;
         number(
             v,
@@ -138,6 +150,7 @@ impl PlatformConfig {
     pub const fn desdemona() -> Self {
         PlatformConfig {
             arm_radius_m: 4.0,
+            head_offset_m: 0.0,
             yaw_rate_max_deg_s: 155.0,
             yaw_acc_max_deg_s2: 45.0,
             yaw_jerk_max_deg_s3: f64::INFINITY,
@@ -154,6 +167,7 @@ impl PlatformConfig {
     pub const fn ideal() -> Self {
         PlatformConfig {
             arm_radius_m: 4.0,
+            head_offset_m: 0.0,
             yaw_rate_max_deg_s: f64::INFINITY,
             yaw_acc_max_deg_s2: f64::INFINITY,
             yaw_jerk_max_deg_s3: f64::INFINITY,
@@ -172,6 +186,7 @@ impl PlatformConfig {
     pub const fn nastar() -> Self {
         PlatformConfig {
             arm_radius_m: 7.6,
+            head_offset_m: 0.0,
             yaw_rate_max_deg_s: 160.0,
             yaw_acc_max_deg_s2: 30.0,
             yaw_jerk_max_deg_s3: f64::INFINITY,
@@ -190,6 +205,7 @@ impl PlatformConfig {
     pub const fn envihab() -> Self {
         PlatformConfig {
             arm_radius_m: 7.4,
+            head_offset_m: 0.0,
             yaw_rate_max_deg_s: 165.0,
             yaw_acc_max_deg_s2: 30.0,
             yaw_jerk_max_deg_s3: f64::INFINITY,
@@ -208,6 +224,7 @@ impl PlatformConfig {
     pub const fn dlr_longarm() -> Self {
         PlatformConfig {
             arm_radius_m: 5.0,
+            head_offset_m: 0.0,
             yaw_rate_max_deg_s: 255.0,
             yaw_acc_max_deg_s2: 20.0,
             yaw_jerk_max_deg_s3: f64::INFINITY,
