@@ -117,13 +117,9 @@ mod tests {
                 let h = 1e-5;
                 let a = head_angular_acc_rad_s2(th(t), thd(t), thdd(t), om(t), omd(t));
                 let a = holly_to_head(axis, a);
-                for i in 0..3 {
+                for (i, ai) in a.iter().enumerate() {
                     let num = (w(t + h).omega_rad_s[i] - w(t - h).omega_rad_s[i]) / (2.0 * h);
-                    assert!(
-                        (a[i] - num).abs() < 1e-8,
-                        "{axis:?} axis {i}: {} vs {num}",
-                        a[i]
-                    );
+                    assert!((ai - num).abs() < 1e-8, "{axis:?} axis {i}: {ai} vs {num}");
                 }
             }
         }
@@ -203,12 +199,11 @@ mod tests {
         let thdd = -0.4 * 1.7 * 1.7 * sin(1.7 * t);
         let omd = 0.3 * 0.9 * cos(0.9 * t);
         let m = head_motion(TiltAxis::Roll, r, h, th(t), thd, thdd, om(t), omd);
-        for i in 0..3 {
+        for (i, fk) in f_k.iter().enumerate() {
             assert!(
-                (m.f_m_s2[i] - f_k[i]).abs() < 1e-5,
-                "{i}: {} vs {}",
-                m.f_m_s2[i],
-                f_k[i]
+                (m.f_m_s2[i] - fk).abs() < 1e-5,
+                "{i}: {} vs {fk}",
+                m.f_m_s2[i]
             );
         }
     }

@@ -17,6 +17,7 @@
 //! | centrifuge drives           | [`platform`], [`limiter`]      |
 //! | Coriolis measures (Holly)   | [`holly`]                      |
 //! | head-frame motion           | [`head`]                       |
+//! | vestibular perception, SVC  | [`perception`]                 |
 //! | the whole per-sample path   | [`cue`]                        |
 //! | config and output schemas   | [`config`], [`schema`], [`columns`] |
 //!
@@ -40,6 +41,7 @@ pub mod kinematics;
 pub mod limiter;
 pub mod lookup;
 pub mod lowpass;
+pub mod perception;
 pub mod platform;
 pub mod schema;
 pub mod stick;

@@ -6,6 +6,7 @@
 
 use coham_core::filters::predictive::qp;
 use coham_core::filters::AnyFilterState;
+use coham_core::perception as per;
 use coham_core::schema::{self, ChoiceField, Field, NumberField, TableField, Visitor};
 use coham_core::table::Table;
 use coham_core::{
@@ -676,6 +677,234 @@ fn theta_true_from_g_rad(g_level_g: f64) -> f64 {
     kin::theta_true_from_g_rad(g_level_g)
 }
 
+/// Six same-length input columns (`omega_x..z`, `f_x..z`), named in errors.
+fn motion_inputs<'a>(cols: [&'a PyReadonlyArray1<'_, f64>; 6]) -> PyResult<[&'a [f64]; 6]> {
+    const NAMES: [&str; 6] = [
+        "omega_head_x_rad_s",
+        "omega_head_y_rad_s",
+        "omega_head_z_rad_s",
+        "f_head_x_m_s2",
+        "f_head_y_m_s2",
+        "f_head_z_m_s2",
+    ];
+    let mut out: [&[f64]; 6] = [&[]; 6];
+    for (i, c) in cols.iter().enumerate() {
+        out[i] = c.as_slice()?;
+        if out[i].len() != out[0].len() {
+            return Err(PyValueError::new_err(format!(
+                "{} has {} samples, {} has {}",
+                NAMES[i],
+                out[i].len(),
+                NAMES[0],
+                out[0].len()
+            )));
+        }
+        if let Some(j) = out[i].iter().position(|v| !v.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "{}: non-finite value at sample {j}",
+                NAMES[i]
+            )));
+        }
+    }
+    Ok(out)
+}
+
+/// Overrides from a dict of numbers onto named parameters; unknown keys are refused by name.
+fn set_params(params: Option<&Bound<'_, PyDict>>, fields: &mut [(&str, &mut f64)]) -> PyResult<()> {
+    let Some(d) = params else { return Ok(()) };
+    for (k, v) in d.iter() {
+        let k: String = k.extract()?;
+        let Some((_, slot)) = fields.iter_mut().find(|(n, _)| *n == k) else {
+            let known: Vec<&str> = fields.iter().map(|(n, _)| *n).collect();
+            return Err(PyKeyError::new_err(format!(
+                "unknown parameter `{k}`; known: {}",
+                known.join(", ")
+            )));
+        };
+        let x: f64 = v.extract()?;
+        if !x.is_finite() {
+            return Err(PyValueError::new_err(format!(
+                "parameter `{k}` must be finite"
+            )));
+        }
+        **slot = x;
+    }
+    Ok(())
+}
+
+fn check_dt(dt_s: f64) -> PyResult<()> {
+    if dt_s.is_finite() && dt_s > 0.0 && dt_s <= 1.0 {
+        Ok(())
+    } else {
+        Err(PyValueError::new_err(format!(
+            "dt_s must be in (0, 1] s, got {dt_s}"
+        )))
+    }
+}
+
+fn put3<'py>(
+    py: Python<'py>,
+    d: &Bound<'py, PyDict>,
+    stem: &str,
+    unit: &str,
+    v: [Vec<f64>; 3],
+) -> PyResult<()> {
+    for (axis, col) in ["x", "y", "z"].iter().zip(v) {
+        d.set_item(format!("{stem}_{axis}_{unit}"), col.into_pyarray(py))?;
+    }
+    Ok(())
+}
+
+/// The observer model of spatial orientation over whole arrays, settled on the first sample.
+#[pyfunction]
+#[pyo3(signature = (dt_s, wx, wy, wz, fx, fy, fz, params = None))]
+#[allow(clippy::too_many_arguments)]
+fn observer_block<'py>(
+    py: Python<'py>,
+    dt_s: f64,
+    wx: PyReadonlyArray1<'py, f64>,
+    wy: PyReadonlyArray1<'py, f64>,
+    wz: PyReadonlyArray1<'py, f64>,
+    fx: PyReadonlyArray1<'py, f64>,
+    fy: PyReadonlyArray1<'py, f64>,
+    fz: PyReadonlyArray1<'py, f64>,
+    params: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    check_dt(dt_s)?;
+    let [wx, wy, wz, fx, fy, fz] = motion_inputs([&wx, &wy, &wz, &fx, &fy, &fz])?;
+    let mut p = per::ObserverParams::default();
+    set_params(
+        params,
+        &mut [
+            ("tau_canal_s", &mut p.tau_canal_s),
+            ("tau_adapt_s", &mut p.tau_adapt_s),
+            ("k_omega", &mut p.k_omega),
+            ("k_f", &mut p.k_f),
+            ("k_omega_f", &mut p.k_omega_f),
+            ("k_a", &mut p.k_a),
+            ("gravity_m_s2", &mut p.gravity_m_s2),
+        ],
+    )?;
+    if !(p.tau_canal_s > 0.0
+        && p.tau_adapt_s > 0.0
+        && p.k_omega >= 0.0
+        && p.k_a < 1.0
+        && p.gravity_m_s2 > 0.0)
+    {
+        return Err(PyValueError::new_err(
+            "observer parameters: tau_canal_s, tau_adapt_s, gravity_m_s2 > 0, k_omega >= 0, k_a < 1",
+        ));
+    }
+    let n = wx.len();
+    let obs = per::Observer::new(p, dt_s);
+    let (w, up, acc) = py.detach(|| {
+        let mk = || {
+            [
+                Vec::with_capacity(n),
+                Vec::with_capacity(n),
+                Vec::with_capacity(n),
+            ]
+        };
+        let (mut w, mut up, mut acc) = (mk(), mk(), mk());
+        if n > 0 {
+            let mut st = obs.settled([wx[0], wy[0], wz[0]], [fx[0], fy[0], fz[0]]);
+            for i in 0..n {
+                let q = obs.step(&mut st, [wx[i], wy[i], wz[i]], [fx[i], fy[i], fz[i]]);
+                for k in 0..3 {
+                    w[k].push(q.omega_rad_s[k]);
+                    up[k].push(q.up_m_s2[k]);
+                    acc[k].push(q.acc_m_s2[k]);
+                }
+            }
+        }
+        (w, up, acc)
+    });
+    let d = PyDict::new(py);
+    put3(py, &d, "omega_hat", "rad_s", w)?;
+    put3(py, &d, "up_hat", "m_s2", up)?;
+    put3(py, &d, "acc_hat", "m_s2", acc)?;
+    Ok(d)
+}
+
+/// The 6-DoF SVC (IN1) sickness model over whole arrays, settled on the first sample (`up0`:
+/// the true "up" in head axes there; the direction of `f` if not given).
+#[pyfunction]
+#[pyo3(signature = (dt_s, wx, wy, wz, fx, fy, fz, params = None, up0 = None))]
+#[allow(clippy::too_many_arguments)]
+fn svc_block<'py>(
+    py: Python<'py>,
+    dt_s: f64,
+    wx: PyReadonlyArray1<'py, f64>,
+    wy: PyReadonlyArray1<'py, f64>,
+    wz: PyReadonlyArray1<'py, f64>,
+    fx: PyReadonlyArray1<'py, f64>,
+    fy: PyReadonlyArray1<'py, f64>,
+    fz: PyReadonlyArray1<'py, f64>,
+    params: Option<&Bound<'py, PyDict>>,
+    up0: Option<[f64; 3]>,
+) -> PyResult<Bound<'py, PyDict>> {
+    check_dt(dt_s)?;
+    let [wx, wy, wz, fx, fy, fz] = motion_inputs([&wx, &wy, &wz, &fx, &fy, &fz])?;
+    let mut p = per::SvcParams::default();
+    set_params(
+        params,
+        &mut [
+            ("k_a", &mut p.k_a),
+            ("k_w", &mut p.k_w),
+            ("k_wc", &mut p.k_wc),
+            ("k_vc", &mut p.k_vc),
+            ("k_ac", &mut p.k_ac),
+            ("tau_d_s", &mut p.tau_d_s),
+            ("tau_a_s", &mut p.tau_a_s),
+            ("tau_s", &mut p.tau_s),
+            ("p_pct", &mut p.p_pct),
+            ("tau_i_s", &mut p.tau_i_s),
+            ("b_m_s2", &mut p.b_m_s2),
+            ("gravity_m_s2", &mut p.gravity_m_s2),
+        ],
+    )?;
+    if !(p.tau_d_s > 0.0
+        && p.tau_a_s > 0.0
+        && p.tau_s > 0.0
+        && p.tau_i_s > 0.0
+        && p.b_m_s2 > 0.0
+        && p.k_vc > 0.0
+        && p.gravity_m_s2 > 0.0)
+    {
+        return Err(PyValueError::new_err(
+            "svc parameters: the time constants, b_m_s2, k_vc and gravity_m_s2 must be > 0",
+        ));
+    }
+    let n = wx.len();
+    let svc = per::Svc::new(p, dt_s);
+    let (conflict, msi, hv) = py.detach(|| {
+        let mut conflict = Vec::with_capacity(n);
+        let mut msi = Vec::with_capacity(n);
+        let mut hv = [
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        ];
+        if n > 0 {
+            let mut st = svc.settled([wx[0], wy[0], wz[0]], [fx[0], fy[0], fz[0]], up0);
+            for i in 0..n {
+                let o = svc.step(&mut st, [wx[i], wy[i], wz[i]], [fx[i], fy[i], fz[i]]);
+                conflict.push(o.conflict_m_s2);
+                msi.push(o.msi_pct);
+                for (col, v) in hv.iter_mut().zip(o.hv_s) {
+                    col.push(v);
+                }
+            }
+        }
+        (conflict, msi, hv)
+    });
+    let d = PyDict::new(py);
+    d.set_item("conflict_m_s2", conflict.into_pyarray(py))?;
+    d.set_item("msi_pct", msi.into_pyarray(py))?;
+    put3(py, &d, "hv_s", "m_s2", hv)?;
+    Ok(d)
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
@@ -688,6 +917,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve_horizon, m)?)?;
     m.add_function(wrap_pyfunction!(omega_for_g_rad_s, m)?)?;
     m.add_function(wrap_pyfunction!(theta_true_from_g_rad, m)?)?;
+    m.add_function(wrap_pyfunction!(observer_block, m)?)?;
+    m.add_function(wrap_pyfunction!(svc_block, m)?)?;
     m.add_class::<Cueing>()?;
     m.add(
         "OUTPUT_COLUMNS",
