@@ -210,8 +210,20 @@ def summary_cmd(
     onset_threshold_g: Annotated[
         float, typer.Option("--onset-threshold-g", help="G above which an onset counts.")
     ] = 1.5,
+    perception: Annotated[
+        bool,
+        typer.Option(
+            "--perception",
+            help="Also run the perception models (canal, observer, SVC) on the run: peak perceived "
+            "cross-coupled rotation, time above threshold, max perceived mismatch, final MSI. "
+            "Without it these are shown when the run has perceived columns (`coham perceive`).",
+        ),
+    ] = False,
 ) -> None:
     """Peak and RMS cabin rate, peak acceleration, peak Ω·θ̇, mismatch: per run and per onset."""
+    from coham.perception import metrics as perception_metrics
+    from coham.perception import perceive_run
+
     try:
         runs = read_runs([output])
         summaries = {
@@ -220,6 +232,14 @@ def summary_cmd(
             )
             for r in runs
         }
+        for r in runs:
+            if perception:
+                p, _ = perceive_run(r.data, r.meta, "all")
+            elif "msi_pct" in r.data or "perceived_cross_coupled_deg_s" in r.data:
+                p = r.data
+            else:
+                continue
+            summaries[r.label]["perception"] = perception_metrics(p)
     except CohamError as e:
         raise _fail(e) from None
     if as_json:  # one run: its summary; a simulate run: one summary per filter
@@ -229,7 +249,60 @@ def summary_cmd(
     for what, s in summaries.items():
         title = f"{output} ({what}): {s['duration_s']:.1f} s, {len(s['onsets'])} G onsets"
         console.print(_summary_table(escape(title), s))
+        if "perception" in s:
+            console.print(_perception_table(s["perception"]))
         console.print(_onset_table(s["onsets"]))
+
+
+def _perception_table(m: dict[str, Any]) -> Table:
+    from coham.perception import METRIC_KEYS as PKEYS
+    from coham.perception import METRIC_LABELS as PLABELS
+
+    table = Table(title="what the pilot feels (docs/perception.md)", title_justify="left")
+    table.add_column("measure")
+    table.add_column("value", justify="right")
+    for k in PKEYS:
+        table.add_row(escape(PLABELS[k]), "-" if m.get(k) is None else f"{m[k]:.2f}")
+    return table
+
+
+@app.command("perceive")
+def perceive_cmd(
+    input: Annotated[
+        Path,
+        typer.Argument(
+            help="A run of `coham cue`, `bound` or `simulate`, or a head-motion file (t_s, "
+            "omega_head_x/y/z_rad_s, f_head_x/y/z_m_s2; specific force, (0, 0, +9.80665) at rest)."
+        ),
+    ],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Output file (.csv or .parquet).")],
+    model: Annotated[
+        str, typer.Option("--model", help="canal, observer, svc or all (docs/perception.md).")
+    ] = "all",
+) -> None:
+    """What the pilot feels: perceived rotation and tilt, the cross-coupled illusion, the
+    perceived G-vector mismatch, the sickness model's conflict and MSI. A run keeps its columns
+    and gains the perceived ones (a simulate run: under each filter's prefix), so `coham summary`
+    reads it; its head motion comes from the core's omega_head_*/f_head_* columns, or, for older
+    runs, is computed from its cabin and arm columns with the same formulas."""
+    from coham.perception import metrics as perception_metrics
+    from coham.perception import perceive_file
+
+    try:
+        with console.status(f"perceiving {input}"):
+            out, meta = perceive_file(input, model)
+        write_table(out, output, meta)
+    except CohamError as e:
+        raise _fail(e) from None
+    info = meta.get("perception") or {}
+    console.print(
+        f"wrote {escape(str(output))} ({len(out)} samples, model {model}; head motion: "
+        f"{escape(str(info.get('head_motion')))})",
+        highlight=False,
+    )
+    if info.get("input_kind") == "run":
+        for r in read_runs([output]):
+            console.print(_perception_table(perception_metrics(r.data)))
 
 
 def _ratio(a: float, b: float) -> str:

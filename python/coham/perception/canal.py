@@ -1,0 +1,75 @@
+"""Semicircular canals (Telban & Cardullo 2005), per head axis, linear:
+
+    omega_perceived / omega = tau_L tau_a s^2 / ((tau_L s + 1)(tau_S s + 1)(tau_a s + 1))
+
+with the long time constant tau_L = 6.1 s (roll, x), 5.3 s (pitch, y), 10.2 s (yaw, z), the
+short one tau_S = 0.1 s and adaptation tau_a = 30 s. Discretised by the bilinear (Tustin)
+transform and run with :func:`scipy.signal.lfilter`, starting adapted to the first sample (a
+run starts after the pilot has sat at its baseline long enough).
+
+Thresholds (Benson, Hutt & Brown 1989, as tabulated by Telban & Cardullo 2005): yaw 1.5,
+roll 2.04, pitch 2.07 deg/s.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import integrate, signal
+
+#: Long time constants per head axis (x roll, y pitch, z yaw) [s] (Telban & Cardullo 2005).
+TAU_LONG_S = (6.1, 5.3, 10.2)
+#: Short time constant [s].
+TAU_SHORT_S = 0.1
+#: Adaptation time constant [s].
+TAU_ADAPT_S = 30.0
+#: Detection thresholds per head axis (x roll, y pitch, z yaw) [deg/s] (Benson et al. 1989).
+THRESHOLD_DEG_S = (2.04, 2.07, 1.5)
+
+
+def transfer(tau_long_s: float, tau_short_s: float = TAU_SHORT_S, tau_adapt_s: float = TAU_ADAPT_S):
+    """(numerator, denominator) of the canal transfer function in s (descending powers)."""
+    num = [tau_long_s * tau_adapt_s, 0.0, 0.0]
+    den = np.polymul(np.polymul([tau_long_s, 1.0], [tau_short_s, 1.0]), [tau_adapt_s, 1.0])
+    return np.asarray(num, dtype=float), den
+
+
+def canal(omega_rad_s: np.ndarray, dt_s: float, tau_long_s: float, adapted: bool = True) -> np.ndarray:
+    """Perceived angular velocity [rad/s] about one axis (``adapted``: the state starts in
+    equilibrium with the first sample, so a constant input gives 0 throughout)."""
+    x = np.asarray(omega_rad_s, dtype=float)
+    if x.size == 0:
+        return x.copy()
+    b, a = signal.bilinear(*transfer(tau_long_s), fs=1.0 / dt_s)
+    zi = signal.lfilter_zi(b, a) * x[0] if adapted else np.zeros(len(a) - 1)
+    y, _ = signal.lfilter(b, a, x, zi=zi)
+    return y
+
+
+def canals(omega_xyz: tuple[np.ndarray, np.ndarray, np.ndarray], dt_s: float, adapted: bool = True):
+    """The three canals (head x, y, z)."""
+    return tuple(canal(w, dt_s, tau, adapted) for w, tau in zip(omega_xyz, TAU_LONG_S, strict=True))
+
+
+def cross_coupled_head_rad_s(
+    theta_rad: np.ndarray, theta_dot_rad_s: np.ndarray, omega_rad_s: np.ndarray, dt_s: float, tilt_axis: str
+):
+    """The angular velocity that the cross-coupled (Coriolis) head acceleration alone would give,
+    in head axes: the integral of Holly's Coriolis terms ``Omega theta_dot (0, cos, -sin)`` (Holly
+    frame, docs/physics.md §6), mapped to head axes. Through :func:`canals` this is the perceived
+    rotation about the axes that are not physically tilting (the cross-coupled illusion)."""
+    from coham.perception.head import cabin_to_head
+
+    th = np.asarray(theta_rad, dtype=float)
+    cc = np.asarray(omega_rad_s, dtype=float) * np.asarray(theta_dot_rad_s, dtype=float)
+    holly = (np.zeros_like(th), cc * np.cos(th), -cc * np.sin(th))
+    k = (-holly[0], -holly[1], holly[2])
+    alpha = cabin_to_head(tilt_axis, k)
+    return tuple(integrate.cumulative_trapezoid(a, dx=dt_s, initial=0.0) for a in alpha)
+
+
+def above_threshold(perceived_xyz, thresholds_deg_s=THRESHOLD_DEG_S) -> np.ndarray:
+    """Samples where any axis's perceived rotation exceeds its threshold."""
+    out = np.zeros(len(perceived_xyz[0]), dtype=bool)
+    for p, th in zip(perceived_xyz, thresholds_deg_s, strict=True):
+        out |= np.abs(np.degrees(p)) > th
+    return out

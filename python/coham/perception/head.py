@@ -1,0 +1,117 @@
+"""The head's motion in the rotating centrifuge, from a cueing run's columns: the same
+formulas as the core's ``head`` module (``crates/coham-core/src/head.rs``, docs/physics.md §6),
+vectorised, for runs written before the core had the ``omega_head_*`` / ``f_head_*`` columns.
+
+Head axes: x forward, y left, z up. Specific force ``f = a - g_vec`` ((0, 0, +g) at rest).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from coham.errors import InputError
+
+G0_M_S2 = 9.80665
+#: The head-motion columns (a generic head-motion file has these and ``t_s``).
+HEAD_COLUMNS = (
+    "omega_head_x_rad_s",
+    "omega_head_y_rad_s",
+    "omega_head_z_rad_s",
+    "f_head_x_m_s2",
+    "f_head_y_m_s2",
+    "f_head_z_m_s2",
+)
+#: The run columns the head motion is computed from.
+RUN_COLUMNS = (
+    "theta_cabin_deg",
+    "cabin_rate_deg_s",
+    "cabin_acc_deg_s2",
+    "omega_centrifuge_rad_s",
+    "omega_dot_centrifuge_rad_s2",
+)
+
+
+def cabin_to_head(tilt_axis: str, v: tuple[np.ndarray, np.ndarray, np.ndarray]):
+    """Cabin-frame components to head axes: roll (conventional) H = K; pitch (Rocket Man)
+    ``h_x = k_y``, ``h_y = -k_x``, ``h_z = k_z``."""
+    if tilt_axis == "roll":
+        return v
+    if tilt_axis == "pitch":
+        return (v[1], -v[0], v[2])
+    raise InputError(f"platform.tilt_axis: expected pitch or roll, got {tilt_axis!r}")
+
+
+def head_motion(
+    theta_rad,
+    theta_dot_rad_s,
+    theta_ddot_rad_s2,
+    omega_rad_s,
+    omega_dot_rad_s2,
+    radius_m: float,
+    head_offset_m: float = 0.0,
+    tilt_axis: str = "pitch",
+) -> dict[str, np.ndarray]:
+    """``omega_head_*`` [rad/s] and ``f_head_*`` [m/s^2] in head axes (see the module docs)."""
+    th = np.asarray(theta_rad, dtype=float)
+    thd = np.asarray(theta_dot_rad_s, dtype=float)
+    thdd = np.asarray(theta_ddot_rad_s2, dtype=float)
+    om = np.asarray(omega_rad_s, dtype=float)
+    omd = np.asarray(omega_dot_rad_s2, dtype=float)
+    s, c = np.sin(th), np.cos(th)
+    h = float(head_offset_m)
+    w_k = (-thd, -om * s, om * c)
+    rho = radius_m - h * s
+    fa = (
+        omd * rho - 2.0 * om * h * c * thd,
+        om * om * rho + h * (c * thdd - s * thd * thd),
+        G0_M_S2 - h * (s * thdd + c * thd * thd),
+    )
+    f_k = (fa[0], c * fa[1] - s * fa[2], s * fa[1] + c * fa[2])
+    w = cabin_to_head(tilt_axis, w_k)
+    f = cabin_to_head(tilt_axis, f_k)
+    return dict(zip(HEAD_COLUMNS, (*w, *f), strict=True))
+
+
+def up_in_head(theta_rad, tilt_axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The true "up" (vertical) as a unit vector in head axes for a cabin tilt."""
+    th = np.asarray(theta_rad, dtype=float)
+    return cabin_to_head(tilt_axis, (np.zeros_like(th), -np.sin(th), np.cos(th)))
+
+
+def platform_of(meta: dict[str, Any] | None) -> dict[str, Any]:
+    """The run's platform section (arm radius, head offset, tilt axis) from its provenance; the
+    core's defaults (Desdemona) for what it lacks."""
+    from coham import _core
+
+    p = dict(_core.default_config("desdemona", "coham")["platform"])
+    cfg = (meta or {}).get("config") or {}
+    p.update({k: v for k, v in (cfg.get("platform") or {}).items() if v is not None})
+    return p
+
+
+def head_columns(run: pd.DataFrame, meta: dict[str, Any] | None) -> tuple[pd.DataFrame, str]:
+    """``t_s`` and the head-motion columns of a cueing run, and where they came from: the run's
+    own columns (written by the core) or computed here from ``RUN_COLUMNS`` and the platform
+    in its provenance."""
+    if all(c in run.columns for c in HEAD_COLUMNS):
+        return run[["t_s", *HEAD_COLUMNS]].reset_index(drop=True), "core columns"
+    missing = [c for c in RUN_COLUMNS if c not in run.columns]
+    if missing:
+        raise InputError(f"run lacks {', '.join(missing)} (and the head columns): cannot derive head motion")
+    p = platform_of(meta)
+    d = np.pi / 180.0
+    cols = head_motion(
+        run["theta_cabin_deg"].to_numpy(float) * d,
+        run["cabin_rate_deg_s"].to_numpy(float) * d,
+        run["cabin_acc_deg_s2"].to_numpy(float) * d,
+        run["omega_centrifuge_rad_s"].to_numpy(float),
+        run["omega_dot_centrifuge_rad_s2"].to_numpy(float),
+        float(p["arm_radius_m"]),
+        float(p.get("head_offset_m", 0.0)),
+        str(p.get("tilt_axis", "pitch")),
+    )
+    out = pd.DataFrame({"t_s": run["t_s"].to_numpy(float), **cols})
+    return out, "computed in Python from the run's cabin and arm columns (coham.perception.head)"
