@@ -16,6 +16,8 @@
 //! | Rocket Man / COHAM / newer  | [`filters`]                    |
 //! | centrifuge drives           | [`platform`], [`limiter`]      |
 //! | Coriolis measures (Holly)   | [`holly`]                      |
+//! | head-frame motion           | [`head`]                       |
+//! | vestibular perception, SVC  | [`perception`]                 |
 //! | the whole per-sample path   | [`cue`]                        |
 //! | config and output schemas   | [`config`], [`schema`], [`columns`] |
 //!
@@ -33,11 +35,13 @@ pub mod error;
 pub mod filters;
 pub mod flags;
 pub mod gscale;
+pub mod head;
 pub mod holly;
 pub mod kinematics;
 pub mod limiter;
 pub mod lookup;
 pub mod lowpass;
+pub mod perception;
 pub mod platform;
 pub mod schema;
 pub mod stick;
