@@ -47,9 +47,8 @@ def serve(*args: str) -> tuple[subprocess.Popen, int, int]:
     return proc, listen, send
 
 
-def stop(proc: subprocess.Popen) -> str:
-    proc.terminate()
-    return proc.communicate(timeout=20)[1]
+def stop(proc) -> str:
+    return proc.stop()
 
 
 @pytest.mark.parametrize("filter", ["rocketman", "coham", "coham-smooth", "predictive"])

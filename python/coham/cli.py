@@ -718,6 +718,12 @@ def serve_cmd(
         Path | None,
         typer.Option("--record", help="Record every cycle (.csv, run format, provenance beside it)."),
     ] = None,
+    record_flush_ms: Annotated[
+        float, typer.Option("--record-flush-ms", help="Record flush interval [ms].")
+    ] = 200.0,
+    report_s: Annotated[
+        float, typer.Option("--report-s", help="Counters on stderr every S seconds (0: only at exit).")
+    ] = 10.0,
     realtime: Annotated[bool, typer.Option("--realtime", help="Try SCHED_FIFO and mlockall.")] = False,
 ) -> None:
     """Serve live cueing to a simulator host over UDP (wire format v1, docs/protocol.md): the
@@ -730,7 +736,8 @@ def serve_cmd(
     except CohamError as e:
         raise _fail(e) from None
     args = [str(exe), "--listen", listen, "--send", send, "--clock", clock, "--rate-hz", repr(rate_hz)]
-    args += ["--watchdog-ms", repr(watchdog_ms)]
+    args += ["--watchdog-ms", repr(watchdog_ms), "--record-flush-ms", repr(record_flush_ms)]
+    args += ["--report-s", repr(report_s)]
     for flag, value in (
         ("--filter", filter),
         ("--platform", platform),

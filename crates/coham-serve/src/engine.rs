@@ -20,11 +20,13 @@ pub struct Counters {
     pub duplicate: AtomicU64,
     /// Dropped: a `seq` older than the last admitted sample.
     pub out_of_order: AtomicU64,
+    /// The host restarted its counter: the gate followed it (see [`RESYNC_AFTER`]).
+    pub resyncs: AtomicU64,
     /// Output cycles run (packets sent).
     pub cycles: AtomicU64,
     /// Cycles in which the watchdog fed the core a fault.
     pub watchdog_cycles: AtomicU64,
-    /// Internal clock: cycles that started more than one period late (skipped deadlines).
+    /// Internal clock: deadlines skipped because a cycle started more than one period late.
     pub overruns: AtomicU64,
     /// Record rows dropped because the recorder fell behind (the cycle never waits for it).
     pub record_dropped: AtomicU64,
@@ -41,6 +43,8 @@ pub struct Snapshot {
     pub duplicate: u64,
     /// See [`Counters::out_of_order`].
     pub out_of_order: u64,
+    /// See [`Counters::resyncs`].
+    pub resyncs: u64,
     /// See [`Counters::cycles`].
     pub cycles: u64,
     /// See [`Counters::watchdog_cycles`].
@@ -60,6 +64,7 @@ impl Counters {
             malformed: g(&self.malformed),
             duplicate: g(&self.duplicate),
             out_of_order: g(&self.out_of_order),
+            resyncs: g(&self.resyncs),
             cycles: g(&self.cycles),
             watchdog_cycles: g(&self.watchdog_cycles),
             overruns: g(&self.overruns),
@@ -72,17 +77,24 @@ impl core::fmt::Display for Snapshot {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         write!(
             f,
-            "cycles {} | input valid {} malformed {} duplicate {} out-of-order {} | watchdog cycles {} | overruns {} | record rows dropped {}",
+            "cycles {} | input valid {} malformed {} duplicate {} out-of-order {} resyncs {} | watchdog cycles {} | overruns {} | record rows dropped {}",
             self.cycles, self.valid, self.malformed, self.duplicate, self.out_of_order,
-            self.watchdog_cycles, self.overruns, self.record_dropped
+            self.resyncs, self.watchdog_cycles, self.overruns, self.record_dropped
         )
     }
 }
 
-/// Admits input samples: valid framing and a `seq` newer than the last admitted one.
+/// Consecutive valid packets older than the last admitted one after which the gate takes the
+/// host to have restarted its counter, and follows it (counted in `resyncs`).
+pub const RESYNC_AFTER: u32 = 8;
+
+/// Admits input samples: valid framing and a `seq` newer than the last admitted one. A host
+/// that restarts (its counter back at 1) sends only "old" packets: after [`RESYNC_AFTER`] of
+/// them in a row the gate follows the new counter.
 #[derive(Debug, Default)]
 pub struct Gate {
     last_seq: Option<u32>,
+    old_in_a_row: u32,
 }
 
 impl Gate {
@@ -107,10 +119,15 @@ impl Gate {
                 return None;
             }
             if !wire::is_newer(p.seq, last) {
-                counters.out_of_order.fetch_add(1, Ordering::Relaxed);
-                return None;
+                self.old_in_a_row += 1;
+                if self.old_in_a_row < RESYNC_AFTER {
+                    counters.out_of_order.fetch_add(1, Ordering::Relaxed);
+                    return None;
+                }
+                counters.resyncs.fetch_add(1, Ordering::Relaxed);
             }
         }
+        self.old_in_a_row = 0;
         self.last_seq = Some(p.seq);
         counters.valid.fetch_add(1, Ordering::Relaxed);
         Some(p)

@@ -108,8 +108,15 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
             return Err(format!("--record {}: expected a .csv file", r.display()));
         }
     }
-    if !(flush_ms.is_finite() && flush_ms > 0.0 && report_s.is_finite() && report_s >= 0.0) {
-        return Err("--record-flush-ms must be above 0 and --report-s at least 0".into());
+    if !(flush_ms.is_finite() && flush_ms > 0.0 && flush_ms <= 60e3) {
+        return Err(format!(
+            "--record-flush-ms: expected above 0, at most 60000 ms, got {flush_ms}"
+        ));
+    }
+    if !(report_s.is_finite() && (0.0..=86_400.0).contains(&report_s)) {
+        return Err(format!(
+            "--report-s: expected 0 (only at exit) to 86400 s, got {report_s}"
+        ));
     }
     Ok(Some(Options {
         listen: addr("--listen", &listen)?,

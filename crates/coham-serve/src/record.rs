@@ -33,14 +33,17 @@ pub struct Row {
 }
 
 /// The server's columns after the run format's.
-const SERVER_COLUMNS: [&str; 8] = [
+const SERVER_COLUMNS: [&str; 11] = [
     "in_seq",
     "host_t_s",
+    "cycles",
     "packets_valid",
     "packets_malformed",
     "packets_duplicate",
     "packets_out_of_order",
+    "resyncs",
     "watchdog_cycles",
+    "overruns",
     "record_rows_dropped",
 ];
 
@@ -74,15 +77,18 @@ fn push_row(buf: &mut Vec<u8>, filter: FilterKind, r: &Row) {
     let n = &r.counters;
     let _ = writeln!(
         buf,
-        ",{},{},{},{},{},{},{},{},{}",
+        ",{},{},{},{},{},{},{},{},{},{},{},{}",
         r.cycle.packet.status_flags,
         r.cycle.packet.in_seq,
         r.host_t_s,
+        n.cycles,
         n.valid,
         n.malformed,
         n.duplicate,
         n.out_of_order,
+        n.resyncs,
         n.watchdog_cycles,
+        n.overruns,
         n.record_dropped
     );
 }

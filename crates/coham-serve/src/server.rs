@@ -94,7 +94,7 @@ fn provenance(o: &Options, counters: Option<Snapshot>) -> String {
     if let Some(c) = counters {
         doc["serve"]["counters"] = json!({
             "cycles": c.cycles, "valid": c.valid, "malformed": c.malformed,
-            "duplicate": c.duplicate, "out_of_order": c.out_of_order,
+            "duplicate": c.duplicate, "out_of_order": c.out_of_order, "resyncs": c.resyncs,
             "watchdog_cycles": c.watchdog_cycles, "overruns": c.overruns,
             "record_dropped": c.record_dropped,
         });
@@ -104,8 +104,17 @@ fn provenance(o: &Options, counters: Option<Snapshot>) -> String {
 
 fn send_row(tx: &Option<SyncSender<Row>>, row: Row, counters: &Counters) {
     if let Some(tx) = tx {
-        if let Err(TrySendError::Full(_)) = tx.try_send(row) {
-            counters.record_dropped.fetch_add(1, Ordering::Relaxed);
+        match tx.try_send(row) {
+            Ok(()) => {}
+            Err(TrySendError::Full(_)) => {
+                counters.record_dropped.fetch_add(1, Ordering::Relaxed);
+            }
+            Err(TrySendError::Disconnected(_)) => {
+                // The recorder stopped (it reports why when joined): every row now is lost.
+                if counters.record_dropped.fetch_add(1, Ordering::Relaxed) == 0 {
+                    eprintln!("coham-serve: the recorder has stopped; rows are no longer recorded");
+                }
+            }
         }
     }
 }
@@ -145,12 +154,29 @@ pub fn run(o: &Options, stop: &AtomicBool) -> Result<Snapshot, String> {
             o.rate_hz
         ));
     }
+    if !(1.0..=100_000.0).contains(&o.rate_hz) {
+        return Err(format!(
+            "--rate-hz: expected 1 to 100000 Hz (dt 1e-5 to 1 s), got {}",
+            o.rate_hz
+        ));
+    }
     let dt_s = 1.0 / o.rate_hz;
     let cue = Cue::try_build(&o.config, dt_s).map_err(|e| format!("config: {e}"))?;
-    if !(o.watchdog_ms.is_finite() && o.watchdog_ms > 0.0) {
+    // A watchdog shorter than two cycles fires between healthy samples; longer than a minute is
+    // no watchdog (and beyond what a Duration holds for sure).
+    let period_ms = 1e3 / o.rate_hz;
+    if !(o.watchdog_ms.is_finite() && o.watchdog_ms >= 2.0 * period_ms && o.watchdog_ms <= 60e3) {
         return Err(format!(
-            "--watchdog-ms: expected a time above 0 ms, got {}",
+            "--watchdog-ms: expected {:.3} to 60000 ms (at least two cycles at {} Hz), got {}",
+            2.0 * period_ms,
+            o.rate_hz,
             o.watchdog_ms
+        ));
+    }
+    if !(1.0..=100_000.0).contains(&o.rate_hz) {
+        return Err(format!(
+            "--rate-hz: expected 1 to 100000 Hz, got {}",
+            o.rate_hz
         ));
     }
     let sock = UdpSocket::bind(o.listen).map_err(|e| format!("--listen {}: {e}", o.listen))?;
@@ -308,6 +334,7 @@ fn internal(
                 let mut out = [0u8; OUTPUT_LEN];
                 let mut k: u64 = 1;
                 let mut last_seq = 0u32;
+                let mut newest: Option<(InputPacket, Instant)> = None;
                 while !clock_stop.load(Ordering::Relaxed) {
                     let deadline = start + period.mul_f64(k as f64);
                     let now = Instant::now();
@@ -321,7 +348,11 @@ fn internal(
                     }
                     let t_s = period.as_secs_f64() * k as f64;
                     k += 1;
-                    let newest = *latest.lock().unwrap_or_else(|p| p.into_inner());
+                    // try_lock: this (possibly real-time) thread never waits for the
+                    // receiver; if it holds the slot this instant, the previous sample is used.
+                    if let Ok(g) = latest.try_lock() {
+                        newest = *g;
+                    }
                     let input = match newest {
                         Some((p, at)) if at.elapsed() <= watchdog => {
                             last_seq = p.seq;

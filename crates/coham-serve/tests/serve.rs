@@ -174,6 +174,26 @@ proptest! {
         let _ = wire::parse_output(&bytes);
     }
 
+    /// Valid packets, some with one byte changed: accepted exactly when they are what
+    /// `encode_input` writes (the accepting branch runs here, unlike with random bytes).
+    #[test]
+    fn parser_accepts_exactly_the_encoded_packets(seq in any::<u32>(), nz in any::<f64>(), stick in any::<f64>(),
+                                                  change in proptest::option::of((0usize..INPUT_LEN, 1u8..=255))) {
+        let mut b = [0u8; INPUT_LEN];
+        wire::encode_input(&InputPacket { seq, t_s: 0.5, nz_g: nz, stick_pitch_lbf: stick }, &mut b);
+        if let Some((i, x)) = change {
+            b[i] ^= x;
+        }
+        match wire::parse_input(&b) {
+            Ok(p) => {
+                prop_assert!(change.is_none(), "a changed packet was accepted");
+                prop_assert_eq!(p.seq, seq);
+                prop_assert_eq!(p.nz_g.to_bits(), nz.to_bits());
+            }
+            Err(_) => prop_assert!(change.is_some(), "a valid packet was refused"),
+        }
+    }
+
     /// A valid packet with one bit flipped anywhere is refused.
     #[test]
     fn any_single_bit_flip_is_caught(seq in any::<u32>(), nz in -10.0f64..10.0, bit in 0usize..(INPUT_LEN * 8)) {
@@ -332,4 +352,69 @@ fn watchdog_brings_a_silent_host_back_to_the_baseline() {
     let last = &outs.last().unwrap().1;
     assert_eq!(last.status_flags & FLAG_WATCHDOG, 0, "resumed");
     assert!(snap.watchdog_cycles as f64 > 0.8 * expected, "{snap}");
+}
+
+fn packet(seq: u32) -> [u8; INPUT_LEN] {
+    let mut b = [0u8; INPUT_LEN];
+    wire::encode_input(
+        &InputPacket {
+            seq,
+            t_s: 0.0,
+            nz_g: 1.0,
+            stick_pitch_lbf: 0.0,
+        },
+        &mut b,
+    );
+    b
+}
+
+/// A host that restarts its counter at 1: after `RESYNC_AFTER` old packets in a row the gate
+/// follows it, instead of dropping it for 2^31 packets.
+#[test]
+fn a_restarted_host_is_followed() {
+    use coham_serve::engine::RESYNC_AFTER;
+    let (mut gate, c) = (Gate::default(), Counters::default());
+    let admitted: Vec<u32> = (1..=100)
+        .chain(1..=20)
+        .filter_map(|s| gate.admit(&packet(s), &c).map(|p| p.seq))
+        .collect();
+    let k = RESYNC_AFTER;
+    assert_eq!(admitted.len() as u32, 100 + 20 - (k - 1));
+    assert_eq!(
+        admitted[100], k,
+        "the first sample after the restart that is taken"
+    );
+    let s = c.snapshot();
+    assert_eq!((s.out_of_order, s.resyncs), (u64::from(k - 1), 1));
+    // A single late packet does not resync.
+    let (mut gate, c) = (Gate::default(), Counters::default());
+    for s in [1, 2, 4, 3, 5] {
+        gate.admit(&packet(s), &c);
+    }
+    assert_eq!(
+        (
+            c.snapshot().out_of_order,
+            c.snapshot().resyncs,
+            c.snapshot().valid
+        ),
+        (1, 0, 4)
+    );
+}
+
+/// Options a server cannot honour are refused by name before anything is bound.
+#[test]
+fn impossible_options_are_refused() {
+    let stop = AtomicBool::new(true);
+    let o = options("127.0.0.1:0", "127.0.0.1:9", Clock::Internal, 100.0, 5.0);
+    let e = server::run(&o, &stop).unwrap_err();
+    assert!(
+        e.contains("--watchdog-ms") && e.contains("two cycles"),
+        "{e}"
+    );
+    let o = options("127.0.0.1:0", "127.0.0.1:9", Clock::Internal, 1e9, 100.0);
+    assert!(server::run(&o, &stop).unwrap_err().contains("--rate-hz"));
+    let o = options("127.0.0.1:0", "127.0.0.1:9", Clock::Internal, 100.0, 1e300);
+    assert!(server::run(&o, &stop)
+        .unwrap_err()
+        .contains("--watchdog-ms"));
 }

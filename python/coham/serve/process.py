@@ -6,6 +6,7 @@ import os
 import shutil
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -29,19 +30,44 @@ def binary() -> Path:
     )
 
 
-def start_server(args: list[str], timeout_s: float = 10.0) -> subprocess.Popen:
-    """Start ``coham-serve ARGS`` and return once it says it is listening (its stderr stays
-    readable on ``.stderr``). Raises :class:`CohamError` with its message if it stops first."""
-    proc = subprocess.Popen([str(binary()), *args], stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + timeout_s
-    seen = []
-    while time.monotonic() < deadline:
-        line = proc.stderr.readline()
-        if line:
-            seen.append(line)
+class Server(subprocess.Popen):
+    """A running ``coham-serve``; its stderr is read continuously by a thread (so its reports
+    can never fill the pipe and stall it) into :attr:`lines`; :meth:`stop` ends it and returns
+    everything it said."""
+
+    lines: list[str]
+
+    def stop(self, timeout_s: float = 20.0) -> str:
+        self.terminate()
+        try:
+            self.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            self.kill()
+            self.wait()
+        self._reader.join(timeout=5)
+        return "".join(self.lines)
+
+
+def start_server(args: list[str], timeout_s: float = 10.0) -> Server:
+    """Start ``coham-serve ARGS`` and return once it says it is listening. Raises
+    :class:`CohamError` with what it said if it stops first or stays silent ``timeout_s``."""
+    proc = Server([str(binary()), *args], stderr=subprocess.PIPE, text=True)
+    proc.lines = []
+    listening = threading.Event()
+
+    def drain() -> None:
+        for line in proc.stderr:
+            proc.lines.append(line)
             if "listening" in line:
-                return proc
-        elif proc.poll() is not None:
-            break
-    proc.kill()
-    raise CohamError("coham-serve did not start: " + "".join(seen).strip())
+                listening.set()
+
+    proc._reader = threading.Thread(target=drain, daemon=True)
+    proc._reader.start()
+    deadline = time.monotonic() + timeout_s
+    while not listening.wait(0.05):
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            proc.wait()
+            proc._reader.join(timeout=5)
+            raise CohamError("coham-serve did not start: " + "".join(proc.lines).strip())
+    return proc
