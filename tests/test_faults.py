@@ -153,6 +153,17 @@ def test_a_closed_pipe_ends_with_exit_status_0(tmp_path):
     assert b"Traceback" not in err
 
 
+def test_a_closed_pipe_on_json_output_ends_with_exit_status_0(tmp_path):
+    run = tmp_path / "run.csv"
+    assert coham("cue", str(EXAMPLE), "-o", str(run)).returncode == 0
+    cmd = [sys.executable, "-c", "from coham.cli import main; main()", "summary", str(run), "--json"]
+    producer = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    producer.stdout.close()  # the reader is gone before anything is written (`| :`)
+    _, err = producer.communicate(timeout=60)
+    assert producer.returncode == 0, err
+    assert b"Traceback" not in err
+
+
 def test_an_unexpected_exception_is_one_line_and_debug_shows_the_traceback(tmp_path):
     # A file the reader cannot parse at all reaches the last-resort handler as a bug would.
     script = (

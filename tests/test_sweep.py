@@ -268,6 +268,16 @@ def test_optuna_search_runs_on_the_cluster_and_resumes(tmp_path):
     runs, _ = read_results(out)
     assert sorted(runs["trial"]) == list(range(10))
     pd.testing.assert_frame_equal(runs.set_index("trial").loc[first.index], first, check_like=True)
+    # A trial lost (its part removed, as a kill between batches would): the resumed study runs
+    # one more, so the results again hold `trials` trials.
+    lost = runs[runs["trial"] == 2]["run_id"].iloc[0]
+    for part in (out / "runs").glob("part-*.parquet"):
+        if lost in set(pd.read_parquet(part)["run_id"]):
+            part.unlink()
+    r = sweep(load(spec(10)), out, workers=1, resume=True)
+    assert (r["skipped"], r["batches"]) == (9, 1)
+    runs, _ = read_results(out)
+    assert len(runs) == 10 and sorted(runs["trial"]) == [0, 1, *range(3, 11)]
     with pytest.raises(ConfigError, match=r"\[optuna\] searches on its own"):
         parse(
             {
@@ -311,3 +321,40 @@ def test_sweep_report_of_chosen_runs(tmp_path):
     redone = summarize(pd.read_parquet(chosen))
     assert redone["peak_cabin_rate_deg_s"] == runs.set_index("run_id").loc[rid, "peak_cabin_rate_deg_s"]
     assert chosen.name in out.read_text()
+
+
+def test_spec_refusals_and_duplicate_runs(tmp_path):
+    base = {"sweep": {"inputs": [str(EXAMPLE)], "filters": ["coham"]}}
+    with pytest.raises(ConfigError, match=r"caz.half_width_deg.*45"):
+        parse({**base, "grid": {"caz.half_width_deg": [3.0, 50.0]}}, "s", tmp_path)
+    with pytest.raises(ConfigError, match="x list"):
+        parse({**base, "grid": {"caz.g_sim_g": [1.0]}}, "s", tmp_path)
+    with pytest.raises(ConfigError, match=r"in both \[grid\] and \[random\]"):
+        parse(
+            {
+                **base,
+                "grid": {"coham.lp2_damping": [1.0]},
+                "random": {"n": 2, "coham.lp2_damping": [0.5, 2.0]},
+            },
+            "s",
+            tmp_path,
+        )
+    with pytest.raises(ConfigError, match=r"expected \[low, high\]"):
+        parse({**base, "random": {"n": 2, "coham.lp2_damping": [0.5, 2.0, 3.0]}}, "s", tmp_path)
+    with pytest.raises(ConfigError, match="random.n"):
+        parse({**base, "random": {"n": True, "coham.lp2_damping": [0.5, 2.0]}}, "s", tmp_path)
+    with pytest.raises(ConfigError, match="in quotes"):
+        parse({**base, "grid": {"coham": {"lp2_damping": [1.0]}}}, "s", tmp_path)
+    copy = tmp_path / "copy.csv"
+    copy.write_bytes(EXAMPLE.read_bytes())
+    sp = parse(
+        {"sweep": {"inputs": [str(EXAMPLE), str(copy)], "filters": ["rm", "rocketman", "coham"]},
+         "grid": {"coham.lp2_damping": [0.7, 0.7, 1.0]}},
+        "s", tmp_path,
+    )  # fmt: skip
+    assert sp.filters == ("rocketman", "coham")
+    digest = "same content"
+    runs = expand(sp, {str(EXAMPLE): digest, str(copy): digest})
+    # Two filters x two distinct damping values (0.7 twice is one point); the copy adds nothing
+    # (same content). (Rocket Man's runs differ by their full config, though it ignores coham.*.)
+    assert len(runs) == 4 and len({r.run_id for r in runs}) == 4

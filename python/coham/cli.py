@@ -14,7 +14,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from coham import __version__, provenance
-from coham.cli_common import console, run_app
+from coham.cli_common import console, echo, run_app
 from coham.cli_common import fail as _fail
 from coham.config import FILTERS, PLATFORMS, CueConfig, default_config, load_config, preset_of
 from coham.cueing import cue
@@ -244,7 +244,7 @@ def summary_cmd(
         raise _fail(e) from None
     if as_json:  # one run: its summary; a simulate run: one summary per filter
         doc = next(iter(summaries.values())) if len(summaries) == 1 else summaries
-        typer.echo(json.dumps(json_safe(doc), indent=2, allow_nan=False))
+        echo(json.dumps(json_safe(doc), indent=2, allow_nan=False))
         return
     for what, s in summaries.items():
         title = f"{output} ({what}): {s['duration_s']:.1f} s, {len(s['onsets'])} G onsets"
@@ -412,7 +412,7 @@ def compare_cmd(
     except CohamError as e:
         raise _fail(e) from None
     if as_json:
-        typer.echo(json.dumps(json_safe(c), indent=2, allow_nan=False))
+        echo(json.dumps(json_safe(c), indent=2, allow_nan=False))
         return
     console.print(_runs_table(c, f"{len(c['runs'])} runs, whole run (value and ratio to {c['reference']})"))
 
@@ -469,7 +469,7 @@ def bound_cmd(
     except CohamError as e:
         raise _fail(e) from None
     if as_json:
-        typer.echo(json.dumps(json_safe(info), indent=2, allow_nan=False))
+        echo(json.dumps(json_safe(info), indent=2, allow_nan=False))
         return
     console.print(
         f"wrote {escape(str(output))}: {objective} bound {info['bound']:.3f} (path achieves "

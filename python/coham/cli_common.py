@@ -35,6 +35,18 @@ console = _Console()
 err_console = _Console(stderr=True)
 
 
+def echo(text: str) -> None:
+    """Plain text on stdout (JSON, CSV, tables for scripts), ending the command with exit
+    status 0 if the reader has gone (``coham summary RUN --json | head``): typer's own echo
+    would end it with 1."""
+    try:
+        sys.stdout.write(text + "\n")
+        sys.stdout.flush()
+    except BrokenPipeError:
+        _silence_stdout()
+        raise SystemExit(0) from None
+
+
 def fail(e: Exception) -> typer.Exit:
     """Print ``e`` unwrapped on stderr (greppable) and end the command with exit status 2."""
     # escape: messages quote headers such as 'time [ms]', which rich would take for markup.

@@ -17,7 +17,7 @@ from typing import Annotated
 import typer
 from rich.markup import escape
 
-from coham.cli_common import console
+from coham.cli_common import console, echo
 from coham.cli_common import err_console as err
 from coham.cli_common import fail as _fail
 from coham.errors import CohamError
@@ -108,7 +108,7 @@ def schedule(
                 if r.simulator == "centrifuge":
                     s.add_round(r.subject, r.day, r.number, r.condition, r.comparison)
     if as_json:
-        typer.echo(json.dumps([r.__dict__ for r in rounds], indent=1))
+        echo(json.dumps([r.__dict__ for r in rounds], indent=1))
         return
     from rich.table import Table
 
@@ -172,7 +172,7 @@ def tables(
     with _open(db, dataset) as s:
         tabs, totals = compute_tables(s)
     if as_json:
-        typer.echo(json.dumps(totals, indent=2))
+        echo(json.dumps(totals, indent=2))
         return
     if fmt == "terminal" and output is None:
         for t in tabs:
@@ -184,7 +184,7 @@ def tables(
         write_text(text, output)
         console.print(f"wrote {output}")
     else:
-        typer.echo(text)
+        echo(text)
 
 
 @app.command()
@@ -212,7 +212,7 @@ def attach(
 def objective(db: DbArg) -> None:
     """G-peaks above 2 G per subject and day, cabin rotation and rate per condition (JSON)."""
     with Store.open(db) as s:
-        typer.echo(json.dumps(objective_measures(s), indent=2))
+        echo(json.dumps(objective_measures(s), indent=2))
 
 
 class Unsaved(ExperimentError):
@@ -532,7 +532,7 @@ def thresholds(
         tilt_report.figure(df, result, figure)
         err.print(f"wrote {figure}", highlight=False)
     if as_json:
-        typer.echo(json.dumps(result, indent=1, allow_nan=False))
+        echo(json.dumps(result, indent=1, allow_nan=False))
         return
     tabs = [tilt_report.threshold_table(result)] + (
         [tilt_report.subject_table(result)] if per_subject else []
@@ -554,7 +554,7 @@ def thresholds(
         write_text(text, output)
         console.print(f"wrote {output}")
     else:
-        typer.echo(text)
+        echo(text)
 
 
 @app.command("tilt-power")
@@ -620,7 +620,7 @@ def tilt_power(
         power_figure(result, figure)
         err.print(f"wrote {figure}", highlight=False)
     if as_json:
-        typer.echo(json.dumps(result, indent=1, allow_nan=False))
+        echo(json.dumps(result, indent=1, allow_nan=False))
         return
     from rich.table import Table
 

@@ -193,13 +193,21 @@ def sweep(
     logs = fly(spec, out, (lambda note: progress(0, 1, note)) if progress else None)
     digests = {k: provenance.sha256_file(p) for k, p in logs.items()}
     runs = expand(spec, digests) if not spec.optuna_trials else []
+    made = provenance.make("sweep", spec.platform, None)
     record = {
         "spec": json_safe(dataclasses.asdict(spec)),
-        "version": provenance.make("sweep", spec.platform, None)["version"],
-        "created_utc": provenance.make("sweep", spec.platform, None)["created_utc"],
+        "version": made["version"],
+        "created_utc": made["created_utc"],
         "inputs": {k: {"path": str(p), "sha256": digests[k]} for k, p in logs.items()},
         "runs": len(runs),
     }
+    if resume and (out / "sweep.json").is_file():
+        # An extended sweep keeps what the results already hold: the earlier inputs (their rows
+        # stay and `sweep-report` needs them) and the earlier specifications.
+        old = json.loads((out / "sweep.json").read_text())
+        record["inputs"] = {**old.get("inputs", {}), **record["inputs"]}
+        history = old.get("history", []) + [{"spec": old.get("spec"), "created_utc": old.get("created_utc")}]
+        record["history"] = [h for h in history if h["spec"] != record["spec"]]
     write_text(json.dumps(record, indent=1), out / "sweep.json")
     if spec.optuna_trials:
         return _optimise(spec, out, logs, digests, record, scheduler, workers, resume, progress, t0)
@@ -214,16 +222,14 @@ def sweep(
             batch_size = _auto_batch(todo, logs, len(client.scheduler_info()["workers"]) or 1)
         str_logs = {k: str(p) for k, p in logs.items()}
         batches = _batches(todo, batch_size)
-        futures = client.map(run_batch, batches, logs=str_logs, retries=3, pure=False)
         from distributed import as_completed
 
         finished = 0
-        for fut in as_completed(futures):
+        # Each result is released once written, so the workers do not hold every batch's rows.
+        for fut in as_completed(client.map(run_batch, batches, logs=str_logs, retries=3, pure=False)):
             rows, onsets = fut.result()
-            name = hashlib.sha256("".join(r["run_id"] for r in rows).encode()).hexdigest()[:16]
-            if onsets:
-                write_table(pd.DataFrame(onsets), out / "onsets" / f"part-{name}.parquet", meta)
-            write_table(pd.DataFrame(rows), out / "runs" / f"part-{name}.parquet", meta)
+            fut.release()
+            _write_batch(out, rows, onsets, meta)
             finished += len(rows)
             if progress:
                 progress(finished, len(todo), f"{len(rows)} runs on {rows[0]['worker']}")
@@ -273,6 +279,8 @@ def _optimise(spec, out, logs, digests, record, scheduler, workers, resume, prog
     try:
         for filter in spec.filters:
             mine = existing[existing["filter"] == filter] if len(existing) else existing
+            if len(mine) and "trial" not in mine.columns:
+                raise InputError(f"{out}: holds a grid's runs, not an [optuna] search's; use another output")
             n_done = int(mine["trial"].nunique()) if len(mine) else 0
             # A resumed study draws from a stream of its own (seed + trials done), so it does
             # not ask again for the points of the first run's random start.
@@ -283,17 +291,21 @@ def _optimise(spec, out, logs, digests, record, scheduler, workers, resume, prog
             number = 0
             if n_done:  # warm start: the trials already in the results
                 for _, g in mine.groupby("trial", sort=True):
-                    values = [float(g[k].mean()) for k in spec.optuna_objectives]
-                    params = {k: float(g[k].iloc[0]) for k in dists}
-                    study.add_trial(
-                        optuna.trial.create_trial(params=params, distributions=dists, values=values)
-                    )
                     number = max(number, int(g["trial"].iloc[0]) + 1)
-                skipped += mine["trial"].nunique()
+                    try:  # a trial of other fields or outside the present ranges informs nothing
+                        values = [float(g[k].mean()) for k in spec.optuna_objectives]
+                        params = {k: float(g[k].iloc[0]) for k in dists}
+                        trial = optuna.trial.create_trial(params=params, distributions=dists, values=values)
+                    except (KeyError, ValueError):
+                        continue
+                    study.add_trial(trial)
+                skipped += n_done
+            # `trials` counts the trials in the results: a gap a kill left is run again.
+            target = number + max(0, spec.optuna_trials - n_done)
             pending: dict[Any, Any] = {}
             futures = as_completed()
-            while number < spec.optuna_trials or pending:
-                while number < spec.optuna_trials and len(pending) < parallel:
+            while number < target or pending:
+                while number < target and len(pending) < parallel:
                     trial = study.ask(dists)
                     runs = runs_for(spec, filter, dict(trial.params), digests)
                     if len(mine) and set(r.run_id for r in runs) <= set(mine["run_id"]):
@@ -311,6 +323,7 @@ def _optimise(spec, out, logs, digests, record, scheduler, workers, resume, prog
                 fut = next(futures)
                 trial, k = pending.pop(fut)
                 rows, onsets = fut.result()
+                fut.release()
                 for r in rows:
                     r["trial"] = k
                 values = [float(np.mean([r[o] for r in rows])) for o in spec.optuna_objectives]

@@ -36,10 +36,12 @@ from typing import Any
 
 import numpy as np
 
-from coham.config import FILTERS, PLATFORMS, CueConfig, default_config
+from coham.config import FILTERS, PLATFORMS, SCHEMA, CueConfig, default_config, validate
 from coham.errors import ConfigError
 
 SWEEP_FIELDS = ("inputs", "scenarios", "filters", "platform")
+#: Each table section's x list (not sweepable as one number).
+TABLE_X = {f["section"]: f["x_name"] for f in SCHEMA if f["kind"] == "table"}
 
 
 @dataclass(frozen=True)
@@ -77,6 +79,8 @@ class Spec:
 
 
 def _numbers(values: Any, where: str) -> tuple[float, ...]:
+    if isinstance(values, dict):  # TOML read `coham.x = [...]` as a table: the name needs quotes
+        raise ConfigError(f'{where}: write dotted field names in quotes: "section.field" = [...]')
     if not isinstance(values, list) or not values:
         raise ConfigError(f"{where}: expected a non-empty list of numbers")
     out = []
@@ -85,6 +89,21 @@ def _numbers(values: Any, where: str) -> tuple[float, ...]:
             raise ConfigError(f"{where}: expected finite numbers, got {v!r}")
         out.append(float(v))
     return tuple(out)
+
+
+def _count(v: Any, where: str) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+        raise ConfigError(f"{where}: expected a non-negative integer, got {v!r}")
+    return v
+
+
+def _range(v: Any, where: str, strict: bool) -> tuple[float, float]:
+    """``[low, high]``: two numbers, low below (``strict``) or at most high."""
+    vals = _numbers(v, where)
+    if len(vals) != 2 or not (vals[0] < vals[1] if strict else vals[0] <= vals[1]):
+        op = "<" if strict else "<="
+        raise ConfigError(f"{where}: expected [low, high] with low {op} high, got {list(vals)}")
+    return vals[0], vals[1]
 
 
 def parse(doc: dict[str, Any], source: str, base: Path) -> Spec:
@@ -125,7 +144,7 @@ def parse(doc: dict[str, Any], source: str, base: Path) -> Spec:
     filters = sw.get("filters", ["coham"])
     if not isinstance(filters, list) or not filters:
         raise ConfigError(f"{source}: sweep.filters: expected a non-empty list")
-    filters = ["rocketman" if f == "rm" else f for f in filters]
+    filters = list(dict.fromkeys("rocketman" if f == "rm" else f for f in filters))  # once each
     for f in filters:
         if f not in FILTERS:
             raise ConfigError(f"{source}: sweep.filters: unknown filter {f!r}; expected {', '.join(FILTERS)}")
@@ -134,16 +153,12 @@ def parse(doc: dict[str, Any], source: str, base: Path) -> Spec:
         raise ConfigError(f"{source}: sweep.platform: unknown {platform!r}; expected {', '.join(PLATFORMS)}")
     grid = {k: _numbers(v, f"{source}: grid.{k}") for k, v in (doc.get("grid") or {}).items()}
     rnd = dict(doc.get("random") or {})
-    n = rnd.pop("n", 0)
-    seed = rnd.pop("seed", 0)
-    if not isinstance(n, int) or n < 0 or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(f"{source}: random.n and random.seed: expected non-negative integers")
-    ranges = {}
-    for k, v in rnd.items():
-        lo, hi = (_numbers(v, f"{source}: random.{k}") + (None,))[:2]
-        if hi is None or not lo <= hi:
-            raise ConfigError(f"{source}: random.{k}: expected [low, high] with low <= high")
-        ranges[k] = (lo, hi)
+    n = _count(rnd.pop("n", 0), f"{source}: random.n")
+    seed = _count(rnd.pop("seed", 0), f"{source}: random.seed")
+    ranges = {k: _range(v, f"{source}: random.{k}", strict=False) for k, v in rnd.items()}
+    both = sorted(set(grid) & set(ranges))
+    if both:
+        raise ConfigError(f"{source}: {both} in both [grid] and [random]: sweep each field one way")
     if ranges and n == 0:
         raise ConfigError(f"{source}: [random] has ranges but n = 0")
     opt = dict(doc.get("optuna") or {})
@@ -156,27 +171,28 @@ def parse(doc: dict[str, Any], source: str, base: Path) -> Spec:
         if grid or ranges:
             raise ConfigError(f"{source}: [optuna] searches on its own: leave [grid] and [random] out")
         for name, v in (("trials", o_trials), ("seed", o_seed), ("parallel", o_par)):
-            if not isinstance(v, int) or v < 0:
-                raise ConfigError(f"{source}: optuna.{name}: expected a non-negative integer, got {v!r}")
+            _count(v, f"{source}: optuna.{name}")
         if o_trials == 0:
             raise ConfigError(f"{source}: optuna.trials: expected at least 1 trial")
         if not isinstance(o_obj, list) or not o_obj or any(k not in METRIC_KEYS for k in o_obj):
             raise ConfigError(
                 f"{source}: optuna.objectives: expected measures among {', '.join(METRIC_KEYS)}"
             )
-        for k, v in opt.items():
-            lo, hi = (_numbers(v, f"{source}: optuna.{k}") + (None,))[:2]
-            if hi is None or not lo < hi:
-                raise ConfigError(f"{source}: optuna.{k}: expected [low, high] with low < high")
-            o_ranges[k] = (lo, hi)
+        o_ranges = {k: _range(v, f"{source}: optuna.{k}", strict=True) for k, v in opt.items()}
         if not o_ranges:
             raise ConfigError(f"{source}: [optuna] needs at least one field range to search")
     spec = Spec(
         tuple(resolved), tuple(scenarios), tuple(filters), platform, grid, n, seed, ranges, source,
         o_trials, tuple(o_obj), o_seed, o_par, o_ranges,
     )  # fmt: skip
-    for name, values in {**grid, **ranges, **o_ranges}.items():  # each field must exist: fail before flying
-        _apply(default_config(platform, filters[0]), {name: values[0]}, source)
+    # Every point for every filter through the core's checks now, before anything is flown.
+    for filter in filters:
+        base = default_config(platform, filter)
+        for p in points(spec):
+            _apply(base, p, source)
+        for name, (lo, hi) in o_ranges.items():
+            _apply(base, {name: lo}, source)
+            _apply(base, {name: hi}, source)
     return spec
 
 
@@ -199,12 +215,14 @@ def _apply(base: CueConfig, params: dict[str, float], source: str) -> CueConfig:
         section, _, key = name.partition(".")
         if section not in d or not isinstance(d[section], dict) or key not in d[section]:
             raise ConfigError(f"{source}: unknown config field {name!r} (see docs/configuration.md)")
+        if section in TABLE_X and key == TABLE_X[section]:
+            raise ConfigError(f"{source}: {name}: a table's x list cannot be swept as one number")
         if isinstance(d[section][key], list):  # a table's y list: a constant
             d[section][key] = [value] * len(d[section][key])
         else:
             d[section][key] = value
     try:
-        return CueConfig.from_dict(d)
+        return validate(d)  # the core's own checks: a refused point fails here, before flying
     except ConfigError as e:
         raise ConfigError(f"{source}: {params}: {e}") from None
 
@@ -240,12 +258,14 @@ def runs_for(spec: Spec, filter: str, params: dict[str, float], digests: dict[st
 
 def expand(spec: Spec, digests: dict[str, str]) -> list[Run]:
     """Every run of the sweep; ``digests`` maps each input (log path or flight key) to the
-    sha256 of its content. A point a filter's config refuses is an error naming the point."""
-    runs = []
-    for inp in list(spec.inputs) + [f"scenario:{n}:{s}" for n, s in spec.scenarios]:
-        for filter in spec.filters:
-            base = default_config(spec.platform, filter)
-            for p in points(spec):
-                cfg = _apply(base, p, spec.source).to_dict()
-                runs.append(Run(run_id(digests[inp], filter, cfg), inp, filter, spec.platform, p, cfg))
-    return runs
+    sha256 of its content. A point a filter's config refuses is an error naming the point. Runs
+    that are the same (a repeated grid value, two inputs of one content) are kept once."""
+    runs: dict[str, Run] = {}
+    for filter in spec.filters:
+        base = default_config(spec.platform, filter)
+        cfgs = [(p, _apply(base, p, spec.source).to_dict()) for p in points(spec)]
+        for inp in list(spec.inputs) + [f"scenario:{n}:{s}" for n, s in spec.scenarios]:
+            for p, cfg in cfgs:
+                r = Run(run_id(digests[inp], filter, cfg), inp, filter, spec.platform, p, cfg)
+                runs.setdefault(r.run_id, r)  # the same run (a repeated value, a copied log) once
+    return list(runs.values())
