@@ -301,3 +301,25 @@ def test_cli_perceive_and_summary(tmp_path):
         app, ["perceive", str(tmp_path / "head.csv"), "-o", str(tmp_path / "b.csv"), "--model", "x"]
     )
     assert r.exit_code != 0 and "--model" in r.output
+
+
+@pytest.mark.jsbsim
+def test_predicted_msi_beside_the_papers_misc():
+    """Every rated round of the shipped dataset gets a prediction, in its session's order: the
+    MSI rises within a session (the model accumulates), and the agreement is reported."""
+    from coham.experiment.cli import paper_dataset
+    from coham.experiment.csvio import import_files
+    from coham.experiment.predicted import predicted_vs_measured
+    from coham.experiment.storage import Store
+
+    with Store.open(":memory:", create=True) as s:
+        import_files(s, [paper_dataset()])
+        r = predicted_vs_measured(s)
+    rounds = pd.DataFrame(r["rounds"])
+    assert set(rounds["condition"]) == {"rm", "coham"}
+    assert rounds["misc"].notna().sum() == sum(v["rounds"] for v in r["by_condition"].values())
+    for _, g in rounds.groupby(["subject", "day"]):
+        msi = g.sort_values("round")["predicted_msi_pct"].to_numpy()
+        assert (np.diff(msi) > 0).all(), "a later round of a session predicts more sickness"
+    assert r["spearman_rho"] is not None and -1 <= r["spearman_rho"] <= 1
+    assert "not the pilots' flights" in r["note"]

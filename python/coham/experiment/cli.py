@@ -215,6 +215,44 @@ def objective(db: DbArg) -> None:
         echo(json.dumps(objective_measures(s), indent=2))
 
 
+@app.command("predicted-msi")
+@_guarded
+def predicted_msi(
+    db: Annotated[Path | None, typer.Argument(help="Experiment database.")] = None,
+    dataset: Annotated[str | None, typer.Option("--dataset", help="'paper': the paper's own data.")] = None,
+    scenario: Annotated[
+        str, typer.Option("--scenario", help="The round flown (a shipped scenario).")
+    ] = "canyon",
+    platform: Annotated[str, typer.Option("--platform", help="Platform preset.")] = "desdemona",
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON.")] = False,
+) -> None:
+    """The sickness model's predicted MSI beside the measured MISC, round by round, each
+    session's rounds in its own order of conditions (coham.experiment.predicted)."""
+    from rich.table import Table
+
+    from coham.experiment.predicted import predicted_vs_measured
+    from coham.metrics import json_safe
+
+    with _open(db, dataset) as s, console.status(f"flying {scenario} and predicting every session"):
+        r = predicted_vs_measured(s, scenario, platform)
+    if as_json:
+        echo(json.dumps(json_safe(r), indent=2))
+        return
+    t = Table(title=f"Predicted MSI (SVC IN1, our {scenario} round on {platform}) against measured MISC")
+    for col in ("condition", "rated rounds", "mean predicted MSI [%]", "mean MISC"):
+        t.add_column(escape(col), justify="right")
+    for c, v in r["by_condition"].items():
+        t.add_row(c, str(v["rounds"]), f"{v['mean_predicted_msi_pct']:.2f}", f"{v['mean_misc']:.2f}")
+    console.print(t)
+    rho = r["spearman_rho"]
+    n = sum(v["rounds"] for v in r["by_condition"].values())
+    console.print(
+        f"Spearman rank correlation over {n} rated rounds: "
+        + (f"{rho:.2f} (p = {r['spearman_p']:.2g})" if rho is not None else "n/a")
+    )
+    console.print(escape(r["note"]))
+
+
 class Unsaved(ExperimentError):
     """An answer the database would not take even after retries; the message shows it."""
 
