@@ -358,3 +358,27 @@ def test_spec_refusals_and_duplicate_runs(tmp_path):
     # Two filters x two distinct damping values (0.7 twice is one point); the copy adds nothing
     # (same content). (Rocket Man's runs differ by their full config, though it ignores coham.*.)
     assert len(runs) == 4 and len({r.run_id for r in runs}) == 4
+
+
+def test_perception_measures_in_the_rows(tmp_path):
+    from coham.perception import METRIC_KEYS as PERCEPTION_KEYS
+    from coham.perception import metrics, perceive_run
+
+    short = tmp_path / "short.csv"
+    pd.read_csv(EXAMPLE).iloc[:2500].to_csv(short, index=False)
+    doc = {
+        "sweep": {"inputs": [str(short)], "filters": ["coham"], "perception": True},
+        "grid": {"caz.half_width_deg": [3.0, 5.0]},
+    }
+    sp = parse(doc, "s", tmp_path)
+    sweep(sp, tmp_path / "res.parquet", workers=1)
+    runs, _ = read_results(tmp_path / "res.parquet")
+    assert all(k in runs.columns for k in PERCEPTION_KEYS)
+    row = runs[runs["caz.half_width_deg"] == 3.0].iloc[0]
+    cfg = coham.default_config("desdemona", "coham").replace(caz={"half_width_deg": [3.0, 3.0]})
+    out = coham.cue(pd.read_csv(short), config=cfg)
+    p, _ = perceive_run(out, {"platform": {"name": "desdemona", **cfg.to_dict()["platform"]}})
+    for k, v in metrics(p).items():
+        assert row[k] == pytest.approx(v, rel=1e-12), k
+    with pytest.raises(ConfigError, match="sweep.perception"):
+        parse({"sweep": {"inputs": [str(short)], "perception": "yes"}}, "s", tmp_path)

@@ -99,6 +99,11 @@ def run_one(run: Run, log_path: str) -> tuple[dict[str, Any], list[dict[str, Any
     row["worker"] = _worker_name()
     row.update({k: s[k] for k in (*METRIC_KEYS, *EXTRA_KEYS)})
     row["onsets"] = len(s["onsets"])
+    if run.perception:
+        from coham.perception import metrics, perceive_run
+
+        p, _ = perceive_run(out, {"platform": {"name": run.platform, **run.config["platform"]}})
+        row.update(metrics(p))
     row["config"] = json.dumps(run.config, sort_keys=True)  # the run's full config, to redo it
     onsets = [
         {"run_id": run.run_id, "onset": i, **{k: o[k] for k in ONSET_KEYS}} for i, o in enumerate(s["onsets"])

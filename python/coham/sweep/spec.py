@@ -6,6 +6,7 @@ inputs = ["logs/a.csv"]                              # recorded logs, and/or
 scenarios = [{ name = "canyon", seeds = [1, 2] }]   # flights flown once per (scenario, seed)
 filters = ["coham"]
 platform = "desdemona"
+perception = false                                   # true: perception measures in every row
 [grid]                                               # any config field by its dotted name
 "coham.caz_deg" = [3.0, 4.0, 5.0]                    # (CAZ: the [caz] table's half-widths,
 "coham.lp2_natural_freq_rad_s" = [0.5, 1.0, 2.0]     #  written "caz.half_width_deg")
@@ -39,7 +40,7 @@ import numpy as np
 from coham.config import FILTERS, PLATFORMS, SCHEMA, CueConfig, default_config, validate
 from coham.errors import ConfigError
 
-SWEEP_FIELDS = ("inputs", "scenarios", "filters", "platform")
+SWEEP_FIELDS = ("inputs", "scenarios", "filters", "platform", "perception")
 #: Each table section's x list (not sweepable as one number).
 TABLE_X = {f["section"]: f["x_name"] for f in SCHEMA if f["kind"] == "table"}
 
@@ -54,6 +55,7 @@ class Run:
     platform: str
     params: dict[str, float]  # the swept fields, by dotted name
     config: dict[str, Any] = field(repr=False)  # the full resolved config (CueConfig.to_dict())
+    perception: bool = False  # add the perception measures to its row
 
 
 @dataclass(frozen=True)
@@ -76,6 +78,9 @@ class Spec:
     optuna_seed: int = 0
     optuna_parallel: int = 0
     optuna_ranges: dict[str, tuple[float, float]] = field(default_factory=dict)
+    #: Add the perception measures (canal, observer, SVC: ``coham.perception.METRIC_KEYS``)
+    #: to every row.
+    perception: bool = False
 
 
 def _numbers(values: Any, where: str) -> tuple[float, ...]:
@@ -181,9 +186,12 @@ def parse(doc: dict[str, Any], source: str, base: Path) -> Spec:
         o_ranges = {k: _range(v, f"{source}: optuna.{k}", strict=True) for k, v in opt.items()}
         if not o_ranges:
             raise ConfigError(f"{source}: [optuna] needs at least one field range to search")
+    perception = sw.get("perception", False)
+    if not isinstance(perception, bool):
+        raise ConfigError(f"{source}: sweep.perception: expected true or false, got {perception!r}")
     spec = Spec(
         tuple(resolved), tuple(scenarios), tuple(filters), platform, grid, n, seed, ranges, source,
-        o_trials, tuple(o_obj), o_seed, o_par, o_ranges,
+        o_trials, tuple(o_obj), o_seed, o_par, o_ranges, perception,
     )  # fmt: skip
     # Every point for every filter through the core's checks now, before anything is flown.
     for filter in filters:
@@ -253,7 +261,10 @@ def runs_for(spec: Spec, filter: str, params: dict[str, float], digests: dict[st
     """The runs of one parameter point for one filter: one per input."""
     cfg = _apply(default_config(spec.platform, filter), params, spec.source).to_dict()
     inputs = list(spec.inputs) + [f"scenario:{n}:{s}" for n, s in spec.scenarios]
-    return [Run(run_id(digests[i], filter, cfg), i, filter, spec.platform, params, cfg) for i in inputs]
+    return [
+        Run(run_id(digests[i], filter, cfg), i, filter, spec.platform, params, cfg, spec.perception)
+        for i in inputs
+    ]
 
 
 def expand(spec: Spec, digests: dict[str, str]) -> list[Run]:
@@ -266,6 +277,8 @@ def expand(spec: Spec, digests: dict[str, str]) -> list[Run]:
         cfgs = [(p, _apply(base, p, spec.source).to_dict()) for p in points(spec)]
         for inp in list(spec.inputs) + [f"scenario:{n}:{s}" for n, s in spec.scenarios]:
             for p, cfg in cfgs:
-                r = Run(run_id(digests[inp], filter, cfg), inp, filter, spec.platform, p, cfg)
+                r = Run(
+                    run_id(digests[inp], filter, cfg), inp, filter, spec.platform, p, cfg, spec.perception
+                )
                 runs.setdefault(r.run_id, r)  # the same run (a repeated value, a copied log) once
     return list(runs.values())
