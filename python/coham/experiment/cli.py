@@ -74,6 +74,18 @@ def _open(db: Path | None, dataset: str | None) -> Store:
     return Store.open(db)
 
 
+def _write_tables(tabs, fmt: str, output: Path | None) -> None:
+    """Tables as markdown, CSV or LaTeX (``terminal`` with an output file: markdown), to
+    ``output`` (atomically) or stdout."""
+    render = RENDERERS["markdown" if fmt == "terminal" else fmt]
+    text = "\n".join(render(t) for t in tabs)
+    if output is not None:
+        write_text(text, output)
+        console.print(f"wrote {output}")
+    else:
+        echo(text)
+
+
 @app.command()
 @_guarded
 def init(db: DbArg) -> None:
@@ -178,13 +190,7 @@ def tables(
         for t in tabs:
             console.print(to_rich(t))
         return
-    render = RENDERERS["markdown" if fmt == "terminal" else fmt]
-    text = "\n".join(render(t) for t in tabs)
-    if output is not None:
-        write_text(text, output)
-        console.print(f"wrote {output}")
-    else:
-        echo(text)
+    _write_tables(tabs, fmt, output)
 
 
 @app.command()
@@ -586,13 +592,7 @@ def thresholds(
                 highlight=False,
             )
         return
-    render = RENDERERS["markdown" if fmt == "terminal" else fmt]
-    text = "\n".join(render(t) for t in tabs)
-    if output is not None:
-        write_text(text, output)
-        console.print(f"wrote {output}")
-    else:
-        echo(text)
+    _write_tables(tabs, fmt, output)
 
 
 @app.command("tilt-power")

@@ -37,6 +37,7 @@ import numpy as np
 import pandas as pd
 from scipy import optimize, special, stats
 
+from coham.experiment.csvio import KINDS
 from coham.experiment.storage import ExperimentError, Store
 
 #: Threshold methods: the paper's median (with and without direction errors) and the fit.
@@ -64,20 +65,7 @@ def trials_frame(store: Store) -> pd.DataFrame:
     return derive(pd.DataFrame(rows, columns=_COLUMNS))
 
 
-_COLUMNS = [
-    "subject",
-    "session",
-    "trial",
-    "condition",
-    "axis",
-    "g_level_g",
-    "direction",
-    "tilt_rate_deg_s",
-    "max_tilt_deg",
-    "response_time_s",
-    "detected",
-    "reported_direction",
-]
+_COLUMNS = list(KINDS["tilt_trials"])  # the import format's columns, in its order
 
 
 def derive(df: pd.DataFrame) -> pd.DataFrame:
