@@ -79,8 +79,8 @@ c-serve-example:
 	  sleep 0.3; examples/c/build/serve_client 47820 47821; rc=$$?; kill $$pid; wait $$pid 2>/dev/null; exit $$rc
 
 # Random valid configurations and faulty inputs through the C ABI; every output checked against
-# the drive's limits (crates/coham-capi/examples/fuzz.rs). `make fuzz`: 10^8 steps (~1 min on 2
-# cores); `make test` runs 10^6.
+# the drive's limits (crates/coham-capi/examples/fuzz.rs). `make fuzz`: 10^8 steps (1-2.5 min on
+# 2 cores); `make test` runs 10^6.
 FUZZ_STEPS ?= 1e8
 fuzz:
 	cargo run --release -q -p coham-capi --example fuzz -- --steps $(FUZZ_STEPS)
