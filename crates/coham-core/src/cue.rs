@@ -270,13 +270,17 @@ impl Cue {
             | bit(tilt.rate_limited, flags::TILT_RATE_LIMIT)
             | bit(tilt.acc_limited, flags::TILT_ACC_LIMIT);
         let (omega, omega_dot) = (fi.omega_rad_s, fi.omega_dot_rad_s2);
-        let [ax, ay, az] = holly::head_angular_acc_rad_s2(tilt.x, tilt.v, tilt.a, omega, omega_dot);
+        // One sin/cos of the cabin angle for Holly's accelerations and the head's motion.
+        let (s, c) = libm::sincos(tilt.x);
+        let [ax, ay, az] =
+            holly::head_angular_acc_sc_rad_s2(s, c, tilt.v, tilt.a, omega, omega_dot);
         let a_t = kin::tangential_acc_m_s2(omega_dot, self.radius_m);
-        let hm = head::head_motion(
+        let hm = head::head_motion_sc(
             self.tilt_axis,
             self.radius_m,
             self.head_offset_m,
-            tilt.x,
+            s,
+            c,
             tilt.v,
             tilt.a,
             omega,

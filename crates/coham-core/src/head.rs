@@ -72,6 +72,34 @@ pub fn head_motion(
     omega_dot_rad_s2: f64,
 ) -> HeadMotion {
     let (s, c) = sincos(theta_rad);
+    head_motion_sc(
+        axis,
+        radius_m,
+        head_offset_m,
+        s,
+        c,
+        theta_dot_rad_s,
+        theta_ddot_rad_s2,
+        omega_rad_s,
+        omega_dot_rad_s2,
+    )
+}
+
+/// [`head_motion`] from `sin(theta)` and `cos(theta)` already computed (the per-sample path
+/// computes them once for this and for Holly's accelerations).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn head_motion_sc(
+    axis: TiltAxis,
+    radius_m: f64,
+    head_offset_m: f64,
+    s: f64,
+    c: f64,
+    theta_dot_rad_s: f64,
+    theta_ddot_rad_s2: f64,
+    omega_rad_s: f64,
+    omega_dot_rad_s2: f64,
+) -> HeadMotion {
     let h = head_offset_m;
     let w_k = [-theta_dot_rad_s, -omega_rad_s * s, omega_rad_s * c];
     let rho = radius_m - h * s;

@@ -22,6 +22,27 @@ pub fn head_angular_acc_rad_s2(
     omega_dot_rad_s2: f64,
 ) -> [f64; 3] {
     let (s, c) = sincos(theta_rad);
+    head_angular_acc_sc_rad_s2(
+        s,
+        c,
+        theta_dot_rad_s,
+        theta_ddot_rad_s2,
+        omega_rad_s,
+        omega_dot_rad_s2,
+    )
+}
+
+/// [`head_angular_acc_rad_s2`] from `sin(theta)` and `cos(theta)` already computed (the
+/// per-sample path computes them once for this and for [`crate::head::head_motion_sc`]).
+#[inline]
+pub fn head_angular_acc_sc_rad_s2(
+    s: f64,
+    c: f64,
+    theta_dot_rad_s: f64,
+    theta_ddot_rad_s2: f64,
+    omega_rad_s: f64,
+    omega_dot_rad_s2: f64,
+) -> [f64; 3] {
     let cross = omega_rad_s * theta_dot_rad_s;
     [
         theta_ddot_rad_s2,
