@@ -9,7 +9,7 @@ RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml C
 CC ?= cc
 SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
 
-.PHONY: all install install-capi capi-install-check browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve bench-sweep golden header clean
+.PHONY: all install install-capi capi-install-check browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve bench-sweep bench-batch golden header clean
 
 all: test
 
@@ -109,6 +109,9 @@ bench-rust:
 
 # coham sweep on a local Dask cluster, 1 and 2 workers (10^4 runs; BENCH_SWEEP_RUNS to change).
 BENCH_SWEEP_RUNS ?= 10000
+bench-batch: install
+	$(BIN)/python benchmarks/bench_batch.py
+
 bench-sweep: install
 	$(BIN)/python benchmarks/bench_sweep.py --runs $(BENCH_SWEEP_RUNS)
 

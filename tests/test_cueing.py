@@ -101,3 +101,64 @@ def test_mismatch_never_beyond_caz_on_ideal_platform(nz, stick):
     t = np.arange(n) * 0.01
     out = coham.cue({"t_s": t, "nz_g": nz[:n], "stick_pitch_lbf": stick[:n]}, platform="ideal")
     assert out.mismatch_deg.abs().max() <= 5.0 + 1e-9
+
+
+# --- many configurations over one log: cue_batch ---------------------------------------------
+
+
+def batch_configs() -> list[coham.CueConfig]:
+    """Every filter, two CAZ widths, a slower tilt drive, and a second arm (another radius)."""
+    cfgs = [coham.default_config("desdemona", f) for f in coham._core.FILTERS]
+    base = coham.default_config("desdemona", "coham")
+    cfgs.append(base.replace(caz={"half_width_deg": [3.0, 3.0]}))
+    cfgs.append(base.replace(platform={"tilt_rate_max_deg_s": 10.0}))
+    cfgs.append(base.replace(platform={"arm_radius_m": 6.0}))
+    cfgs.append(coham.default_config("nastar", "coham-smooth"))
+    return cfgs
+
+
+def test_cue_batch_equals_cue_bit_for_bit(pull_log):
+    cfgs = batch_configs()
+    # Every column every filter produces, and the flags.
+    common = [c for c in coham.OUTPUT_COLUMNS if all(c in coham.output_columns(k.filter) for k in cfgs)]
+    b = coham.cue_batch(pull_log, cfgs, columns=[*common, "status_flags"])
+    assert b.columns["g_sim_g"].shape == (len(cfgs), len(pull_log))
+    # The arm is shared by the Desdemona configurations, not by the other radius or NASTAR.
+    n_desdemona = len(coham._core.FILTERS) + 2
+    assert b.arm_group.tolist() == [0] * n_desdemona + [n_desdemona, n_desdemona + 1]
+    for i, cfg in enumerate(cfgs):
+        ref = coham.cue(pull_log, config=cfg)
+        for c in [*common, "status_flags"]:
+            assert np.array_equal(b.columns[c][i], ref[c].to_numpy()), (i, cfg.filter, c)
+    # Head-frame columns, when asked for, too.
+    b = coham.cue_batch(pull_log, cfgs[:2], columns=["alpha_y_deg_s2", "f_head_z_m_s2"])
+    ref = coham.cue(pull_log, config=cfgs[1])
+    assert np.array_equal(b.columns["f_head_z_m_s2"][1], ref["f_head_z_m_s2"].to_numpy())
+    assert np.array_equal(b.frame(1)["alpha_y_deg_s2"].to_numpy(), ref["alpha_y_deg_s2"].to_numpy())
+
+
+def test_cue_batch_holds_faults_like_cue(pull_log):
+    log = pull_log.copy()
+    log.loc[100:160, "nz_g"] = 40.0  # implausible, longer than the fault hold: ramps to safe input
+    b = coham.cue_batch(log, batch_configs()[:3])
+    for i, cfg in enumerate(batch_configs()[:3]):
+        ref = coham.cue(log, config=cfg)
+        assert np.array_equal(b.columns["status_flags"][i], ref["status_flags"].to_numpy())
+        assert np.array_equal(b.columns["mismatch_deg"][i], ref["mismatch_deg"].to_numpy())
+    assert np.all(np.isfinite(b.columns["cabin_rate_deg_s"]))
+    assert np.all(b.columns["status_flags"][:, 100:161] & 1)  # flagged as input faults
+
+
+@pytest.mark.parametrize(
+    ("configs", "columns", "needle"),
+    [
+        ([], ("g_sim_g",), "non-empty sequence"),
+        ([{"filter": "coham"}], ("theta_cabin_rad",), "'theta_cabin_rad' is not an output column"),
+        ([{"filter": "coham"}, {"filter": "rocketman"}], ("g_max_unf_g",), "filter rocketman (configs[1])"),
+        ([{"filter": "coham"}, {"platform": {"arm_radius_m": -1.0}}], ("g_sim_g",), "configs[1]"),
+    ],
+)
+def test_cue_batch_refusals_name_the_item(pull_log, configs, columns, needle):
+    with pytest.raises(coham.ConfigError) as e:
+        coham.cue_batch(pull_log, configs, columns=columns)
+    assert needle in str(e.value)

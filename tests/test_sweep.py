@@ -382,3 +382,29 @@ def test_perception_measures_in_the_rows(tmp_path):
         assert row[k] == pytest.approx(v, rel=1e-12), k
     with pytest.raises(ConfigError, match="sweep.perception"):
         parse({"sweep": {"inputs": [str(short)], "perception": "yes"}}, "s", tmp_path)
+
+
+def test_the_batched_task_gives_the_rows_of_one_run_at_a_time(tmp_path):
+    """run_batch cues runs of one input together (the core's batch, the vectorised summary):
+    its rows and onset rows equal run_one's, value for value, over two inputs, two arms and
+    every filter, in the batch's order."""
+    from coham.sweep.engine import run_batch, run_one
+
+    spec_file(tmp_path, "")
+    other = tmp_path / "other.csv"
+    pd.read_csv(EXAMPLE).iloc[2500:5000].assign(t_s=lambda d: d.t_s - d.t_s.iloc[0]).to_csv(other, index=False)
+    doc = {
+        "sweep": {"inputs": [str(tmp_path / "short.csv"), str(other)], "filters": list(coham._core.FILTERS)},
+        "grid": {"platform.arm_radius_m": [6.0, 9.0], "caz.half_width_deg": [3.0, 5.0]},
+    }
+    sp = parse(doc, "s", tmp_path)
+    runs = expand(sp, {i: i for i in sp.inputs})
+    assert len(runs) == 2 * 4 * 4
+    runs = runs[::2] + runs[1::2]  # interleave the inputs
+    logs = {r.input: r.input for r in runs}
+    rows, onsets = run_batch(runs, logs)
+    one = [run_one(r, logs[r.input]) for r in runs]
+    assert [r["run_id"] for r in rows] == [r.run_id for r in runs]
+    for row, (ref, _) in zip(rows, one, strict=True):
+        assert row == ref
+    assert onsets == [o for _, ons in one for o in ons] and len(onsets) > len(runs)

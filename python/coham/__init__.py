@@ -7,9 +7,9 @@ Simulators Through Allowing Small, Unperceived G-Vector Misalignments") on a rea
 from importlib.metadata import PackageNotFoundError, version
 
 from coham.config import CueConfig, default_config, load_config
-from coham.cueing import Cueing, cue, decode_flags
+from coham.cueing import OUTPUT_COLUMNS, Batch, Cueing, cue, cue_batch, decode_flags, output_columns
 from coham.errors import CohamError, ConfigError, InputError, InputWarning
-from coham.metrics import compare, summarize
+from coham.metrics import compare, summarize, summarize_runs
 
 
 def figures(run, out_dir, progress=None):
@@ -38,6 +38,8 @@ except PackageNotFoundError:  # pragma: no cover - running from a source tree wi
     __version__ = "0.0.0"
 
 __all__ = [
+    "OUTPUT_COLUMNS",
+    "Batch",
     "CohamError",
     "ConfigError",
     "CueConfig",
@@ -46,10 +48,13 @@ __all__ = [
     "InputWarning",
     "compare",
     "cue",
+    "cue_batch",
     "decode_flags",
     "default_config",
     "figures",
     "load_config",
+    "output_columns",
     "report",
     "summarize",
+    "summarize_runs",
 ]

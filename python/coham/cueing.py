@@ -6,9 +6,11 @@ converts units at the edge (rad -> deg) and names the columns.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from coham import _core
@@ -137,6 +139,110 @@ def cue(
     out = pd.DataFrame({**inputs, **cols}, copy=False)
     out.attrs["input_options"] = p.options
     return out
+
+
+#: The columns :func:`coham.metrics.summarize_runs` reads: the default of :func:`cue_batch`.
+SUMMARY_COLUMNS: tuple[str, ...] = (
+    "g_sim_g",
+    "cabin_rate_deg_s",
+    "coriolis_deg_s2",
+    "mismatch_deg",
+    "caz_deg",
+    "status_flags",
+)
+
+
+@dataclass(frozen=True)
+class Batch:
+    """Many configurations cued over one log (:func:`cue_batch`)."""
+
+    #: The log's time [s] (samples,).
+    t_s: np.ndarray
+    #: Each column asked for, one configuration per row: shape (configurations, samples).
+    columns: dict[str, np.ndarray]
+    #: ``arm_group[i]``: the first configuration whose arm (sample time, radius, G scaling,
+    #: stick law, yaw drive, input screening) equals configuration ``i``'s; the arm's half of
+    #: every sample was computed once per group.
+    arm_group: np.ndarray
+    #: The configurations, resolved.
+    configs: tuple[CueConfig, ...]
+    #: How the log was read (as ``cue``'s ``attrs["input_options"]``).
+    input_options: dict[str, Any] = field(default_factory=dict)
+
+    def frame(self, i: int) -> pd.DataFrame:
+        """Configuration ``i``'s run: ``t_s`` and its columns, as :func:`cue` names them."""
+        return pd.DataFrame({"t_s": self.t_s, **{c: v[i] for c, v in self.columns.items()}})
+
+
+def cue_batch(
+    log: pd.DataFrame | Mapping[str, Any],
+    configs: Sequence[CueConfig | Mapping[str, Any]],
+    columns: Sequence[str] = SUMMARY_COLUMNS,
+    platform: str = "desdemona",
+    source: str = "log",
+    **log_options: Any,
+) -> Batch:
+    """Cue one log with many configurations in one call: what a parameter sweep runs.
+
+    The core computes the arm's half of each sample (input screening, Calc Gact, the yaw drive,
+    ``G_act``, ``theta_true``, ``G_lead``, ``G_sim``) once for all configurations that drive the
+    arm alike, then each configuration's filter, tilt drive and measures over it, writing only
+    ``columns`` (Holly's accelerations and the head-frame columns are skipped unless asked for).
+    Each column equals :func:`cue`'s for that configuration, bit for bit (tested).
+
+    Parameters
+    ----------
+    log
+        As for :func:`cue`.
+    configs : sequence of CueConfig or dict
+        The configurations (a dict overrides ``platform``'s defaults, as in :func:`cue`); each
+        runs the filter it names.
+    columns : sequence of str
+        Output columns (:data:`OUTPUT_COLUMNS` and ``status_flags``) to return; default the
+        ones :func:`coham.metrics.summarize_runs` needs. Every configuration's filter must
+        produce each of them.
+    platform, source
+        As for :func:`cue`.
+    **log_options
+        ``resample_hz``, ``columns`` (as ``log_columns``), ``nz_units``, ``gaps``,
+        ``nz_prefilter_hz``: as for :func:`cue`.
+
+    Examples
+    --------
+    >>> t = np.arange(0, 5, 0.01)
+    >>> log = {"t_s": t, "nz_g": 1 + 2 * (t > 1), "stick_pitch_lbf": 8.0 * (t > 0.8)}
+    >>> b = cue_batch(log, [{"filter": "rocketman"}, {"filter": "coham"}])
+    >>> b.columns["cabin_rate_deg_s"].shape, b.arm_group.tolist()
+    ((2, 500), [0, 0])
+    """
+    if isinstance(configs, (CueConfig, Mapping)) or not len(configs):
+        raise ConfigError("configs: expected a non-empty sequence of configurations")
+    opts = dict(log_options)
+    p = prepare_log(
+        as_frame(log),
+        source=source,
+        columns=opts.pop("log_columns", None),
+        nz_units=opts.pop("nz_units", None),
+        gaps=opts.pop("gaps", "refuse"),
+        nz_prefilter_hz=opts.pop("nz_prefilter_hz", None),
+        resample_hz=opts.pop("resample_hz", None),
+    )
+    if opts:
+        raise ConfigError(f"cue_batch: unknown option(s) {', '.join(sorted(opts))}")
+    resolved = []
+    for i, c in enumerate(configs):
+        try:
+            resolved.append(resolve_config(None, platform, c))
+        except ConfigError as e:
+            raise ConfigError(f"configs[{i}]: {e}") from None
+    cfgs = tuple(resolved)
+    try:
+        cols, groups = _core.cue_batch(
+            [c.to_dict() for c in cfgs], p.dt_s, p.nz_g, p.stick_pitch_lbf, list(columns)
+        )
+    except (KeyError, TypeError, ValueError) as e:
+        raise ConfigError(e.args[0] if e.args else str(e)) from None
+    return Batch(p.t_s, {c: cols[c] for c in columns}, groups, cfgs, p.options)
 
 
 class Cueing:

@@ -51,6 +51,30 @@ impl CueInput {
     };
 }
 
+/// The arm's half of one sample ([`Cue::arm_step`]): everything up to the filter that does not
+/// depend on the cabin. SI units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmSample {
+    /// The screened input (the last valid one during a fault, the safe one after the hold).
+    pub input: CueInput,
+    /// Fault and yaw-drive [`crate::flags`] bits.
+    pub flags: u32,
+    /// Simulator G asked for by Calc Gact [G].
+    pub g_demand_g: f64,
+    /// Radial G the arm achieves [G] (the paper's `G_act`).
+    pub g_act_g: f64,
+    /// `G_lead` from the stick [G].
+    pub g_lead_g: f64,
+    /// True alignment angle `atan(a_R / g)` [rad].
+    pub theta_true_rad: f64,
+    /// Total G-level with the tangential acceleration, `GIA / g` [G].
+    pub g_sim_g: f64,
+    /// Misalignment from the tangential acceleration [rad].
+    pub a_t_misalignment_rad: f64,
+    /// The yaw follower after this sample (`x` = `Omega` [rad/s], `v` = `dOmega/dt` [rad/s^2]).
+    pub yaw: LimiterState,
+}
+
 /// `1 / g` [s^2/m].
 const INV_G0: f64 = 1.0 / kin::G0_M_S2;
 
@@ -209,41 +233,49 @@ impl Cue {
         }
     }
 
-    /// The filter's view of a sample: input, arm state after its drive, cabin state before.
-    /// The kinematics are those of `kinematics` (paper Eqs. GIA, centripetal, thtrue), fused to
-    /// share one square root: |(a_R, g)| = hypot; G_act = hypot/g; theta_true = atan(a_R/g).
+    /// `G_act`, `theta_true` [rad] and `|(a_R, g)|` [m/s^2] of the arm's state (paper Eqs.
+    /// GIA, centripetal, thtrue), fused to share one square root: |(a_R, g)| = hypot;
+    /// G_act = hypot/g; theta_true = atan(a_R/g).
     #[inline]
-    fn filter_input(
-        &self,
-        input: CueInput,
-        g_demand_g: f64,
-        yaw: LimiterState,
-        cabin: LimiterState,
-    ) -> (FilterInput, f64) {
-        let (omega, omega_dot) = (yaw.x, yaw.v);
+    fn arm_kinematics(&self, yaw: LimiterState) -> (f64, f64, f64) {
+        let omega = yaw.x;
         let a_r_over_g = self.r_over_g_s2 * omega * omega;
         let hyp_over_g = libm::sqrt(a_r_over_g * a_r_over_g + 1.0);
-        let g_act_g = hyp_over_g;
-        let theta_true = libm::atan(a_r_over_g);
-        let fi = FilterInput {
-            nz_g: input.nz_g,
-            stick_pitch_lbf: input.stick_pitch_lbf,
-            g_demand_g,
-            g_act_g,
-            g_lead_g: stick::g_lead_g(&self.stick_law, &self.g_scale, input.stick_pitch_lbf),
-            omega_rad_s: omega,
-            omega_dot_rad_s2: omega_dot,
-            theta_true_rad: theta_true,
-            caz_rad: self.caz.half_width_rad(g_act_g),
-            yaw,
+        (hyp_over_g, libm::atan(a_r_over_g), hyp_over_g * kin::G0_M_S2)
+    }
+
+    /// The filter's view of a sample: the arm after its drive, the cabin state before.
+    #[inline]
+    fn filter_input(&self, arm: &ArmSample, cabin: LimiterState) -> FilterInput {
+        FilterInput {
+            nz_g: arm.input.nz_g,
+            stick_pitch_lbf: arm.input.stick_pitch_lbf,
+            g_demand_g: arm.g_demand_g,
+            g_act_g: arm.g_act_g,
+            g_lead_g: arm.g_lead_g,
+            omega_rad_s: arm.yaw.x,
+            omega_dot_rad_s2: arm.yaw.v,
+            theta_true_rad: arm.theta_true_rad,
+            caz_rad: self.caz.half_width_rad(arm.g_act_g),
+            yaw: arm.yaw,
             cabin,
-        };
-        (fi, hyp_over_g * kin::G0_M_S2)
+        }
     }
 
     /// One sample. Cannot fail, does not allocate, never returns a non-finite value.
     #[inline]
     pub fn step(&self, st: &mut CueState, input: CueInput) -> CueOutput {
+        let arm = self.arm_step(st, input);
+        self.cabin_step::<true>(st, &arm)
+    }
+
+    /// The arm's half of a sample: the input screened, Calc Gact, the yaw drive, and what
+    /// follows from the arm alone (`G_act`, `theta_true`, `G_lead`, `G_sim`). Advances only the
+    /// arm's part of `st` (`yaw`, `last_valid`, `fault_samples`). Configurations whose arms are
+    /// equal ([`Cue::same_arm`]) get the same [`ArmSample`]s from the same inputs, so a batch
+    /// computes them once ([`crate::batch`]).
+    #[inline]
+    pub fn arm_step(&self, st: &mut CueState, input: CueInput) -> ArmSample {
         let (input, mut fl) = self.screen(st, input);
 
         // Calc Gact and the centrifuge drive: Omega = sqrt(g/R sqrt(G^2 - 1)).
@@ -254,9 +286,37 @@ impl Cue {
         fl |= bit(yaw.range_limited, flags::YAW_RATE_LIMIT)
             | bit(yaw.rate_limited, flags::YAW_ACC_LIMIT)
             | bit(yaw.acc_limited, flags::YAW_JERK_LIMIT);
-        let (fi, hyp_m_s2) = self.filter_input(input, g_demand_g, st.yaw, st.tilt);
+        let (g_act_g, theta_true_rad, hyp_m_s2) = self.arm_kinematics(st.yaw);
+        let a_t = kin::tangential_acc_m_s2(st.yaw.v, self.radius_m);
+        ArmSample {
+            input,
+            flags: fl,
+            g_demand_g,
+            g_act_g,
+            g_lead_g: stick::g_lead_g(&self.stick_law, &self.g_scale, input.stick_pitch_lbf),
+            theta_true_rad,
+            g_sim_g: libm::sqrt(a_t * a_t + hyp_m_s2 * hyp_m_s2) * INV_G0,
+            // a_t = 0 whenever the arm is not accelerating: skip the arctangent then.
+            a_t_misalignment_rad: if a_t == 0.0 {
+                0.0
+            } else {
+                libm::atan(a_t / hyp_m_s2)
+            },
+            yaw: st.yaw,
+        }
+    }
 
-        // The filter, then the cabin drive and the measures of what it does.
+    /// The cabin's half of a sample on the arm's half `arm`: the filter, the tilt drive and the
+    /// measures of what it does. With `HEAD = false` Holly's accelerations and the head-frame
+    /// columns are not computed (they read NaN): for a batch that writes none of them.
+    #[inline]
+    pub(crate) fn cabin_step<const HEAD: bool>(
+        &self,
+        st: &mut CueState,
+        arm: &ArmSample,
+    ) -> CueOutput {
+        let fi = self.filter_input(arm, st.tilt);
+        let mut fl = arm.flags;
         let mut f = self.filter.step(&mut st.filter, &fi);
         fl |= f.flags;
         // No filter gives a non-finite command; were one to, the cabin holds where it is (the
@@ -270,26 +330,29 @@ impl Cue {
             | bit(tilt.rate_limited, flags::TILT_RATE_LIMIT)
             | bit(tilt.acc_limited, flags::TILT_ACC_LIMIT);
         let (omega, omega_dot) = (fi.omega_rad_s, fi.omega_dot_rad_s2);
-        // One sin/cos of the cabin angle for Holly's accelerations and the head's motion.
-        let (s, c) = libm::sincos(tilt.x);
-        let [ax, ay, az] =
-            holly::head_angular_acc_sc_rad_s2(s, c, tilt.v, tilt.a, omega, omega_dot);
-        let a_t = kin::tangential_acc_m_s2(omega_dot, self.radius_m);
-        let hm = head::head_motion_sc(
-            self.tilt_axis,
-            self.radius_m,
-            self.head_offset_m,
-            s,
-            c,
-            tilt.v,
-            tilt.a,
-            omega,
-            omega_dot,
-        );
+        let ([ax, ay, az], [wx, wy, wz], [fx, fy, fz]) = if HEAD {
+            // One sin/cos of the cabin angle for Holly's accelerations and the head's motion.
+            let (s, c) = libm::sincos(tilt.x);
+            let alpha = holly::head_angular_acc_sc_rad_s2(s, c, tilt.v, tilt.a, omega, omega_dot);
+            let hm = head::head_motion_sc(
+                self.tilt_axis,
+                self.radius_m,
+                self.head_offset_m,
+                s,
+                c,
+                tilt.v,
+                tilt.a,
+                omega,
+                omega_dot,
+            );
+            (alpha, hm.omega_rad_s, hm.f_m_s2)
+        } else {
+            ([f64::NAN; 3], [f64::NAN; 3], [f64::NAN; 3])
+        };
         CueOutput {
-            g_demand_g,
+            g_demand_g: arm.g_demand_g,
             g_act_g: fi.g_act_g,
-            g_sim_g: libm::sqrt(a_t * a_t + hyp_m_s2 * hyp_m_s2) * INV_G0,
+            g_sim_g: arm.g_sim_g,
             omega_centrifuge_rad_s: omega,
             omega_dot_centrifuge_rad_s2: omega_dot,
             theta_true_rad: fi.theta_true_rad,
@@ -298,12 +361,7 @@ impl Cue {
             mismatch_rad: tilt.x - fi.theta_true_rad,
             cabin_rate_rad_s: tilt.v,
             cabin_acc_rad_s2: tilt.a,
-            // a_t = 0 whenever the arm is not accelerating: skip the arctangent then.
-            a_t_misalignment_rad: if a_t == 0.0 {
-                0.0
-            } else {
-                libm::atan(a_t / hyp_m_s2)
-            },
+            a_t_misalignment_rad: arm.a_t_misalignment_rad,
             alpha_x_rad_s2: ax,
             alpha_y_rad_s2: ay,
             alpha_z_rad_s2: az,
@@ -313,14 +371,27 @@ impl Cue {
             g_max_filt_g: f.g_max_filt_g,
             u_cmd_rad: f.theta_cmd_rad - fi.theta_true_rad,
             caz_rad: fi.caz_rad,
-            omega_head_x_rad_s: hm.omega_rad_s[0],
-            omega_head_y_rad_s: hm.omega_rad_s[1],
-            omega_head_z_rad_s: hm.omega_rad_s[2],
-            f_head_x_m_s2: hm.f_m_s2[0],
-            f_head_y_m_s2: hm.f_m_s2[1],
-            f_head_z_m_s2: hm.f_m_s2[2],
+            omega_head_x_rad_s: wx,
+            omega_head_y_rad_s: wy,
+            omega_head_z_rad_s: wz,
+            f_head_x_m_s2: fx,
+            f_head_y_m_s2: fy,
+            f_head_z_m_s2: fz,
             flags: fl,
         }
+    }
+
+    /// Do `self` and `other` drive the arm alike: the same sample time, radius, G scaling,
+    /// stick law, yaw drive and input screening? Then the same inputs give them the same
+    /// [`ArmSample`]s, whatever their filters, CAZ or cabin drives.
+    pub fn same_arm(&self, other: &Cue) -> bool {
+        self.dt_s == other.dt_s
+            && self.radius_m == other.radius_m
+            && self.g_scale == other.g_scale
+            && self.stick_law == other.stick_law
+            && self.yaw == other.yaw
+            && self.input_limits == other.input_limits
+            && self.fault_hold_samples == other.fault_hold_samples
     }
 
     /// Run a block of samples. Processes `min(inputs.len(), outputs.len())` samples.
@@ -352,7 +423,19 @@ impl CueState {
         let g_demand_g = gscale::g_demand_g(&cue.g_scale, input.nz_g);
         let yaw = LimiterState::at_rest(&cue.yaw, kin::omega_for_g_rad_s(g_demand_g, cue.radius_m));
         let rest = LimiterState::at_rest(&cue.tilt, 0.0);
-        let (fi, _) = cue.filter_input(input, g_demand_g, yaw, rest);
+        let (g_act_g, theta_true_rad, _) = cue.arm_kinematics(yaw);
+        let arm = ArmSample {
+            input,
+            flags: 0,
+            g_demand_g,
+            g_act_g,
+            g_lead_g: stick::g_lead_g(&cue.stick_law, &cue.g_scale, input.stick_pitch_lbf),
+            theta_true_rad,
+            g_sim_g: g_act_g,
+            a_t_misalignment_rad: 0.0,
+            yaw,
+        };
+        let fi = cue.filter_input(&arm, rest);
         let (filter, theta_cmd) = cue.filter.steady(&fi);
         CueState {
             yaw,

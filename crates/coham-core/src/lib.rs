@@ -27,6 +27,7 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
+pub mod batch;
 pub mod caz;
 pub mod columns;
 pub mod config;
@@ -49,7 +50,7 @@ pub mod table;
 
 pub use columns::{Column, CueOutput, COLUMNS};
 pub use config::{CueConfig, InputLimits};
-pub use cue::{Cue, CueInput, CueState};
+pub use cue::{ArmSample, Cue, CueInput, CueState};
 pub use error::ConfigError;
 pub use filters::{CohamConfig, CohamSmoothConfig};
 pub use filters::{FilterKind, PredictiveConfig};

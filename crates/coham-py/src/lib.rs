@@ -10,10 +10,10 @@ use coham_core::perception as per;
 use coham_core::schema::{self, ChoiceField, Field, NumberField, TableField, Visitor};
 use coham_core::table::Table;
 use coham_core::{
-    columns, flags, kinematics as kin, ConfigError, Cue, CueConfig, CueInput, CueState, FilterKind,
+    batch, columns, flags, kinematics as kin, ConfigError, Cue, CueConfig, CueInput, CueState, FilterKind,
     PlatformConfig, COLUMNS,
 };
-use numpy::{IntoPyArray, PyReadonlyArray1};
+use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyKeyError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -365,15 +365,7 @@ fn cue_columns<'py>(
     stick_pitch_lbf: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let cue = build(config, dt_s)?;
-    let nz = nz_g.as_slice()?;
-    let stick = stick_pitch_lbf.as_slice()?;
-    if nz.len() != stick.len() {
-        return Err(PyValueError::new_err(format!(
-            "nz_g and stick_pitch_lbf must have the same length, got {} and {}",
-            nz.len(),
-            stick.len()
-        )));
-    }
+    let (nz, stick) = log_inputs(&nz_g, &stick_pitch_lbf)?;
     let n = nz.len();
     let cols: Vec<&coham_core::Column> = columns_of(cue.filter()).collect();
     let (data, fl) = py.detach(|| {
@@ -409,6 +401,111 @@ fn cue_columns<'py>(
     }
     d.set_item(columns::STATUS_COLUMN, fl.into_pyarray(py))?;
     Ok(d)
+}
+
+fn log_inputs<'a>(
+    nz_g: &'a PyReadonlyArray1<'_, f64>,
+    stick_pitch_lbf: &'a PyReadonlyArray1<'_, f64>,
+) -> PyResult<(&'a [f64], &'a [f64])> {
+    let (nz, stick) = (nz_g.as_slice()?, stick_pitch_lbf.as_slice()?);
+    if nz.len() != stick.len() {
+        return Err(PyValueError::new_err(format!(
+            "nz_g and stick_pitch_lbf must have the same length, got {} and {}",
+            nz.len(),
+            stick.len()
+        )));
+    }
+    Ok((nz, stick))
+}
+
+/// Many configurations over one log (`coham_core::batch`): the arm's half of each sample once
+/// per distinct arm, each configuration's cabin half over it, only the `columns` asked for
+/// (edge units) into arrays of shape (configurations, samples). Returns the columns (and
+/// `status_flags` if asked for) and each configuration's arm group (the index of the first
+/// configuration with the same arm).
+#[pyfunction]
+fn cue_batch<'py>(
+    py: Python<'py>,
+    configs: Vec<Bound<'py, PyDict>>,
+    dt_s: f64,
+    nz_g: PyReadonlyArray1<'py, f64>,
+    stick_pitch_lbf: PyReadonlyArray1<'py, f64>,
+    columns: Vec<String>,
+) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyArray1<usize>>)> {
+    let cues = configs
+        .iter()
+        .enumerate()
+        .map(|(i, c)| build(c, dt_s).map_err(|e| PyValueError::new_err(format!("configs[{i}]: {e}"))))
+        .collect::<PyResult<Vec<Cue>>>()?;
+    let (nz, stick) = log_inputs(&nz_g, &stick_pitch_lbf)?;
+    let mut cols: Vec<&'static coham_core::Column> = Vec::with_capacity(columns.len());
+    let mut want_flags = false;
+    for name in &columns {
+        if name == columns::STATUS_COLUMN {
+            want_flags = true;
+            continue;
+        }
+        let c = COLUMNS.iter().find(|c| c.name == name).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "columns: '{name}' is not an output column (expected one of {}, {})",
+                COLUMNS.iter().map(|c| c.name).collect::<Vec<_>>().join(", "),
+                columns::STATUS_COLUMN
+            ))
+        })?;
+        if let Some((i, cue)) = cues.iter().enumerate().find(|(_, q)| !c.produced_by(q.filter())) {
+            return Err(PyValueError::new_err(format!(
+                "columns: '{name}' is not produced by filter {} (configs[{i}])",
+                cue.filter().name()
+            )));
+        }
+        cols.push(c);
+    }
+    let (n, m) = (nz.len(), cues.len());
+    let (data, fl, groups) = py.detach(|| {
+        let mut groups = vec![0usize; m];
+        batch::arm_groups(&cues, &mut groups);
+        let mut data: Vec<Vec<f64>> = cols.iter().map(|_| vec![0.0; m * n]).collect();
+        let mut fl = vec![0u32; if want_flags { m * n } else { 0 }];
+        if n > 0 {
+            let inputs: Vec<CueInput> = nz
+                .iter()
+                .zip(stick)
+                .map(|(&nz_g, &stick_pitch_lbf)| CueInput {
+                    nz_g,
+                    stick_pitch_lbf,
+                })
+                .collect();
+            let mut trace = vec![batch::rest_sample(&cues[0]); n];
+            let measures = batch::Measures::for_columns(cols.iter().copied());
+            let mut traced = usize::MAX;
+            for (i, cue) in cues.iter().enumerate() {
+                if traced != groups[i] {
+                    let lead = &cues[groups[i]];
+                    batch::arm_trace(lead, &mut CueState::trimmed(lead, inputs[0]), &inputs, &mut trace);
+                    traced = groups[i];
+                }
+                let mut st = CueState::trimmed(cue, inputs[0]);
+                let fl_row = if want_flags { &mut fl[i * n..(i + 1) * n] } else { &mut [][..] };
+                batch::cabin_pass(cue, &mut st, &trace, measures, |k, o| {
+                    for (j, c) in cols.iter().enumerate() {
+                        data[j][i * n + k] = (c.get)(o) * c.scale;
+                    }
+                    if let Some(f) = fl_row.get_mut(k) {
+                        *f = o.flags;
+                    }
+                });
+            }
+        }
+        (data, fl, groups)
+    });
+    let d = PyDict::new(py);
+    for (v, c) in data.into_iter().zip(&cols) {
+        d.set_item(c.name, v.into_pyarray(py).reshape([m, n])?)?;
+    }
+    if want_flags {
+        d.set_item(columns::STATUS_COLUMN, fl.into_pyarray(py).reshape([m, n])?)?;
+    }
+    Ok((d, groups.into_pyarray(py)))
 }
 
 /// Streaming cueing for step-by-step (real-time) use.
@@ -913,6 +1010,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(output_columns, m)?)?;
     m.add_function(wrap_pyfunction!(column_table, m)?)?;
     m.add_function(wrap_pyfunction!(cue_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(cue_batch, m)?)?;
     m.add_function(wrap_pyfunction!(predictive_trace, m)?)?;
     m.add_function(wrap_pyfunction!(solve_horizon, m)?)?;
     m.add_function(wrap_pyfunction!(omega_for_g_rad_s, m)?)?;

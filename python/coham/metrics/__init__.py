@@ -13,6 +13,7 @@ from coham.metrics.summary import (
     median_or_none,
     onset_ratios,
     summarize,
+    summarize_runs,
 )
 
 __all__ = [
@@ -30,4 +31,5 @@ __all__ = [
     "median_or_none",
     "onset_ratios",
     "summarize",
+    "summarize_runs",
 ]

@@ -69,7 +69,8 @@ ACC_BANDWIDTH_HZ = 5.0
 
 
 def band_limited_acc_deg_s2(rate_deg_s: np.ndarray, dt_s: float) -> np.ndarray:
-    """Cabin acceleration below :data:`ACC_BANDWIDTH_HZ` [deg/s^2] from the cabin rate.
+    """Cabin acceleration below :data:`ACC_BANDWIDTH_HZ` [deg/s^2] from the cabin rate (along
+    the last axis: one run, or one row per run).
 
     The backward-difference acceleration (the run starts at rest), smoothed by a first-order
     low-pass with its corner at :data:`ACC_BANDWIDTH_HZ` applied forward and backward
@@ -78,30 +79,37 @@ def band_limited_acc_deg_s2(rate_deg_s: np.ndarray, dt_s: float) -> np.ndarray:
     The corner is lowered to 0.4 x the sample rate when the log is sampled too slowly for it.
     """
     rate = np.asarray(rate_deg_s, dtype=float)
-    acc = np.diff(rate, prepend=0.0) / dt_s
+    acc = np.diff(rate, prepend=0.0, axis=-1) / dt_s
     fc = min(ACC_BANDWIDTH_HZ, 0.4 / dt_s)
     a = math.exp(-2.0 * math.pi * fc * dt_s)
-    if acc.size <= 9:
+    if acc.shape[-1] <= 9:
         return acc  # too short to filter; such a log has no meaningful acceleration peak
     # Constant padding: the edge value continues (a run starts and ends in its own state).
-    return signal.filtfilt([1.0 - a], [1.0, -a], acc, padtype="constant")
+    return signal.filtfilt([1.0 - a], [1.0, -a], acc, padtype="constant", axis=-1)
 
 
 def _metrics(
     rate: np.ndarray, acc_bl: np.ndarray, cor: np.ndarray, mism: np.ndarray, caz: np.ndarray, dt_s: float
-) -> dict[str, float]:
+) -> dict[str, np.ndarray]:
+    """:data:`METRIC_KEYS` of each row (each run) of the (runs, samples) arrays."""
     mism = np.abs(mism)
+    step = np.abs(np.diff(rate, axis=-1))
     return {
-        "peak_cabin_rate_deg_s": float(np.max(np.abs(rate))),
-        "rms_cabin_rate_deg_s": float(np.sqrt(np.mean(rate**2))),
-        "peak_cabin_acc_deg_s2": float(np.max(np.abs(acc_bl))),
-        "max_rate_step_deg_s": float(np.max(np.abs(np.diff(rate, prepend=rate[0])))),
-        "peak_coriolis_deg_s2": float(np.max(np.abs(cor))),
-        "rms_coriolis_deg_s2": float(np.sqrt(np.mean(cor**2))),
-        "max_abs_mismatch_deg": float(np.max(mism)),
-        "time_at_caz_limit_s": float(np.count_nonzero(mism >= caz - CAZ_LIMIT_TOL_DEG) * dt_s),
-        "time_beyond_caz_s": float(np.count_nonzero(mism > caz + CAZ_LIMIT_TOL_DEG) * dt_s),
+        "peak_cabin_rate_deg_s": np.max(np.abs(rate), axis=-1),
+        "rms_cabin_rate_deg_s": np.sqrt(np.mean(rate**2, axis=-1)),
+        "peak_cabin_acc_deg_s2": np.max(np.abs(acc_bl), axis=-1),
+        # The first sample's step (to itself) is 0.
+        "max_rate_step_deg_s": np.max(step, axis=-1, initial=0.0),
+        "peak_coriolis_deg_s2": np.max(np.abs(cor), axis=-1),
+        "rms_coriolis_deg_s2": np.sqrt(np.mean(cor**2, axis=-1)),
+        "max_abs_mismatch_deg": np.max(mism, axis=-1),
+        "time_at_caz_limit_s": np.count_nonzero(mism >= caz - CAZ_LIMIT_TOL_DEG, axis=-1) * dt_s,
+        "time_beyond_caz_s": np.count_nonzero(mism > caz + CAZ_LIMIT_TOL_DEG, axis=-1) * dt_s,
     }
+
+
+def _row(metrics: dict[str, np.ndarray], i: int) -> dict[str, float]:
+    return {k: float(v[i]) for k, v in metrics.items()}
 
 
 def summarize(
@@ -151,12 +159,7 @@ def summarize(
         numeric_column(df, c, source)
         for c in ("t_s", "g_sim_g", "cabin_rate_deg_s", "coriolis_deg_s2", "mismatch_deg")
     )
-    dt_s = float((t[-1] - t[0]) / (t.size - 1))
     caz = numeric_column(df, "caz_deg", source) if "caz_deg" in df else np.full(t.size, float(caz_deg))
-    acc_bl = band_limited_acc_deg_s2(rate, dt_s)
-    out: dict[str, Any] = _metrics(rate, acc_bl, cor, mism, caz, dt_s)
-    out["duration_s"] = float(t[-1] - t[0] + dt_s)
-    out["samples"] = int(t.size)
     if "status_flags" in df:
         raw_flags = numeric_column(df, "status_flags", source)
         bad = np.flatnonzero((raw_flags < 0) | (raw_flags != np.round(raw_flags)) | (raw_flags >= 2**32))
@@ -169,25 +172,86 @@ def summarize(
         flags = raw_flags.astype(np.uint32)
     else:
         flags = np.zeros(t.size, np.uint32)
-    out["fault_samples"] = int(np.count_nonzero(flags & 1))
-    out["flag_counts"] = {
-        name: int(np.count_nonzero(flags >> bit & 1)) for bit, name in enumerate(FLAG_NAMES)
-    }
-    onsets = []
-    for lo, hi, pk in find_onsets(
-        t, g, onset_threshold_g, pad_before_s, pad_after_s, hysteresis_g, min_duration_s
-    ):
-        o = {
-            "t_start_s": float(t[lo]),
-            "t_end_s": float(t[hi - 1]),
-            "t_peak_s": float(t[pk]),
-            "peak_g_sim_g": float(g[pk]),
-        }
-        sl = slice(lo, hi)
-        o.update(_metrics(rate[sl], acc_bl[sl], cor[sl], mism[sl], caz[sl], dt_s))
-        onsets.append(o)
-    out["onsets"] = onsets
+    (out,) = summarize_runs(
+        t,
+        g[None],
+        rate[None],
+        cor[None],
+        mism[None],
+        caz[None],
+        flags[None],
+        onset_threshold_g=onset_threshold_g,
+        pad_before_s=pad_before_s,
+        pad_after_s=pad_after_s,
+        hysteresis_g=hysteresis_g,
+        min_duration_s=min_duration_s,
+    )
     return out
+
+
+def summarize_runs(
+    t_s: np.ndarray,
+    g_sim_g: np.ndarray,
+    cabin_rate_deg_s: np.ndarray,
+    coriolis_deg_s2: np.ndarray,
+    mismatch_deg: np.ndarray,
+    caz_deg: np.ndarray,
+    status_flags: np.ndarray,
+    arm_group: np.ndarray | None = None,
+    onset_threshold_g: float = 1.5,
+    pad_before_s: float = 2.0,
+    pad_after_s: float = 3.0,
+    hysteresis_g: float = HYSTERESIS_G,
+    min_duration_s: float = MIN_DURATION_S,
+) -> list[dict[str, Any]]:
+    """:func:`summarize` of many runs of one log at once, each measure vectorised over the runs.
+
+    ``t_s`` is the log's time (samples,); the other arrays hold one run per row (runs, samples),
+    as :func:`coham.cueing.cue_batch` returns them. ``arm_group[i]`` (optional) names the first
+    run with the same arm as run ``i``: their ``g_sim_g`` rows are equal, so their onsets are
+    found once. Returns one :func:`summarize` dict per run, equal to it (tested).
+    """
+    t = np.asarray(t_s, dtype=float)
+    g = np.asarray(g_sim_g, dtype=float)
+    rate, cor, mism, caz = (
+        np.asarray(a, dtype=float) for a in (cabin_rate_deg_s, coriolis_deg_s2, mismatch_deg, caz_deg)
+    )
+    flags = np.asarray(status_flags).astype(np.uint32, copy=False)
+    n_runs = rate.shape[0]
+    groups = np.arange(n_runs) if arm_group is None else np.asarray(arm_group)
+    dt_s = float((t[-1] - t[0]) / (t.size - 1))
+    acc_bl = band_limited_acc_deg_s2(rate, dt_s)
+    whole = _metrics(rate, acc_bl, cor, mism, caz, dt_s)
+    flag_counts = {name: np.count_nonzero(flags >> bit & 1, axis=-1) for bit, name in enumerate(FLAG_NAMES)}
+    outs: list[dict[str, Any]] = []
+    for i in range(n_runs):
+        out: dict[str, Any] = _row(whole, i)
+        out["duration_s"] = float(t[-1] - t[0] + dt_s)
+        out["samples"] = int(t.size)
+        out["fault_samples"] = int(np.count_nonzero(flags[i] & 1))
+        out["flag_counts"] = {name: int(c[i]) for name, c in flag_counts.items()}
+        outs.append(out)
+    for lead in np.unique(groups):
+        members = np.flatnonzero(groups == lead)
+        gl = g[lead]
+        onsets: list[list[dict[str, Any]]] = [[] for _ in members]
+        for lo, hi, pk in find_onsets(
+            t, gl, onset_threshold_g, pad_before_s, pad_after_s, hysteresis_g, min_duration_s
+        ):
+            sl = (members, slice(lo, hi))
+            m = _metrics(rate[sl], acc_bl[sl], cor[sl], mism[sl], caz[sl], dt_s)
+            for j in range(members.size):
+                o = {
+                    "t_start_s": float(t[lo]),
+                    "t_end_s": float(t[hi - 1]),
+                    "t_peak_s": float(t[pk]),
+                    "peak_g_sim_g": float(gl[pk]),
+                }
+                o.update(_row(m, j))
+                onsets[j].append(o)
+        for j, i in enumerate(members):
+            outs[i]["onsets"] = onsets[j]
+    return outs
 
 
 def _ratio(b: float, a: float) -> float | None:

@@ -86,24 +86,18 @@ def _worker_name() -> str:
         return "local"
 
 
-def run_one(run: Run, log_path: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    """Cue one run and summarise it: its row and its onset rows."""
-    from coham.config import CueConfig
-    from coham.cueing import cue
-    from coham.metrics import summarize
+#: Runs of one input cued per core call: bounds one call's memory (the summary's six columns
+#: of 8 bytes per sample and run: 29 MB for 64 runs of the 9 360-sample example log).
+CUE_CHUNK = 64
 
-    out = cue(_log(log_path), config=CueConfig.from_dict(run.config))
-    s = summarize(out)
+
+def _rows(run: Run, s: dict[str, Any]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """A run's row and onset rows from its summary."""
     row = {"run_id": run.run_id, "filter": run.filter, "input": run.input, "platform": run.platform}
     row.update(run.params)
     row["worker"] = _worker_name()
     row.update({k: s[k] for k in (*METRIC_KEYS, *EXTRA_KEYS)})
     row["onsets"] = len(s["onsets"])
-    if run.perception:
-        from coham.perception import metrics, perceive_run
-
-        p, _ = perceive_run(out, {"platform": {"name": run.platform, **run.config["platform"]}})
-        row.update(metrics(p))
     row["config"] = json.dumps(run.config, sort_keys=True)  # the run's full config, to redo it
     onsets = [
         {"run_id": run.run_id, "onset": i, **{k: o[k] for k in ONSET_KEYS}} for i, o in enumerate(s["onsets"])
@@ -111,11 +105,55 @@ def run_one(run: Run, log_path: str) -> tuple[dict[str, Any], list[dict[str, Any
     return row, onsets
 
 
+def run_one(run: Run, log_path: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Cue one run and summarise it: its row and its onset rows (the reference for
+    :func:`run_batch`, and the path of runs with perception measures, which need every
+    head-frame column)."""
+    from coham.config import CueConfig
+    from coham.cueing import cue
+    from coham.metrics import summarize
+
+    out = cue(_log(log_path), config=CueConfig.from_dict(run.config))
+    row, onsets = _rows(run, summarize(out))
+    if run.perception:
+        from coham.perception import metrics, perceive_run
+
+        p, _ = perceive_run(out, {"platform": {"name": run.platform, **run.config["platform"]}})
+        row.update(metrics(p))
+    return row, onsets
+
+
+def _cue_many(runs: list[Run], log_path: str) -> list[tuple[dict[str, Any], list[dict[str, Any]]]]:
+    """Runs of one input through the core's batch (:func:`coham.cueing.cue_batch`) and the
+    vectorised summary: the same rows as :func:`run_one` (tested)."""
+    from coham.config import CueConfig
+    from coham.cueing import SUMMARY_COLUMNS, cue_batch
+    from coham.metrics import summarize_runs
+
+    b = cue_batch(_log(log_path), [CueConfig.from_dict(r.config) for r in runs])
+    summaries = summarize_runs(
+        b.t_s, *(b.columns[c] for c in SUMMARY_COLUMNS), arm_group=b.arm_group
+    )
+    return [_rows(r, s) for r, s in zip(runs, summaries, strict=True)]
+
+
 def run_batch(runs: list[Run], logs: dict[str, str]) -> tuple[list[dict], list[dict]]:
-    """A task: every run of a batch (on a worker)."""
+    """A task: every run of a batch (on a worker), in order. Runs of one input are cued
+    together, :data:`CUE_CHUNK` at a time; runs with perception measures one by one."""
+    results: dict[int, tuple[dict, list[dict]]] = {}
+    by_input: dict[str, list[int]] = {}
+    for i, r in enumerate(runs):
+        if r.perception:
+            results[i] = run_one(r, logs[r.input])
+        else:
+            by_input.setdefault(r.input, []).append(i)
+    for inp, idx in by_input.items():
+        for k in range(0, len(idx), CUE_CHUNK):
+            chunk = idx[k : k + CUE_CHUNK]
+            results.update(zip(chunk, _cue_many([runs[i] for i in chunk], logs[inp]), strict=True))
     rows, onsets = [], []
-    for r in runs:
-        row, ons = run_one(r, logs[r.input])
+    for i in range(len(runs)):
+        row, ons = results[i]
         rows.append(row)
         onsets.extend(ons)
     return rows, onsets
@@ -149,12 +187,14 @@ def read_results(out: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
 
 def _auto_batch(todo: list[Run], logs: dict[str, Path], n_workers: int) -> int:
     """Runs per task: about a second of work (the scheduler's overhead is about a millisecond
-    per task), but at least four tasks per worker so the load spreads. Timed on a second run
-    (the first pays for reading the log)."""
-    run_one(todo[0], str(logs[todo[0].input]))
+    per task), but at least four tasks per worker so the load spreads. Timed on a second
+    batch of up to 16 runs (the first pays for reading the log)."""
+    str_logs = {k: str(p) for k, p in logs.items()}
+    probe = todo[:16]
+    run_batch(probe, str_logs)
     t = time.perf_counter()
-    run_one(todo[0], str(logs[todo[0].input]))
-    per_second = int(1.0 / max(time.perf_counter() - t, 1e-3))
+    run_batch(probe, str_logs)
+    per_second = int(len(probe) / max(time.perf_counter() - t, 1e-3))
     spread = -(-len(todo) // (4 * n_workers))
     return max(1, min(1000, per_second, spread))
 
