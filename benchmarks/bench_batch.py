@@ -18,10 +18,9 @@ import time
 from datetime import date
 from pathlib import Path
 
+import coham
 import numpy as np
 import pandas as pd
-
-import coham
 from coham.cueing import SUMMARY_COLUMNS
 
 EXAMPLE = Path(__file__).parents[1] / "python" / "coham" / "data" / "example_pulls.csv"

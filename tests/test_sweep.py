@@ -4,6 +4,7 @@ a killed sweep resumes without losing or repeating a run; a killed worker loses 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -392,7 +393,9 @@ def test_the_batched_task_gives_the_rows_of_one_run_at_a_time(tmp_path):
 
     spec_file(tmp_path, "")
     other = tmp_path / "other.csv"
-    pd.read_csv(EXAMPLE).iloc[2500:5000].assign(t_s=lambda d: d.t_s - d.t_s.iloc[0]).to_csv(other, index=False)
+    pd.read_csv(EXAMPLE).iloc[2500:5000].assign(t_s=lambda d: d.t_s - d.t_s.iloc[0]).to_csv(
+        other, index=False
+    )
     doc = {
         "sweep": {"inputs": [str(tmp_path / "short.csv"), str(other)], "filters": list(coham._core.FILTERS)},
         "grid": {"platform.arm_radius_m": [6.0, 9.0], "caz.half_width_deg": [3.0, 5.0]},
@@ -400,7 +403,9 @@ def test_the_batched_task_gives_the_rows_of_one_run_at_a_time(tmp_path):
     sp = parse(doc, "s", tmp_path)
     runs = expand(sp, {i: i for i in sp.inputs})
     assert len(runs) == 2 * 4 * 4
-    runs = runs[::2] + runs[1::2]  # interleave the inputs
+    assert runs[5].filter != "predictive"
+    perceived = dataclasses.replace(runs[5], perception=True)
+    runs = runs[::2] + runs[1::2] + [perceived]  # interleave the inputs; one with perception
     logs = {r.input: r.input for r in runs}
     rows, onsets = run_batch(runs, logs)
     one = [run_one(r, logs[r.input]) for r in runs]

@@ -108,7 +108,9 @@ mod tests {
         for (k, o) in out.iter_mut().enumerate().take(n) {
             let t = k as f64 * 0.01;
             // Two pulls with the stick leading the G, a fault in the middle.
-            let g = 1.0 + 5.0 * libm::exp(-((t - 2.0) * (t - 2.0))) + 3.0 * libm::exp(-((t - 4.5) * (t - 4.5)));
+            let g = 1.0
+                + 5.0 * libm::exp(-((t - 2.0) * (t - 2.0)))
+                + 3.0 * libm::exp(-((t - 4.5) * (t - 4.5)));
             o.nz_g = if (300..310).contains(&k) { f64::NAN } else { g };
             o.stick_pitch_lbf = 4.0 * (g - 1.0) + 2.0 * libm::sin(t);
         }
@@ -192,6 +194,9 @@ mod tests {
             Measures::All
         );
         let head: usize = COLUMNS.iter().filter(|c| needs_head(c.field)).count();
-        assert_eq!(head, 9, "3 of Holly's accelerations and 6 head-frame columns");
+        assert_eq!(
+            head, 9,
+            "3 of Holly's accelerations and 6 head-frame columns"
+        );
     }
 }

@@ -69,6 +69,43 @@ pub struct CueOutput {
     pub flags: u32,
 }
 
+impl CueOutput {
+    /// Every f64 field in declaration order: `values()[i]` is [`COLUMNS`]`[i]`'s value in SI
+    /// units (tested), for writers that read many columns per sample without a call per column.
+    #[inline]
+    pub fn values(&self) -> [f64; 27] {
+        [
+            self.g_demand_g,
+            self.g_act_g,
+            self.g_sim_g,
+            self.omega_centrifuge_rad_s,
+            self.omega_dot_centrifuge_rad_s2,
+            self.theta_true_rad,
+            self.theta_cmd_rad,
+            self.theta_cabin_rad,
+            self.mismatch_rad,
+            self.cabin_rate_rad_s,
+            self.cabin_acc_rad_s2,
+            self.a_t_misalignment_rad,
+            self.alpha_x_rad_s2,
+            self.alpha_y_rad_s2,
+            self.alpha_z_rad_s2,
+            self.coriolis_rad_s2,
+            self.g_lead_g,
+            self.g_max_unf_g,
+            self.g_max_filt_g,
+            self.u_cmd_rad,
+            self.caz_rad,
+            self.omega_head_x_rad_s,
+            self.omega_head_y_rad_s,
+            self.omega_head_z_rad_s,
+            self.f_head_x_m_s2,
+            self.f_head_y_m_s2,
+            self.f_head_z_m_s2,
+        ]
+    }
+}
+
 /// One output column.
 #[derive(Clone, Copy, Debug)]
 pub struct Column {
@@ -390,6 +427,7 @@ mod tests {
                 c.name,
                 c.field
             );
+            assert_eq!(o.values()[i], i as f64, "values()[{i}] is {}", c.field);
             let stem = c.name.rsplit_once('_').map(|x| x.0).unwrap_or(c.name);
             assert!(
                 c.field.starts_with(stem.split("_deg").next().unwrap()),

@@ -241,7 +241,11 @@ impl Cue {
         let omega = yaw.x;
         let a_r_over_g = self.r_over_g_s2 * omega * omega;
         let hyp_over_g = libm::sqrt(a_r_over_g * a_r_over_g + 1.0);
-        (hyp_over_g, libm::atan(a_r_over_g), hyp_over_g * kin::G0_M_S2)
+        (
+            hyp_over_g,
+            libm::atan(a_r_over_g),
+            hyp_over_g * kin::G0_M_S2,
+        )
     }
 
     /// The filter's view of a sample: the arm after its drive, the cabin state before.

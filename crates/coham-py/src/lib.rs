@@ -10,8 +10,8 @@ use coham_core::perception as per;
 use coham_core::schema::{self, ChoiceField, Field, NumberField, TableField, Visitor};
 use coham_core::table::Table;
 use coham_core::{
-    batch, columns, flags, kinematics as kin, ConfigError, Cue, CueConfig, CueInput, CueState, FilterKind,
-    PlatformConfig, COLUMNS,
+    batch, columns, flags, kinematics as kin, ConfigError, Cue, CueConfig, CueInput, CueState,
+    FilterKind, PlatformConfig, COLUMNS,
 };
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyKeyError, PyTypeError, PyValueError};
@@ -367,7 +367,11 @@ fn cue_columns<'py>(
     let cue = build(config, dt_s)?;
     let (nz, stick) = log_inputs(&nz_g, &stick_pitch_lbf)?;
     let n = nz.len();
-    let cols: Vec<&coham_core::Column> = columns_of(cue.filter()).collect();
+    let cols: Vec<(usize, &coham_core::Column)> = COLUMNS
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.produced_by(cue.filter()))
+        .collect();
     let (data, fl) = py.detach(|| {
         let mut data: Vec<Vec<f64>> = cols.iter().map(|_| Vec::with_capacity(n)).collect();
         let mut fl = Vec::with_capacity(n);
@@ -387,8 +391,9 @@ fn cue_columns<'py>(
                         stick_pitch_lbf,
                     },
                 );
-                for (d, c) in data.iter_mut().zip(&cols) {
-                    d.push((c.get)(&o) * c.scale);
+                let v = o.values();
+                for (d, &(j, c)) in data.iter_mut().zip(&cols) {
+                    d.push(v[j] * c.scale);
                 }
                 fl.push(o.flags);
             }
@@ -396,7 +401,7 @@ fn cue_columns<'py>(
         (data, fl)
     });
     let d = PyDict::new(py);
-    for (v, c) in data.into_iter().zip(&cols) {
+    for (v, (_, c)) in data.into_iter().zip(&cols) {
         d.set_item(c.name, v.into_pyarray(py))?;
     }
     d.set_item(columns::STATUS_COLUMN, fl.into_pyarray(py))?;
@@ -435,30 +440,44 @@ fn cue_batch<'py>(
     let cues = configs
         .iter()
         .enumerate()
-        .map(|(i, c)| build(c, dt_s).map_err(|e| PyValueError::new_err(format!("configs[{i}]: {e}"))))
+        .map(|(i, c)| {
+            build(c, dt_s).map_err(|e| PyValueError::new_err(format!("configs[{i}]: {e}")))
+        })
         .collect::<PyResult<Vec<Cue>>>()?;
     let (nz, stick) = log_inputs(&nz_g, &stick_pitch_lbf)?;
-    let mut cols: Vec<&'static coham_core::Column> = Vec::with_capacity(columns.len());
+    let mut cols: Vec<(usize, &'static coham_core::Column)> = Vec::with_capacity(columns.len());
     let mut want_flags = false;
     for name in &columns {
         if name == columns::STATUS_COLUMN {
             want_flags = true;
             continue;
         }
-        let c = COLUMNS.iter().find(|c| c.name == name).ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "columns: '{name}' is not an output column (expected one of {}, {})",
-                COLUMNS.iter().map(|c| c.name).collect::<Vec<_>>().join(", "),
-                columns::STATUS_COLUMN
-            ))
-        })?;
-        if let Some((i, cue)) = cues.iter().enumerate().find(|(_, q)| !c.produced_by(q.filter())) {
+        let (j, c) = COLUMNS
+            .iter()
+            .enumerate()
+            .find(|(_, c)| c.name == name)
+            .ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "columns: '{name}' is not an output column (expected one of {}, {})",
+                    COLUMNS
+                        .iter()
+                        .map(|c| c.name)
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    columns::STATUS_COLUMN
+                ))
+            })?;
+        if let Some((i, cue)) = cues
+            .iter()
+            .enumerate()
+            .find(|(_, q)| !c.produced_by(q.filter()))
+        {
             return Err(PyValueError::new_err(format!(
                 "columns: '{name}' is not produced by filter {} (configs[{i}])",
                 cue.filter().name()
             )));
         }
-        cols.push(c);
+        cols.push((j, c));
     }
     let (n, m) = (nz.len(), cues.len());
     let (data, fl, groups) = py.detach(|| {
@@ -476,19 +495,29 @@ fn cue_batch<'py>(
                 })
                 .collect();
             let mut trace = vec![batch::rest_sample(&cues[0]); n];
-            let measures = batch::Measures::for_columns(cols.iter().copied());
+            let measures = batch::Measures::for_columns(cols.iter().map(|&(_, c)| c));
             let mut traced = usize::MAX;
             for (i, cue) in cues.iter().enumerate() {
                 if traced != groups[i] {
                     let lead = &cues[groups[i]];
-                    batch::arm_trace(lead, &mut CueState::trimmed(lead, inputs[0]), &inputs, &mut trace);
+                    batch::arm_trace(
+                        lead,
+                        &mut CueState::trimmed(lead, inputs[0]),
+                        &inputs,
+                        &mut trace,
+                    );
                     traced = groups[i];
                 }
                 let mut st = CueState::trimmed(cue, inputs[0]);
-                let fl_row = if want_flags { &mut fl[i * n..(i + 1) * n] } else { &mut [][..] };
+                let fl_row = if want_flags {
+                    &mut fl[i * n..(i + 1) * n]
+                } else {
+                    &mut [][..]
+                };
                 batch::cabin_pass(cue, &mut st, &trace, measures, |k, o| {
-                    for (j, c) in cols.iter().enumerate() {
-                        data[j][i * n + k] = (c.get)(o) * c.scale;
+                    let v = o.values();
+                    for (d, &(j, c)) in data.iter_mut().zip(&cols) {
+                        d[i * n + k] = v[j] * c.scale;
                     }
                     if let Some(f) = fl_row.get_mut(k) {
                         *f = o.flags;
@@ -499,7 +528,7 @@ fn cue_batch<'py>(
         (data, fl, groups)
     });
     let d = PyDict::new(py);
-    for (v, c) in data.into_iter().zip(&cols) {
+    for (v, (_, c)) in data.into_iter().zip(&cols) {
         d.set_item(c.name, v.into_pyarray(py).reshape([m, n])?)?;
     }
     if want_flags {

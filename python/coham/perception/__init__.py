@@ -28,6 +28,15 @@ from coham.errors import InputError
 from coham.perception import canal as canal_model
 from coham.perception.head import HEAD_COLUMNS, head_columns, platform_of, up_in_head
 
+#: The columns of a cueing run :func:`perceive_run` reads besides ``t_s`` (the head's motion
+#: from the core, and the cabin and arm for the cross-coupled illusion and the start).
+PERCEIVE_COLUMNS: tuple[str, ...] = (
+    "theta_cabin_deg",
+    "cabin_rate_deg_s",
+    "omega_centrifuge_rad_s",
+    *HEAD_COLUMNS,
+)
+
 MODELS = ("canal", "observer", "svc", "all")
 
 #: Perception metrics of :func:`metrics` (also in ``coham summary``).
@@ -218,6 +227,7 @@ def metrics(p: pd.DataFrame, dt_s: float | None = None) -> dict[str, float | Non
 __all__ = [
     "METRIC_KEYS",
     "MODELS",
+    "PERCEIVE_COLUMNS",
     "metrics",
     "perceive_file",
     "perceive_motion",

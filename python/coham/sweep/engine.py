@@ -106,9 +106,8 @@ def _rows(run: Run, s: dict[str, Any]) -> tuple[dict[str, Any], list[dict[str, A
 
 
 def run_one(run: Run, log_path: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    """Cue one run and summarise it: its row and its onset rows (the reference for
-    :func:`run_batch`, and the path of runs with perception measures, which need every
-    head-frame column)."""
+    """Cue one run and summarise it: its row and its onset rows (the reference :func:`run_batch`
+    is tested against)."""
     from coham.config import CueConfig
     from coham.cueing import cue
     from coham.metrics import summarize
@@ -125,29 +124,40 @@ def run_one(run: Run, log_path: str) -> tuple[dict[str, Any], list[dict[str, Any
 
 def _cue_many(runs: list[Run], log_path: str) -> list[tuple[dict[str, Any], list[dict[str, Any]]]]:
     """Runs of one input through the core's batch (:func:`coham.cueing.cue_batch`) and the
-    vectorised summary: the same rows as :func:`run_one` (tested)."""
+    vectorised summary: the same rows as :func:`run_one` (tested). Runs with perception
+    measures ask the batch for the head-frame columns too."""
     from coham.config import CueConfig
     from coham.cueing import SUMMARY_COLUMNS, cue_batch
     from coham.metrics import summarize_runs
 
-    b = cue_batch(_log(log_path), [CueConfig.from_dict(r.config) for r in runs])
-    summaries = summarize_runs(
-        b.t_s, *(b.columns[c] for c in SUMMARY_COLUMNS), arm_group=b.arm_group
-    )
-    return [_rows(r, s) for r, s in zip(runs, summaries, strict=True)]
+    perception = any(r.perception for r in runs)
+    columns = SUMMARY_COLUMNS
+    if perception:
+        from coham.perception import PERCEIVE_COLUMNS
+
+        columns = tuple(dict.fromkeys((*SUMMARY_COLUMNS, *PERCEIVE_COLUMNS)))
+    b = cue_batch(_log(log_path), [CueConfig.from_dict(r.config) for r in runs], columns=columns)
+    summaries = summarize_runs(b.t_s, *(b.columns[c] for c in SUMMARY_COLUMNS), arm_group=b.arm_group)
+    out = [_rows(r, s) for r, s in zip(runs, summaries, strict=True)]
+    if perception:
+        from coham.perception import metrics, perceive_run
+
+        for i, (r, (row, _)) in enumerate(zip(runs, out, strict=True)):
+            if r.perception:
+                p, _ = perceive_run(b.frame(i), {"platform": {"name": r.platform, **r.config["platform"]}})
+                row.update(metrics(p))
+    return out
 
 
 def run_batch(runs: list[Run], logs: dict[str, str]) -> tuple[list[dict], list[dict]]:
     """A task: every run of a batch (on a worker), in order. Runs of one input are cued
-    together, :data:`CUE_CHUNK` at a time; runs with perception measures one by one."""
+    together, :data:`CUE_CHUNK` at a time (those with perception measures apart from the
+    others, which then skip the head-frame columns)."""
     results: dict[int, tuple[dict, list[dict]]] = {}
-    by_input: dict[str, list[int]] = {}
+    groups: dict[tuple[str, bool], list[int]] = {}
     for i, r in enumerate(runs):
-        if r.perception:
-            results[i] = run_one(r, logs[r.input])
-        else:
-            by_input.setdefault(r.input, []).append(i)
-    for inp, idx in by_input.items():
+        groups.setdefault((r.input, r.perception), []).append(i)
+    for (inp, _), idx in groups.items():
         for k in range(0, len(idx), CUE_CHUNK):
             chunk = idx[k : k + CUE_CHUNK]
             results.update(zip(chunk, _cue_many([runs[i] for i in chunk], logs[inp]), strict=True))
