@@ -25,6 +25,16 @@ def cue_columns(
 ) -> dict[str, npt.NDArray[Any]]:
     """Run the cueing over arrays, trimmed on the first sample; columns in deg/G and ``status_flags``."""
 
+def cue_batch(
+    configs: list[dict[str, Any]],
+    dt_s: float,
+    nz_g: npt.NDArray[np.float64],
+    stick_pitch_lbf: npt.NDArray[np.float64],
+    columns: list[str],
+) -> tuple[dict[str, npt.NDArray[Any]], npt.NDArray[np.uintp]]:
+    """Many configurations over arrays (each trimmed on the first sample): the ``columns`` asked
+    for, shape (configurations, samples), and each configuration's arm group."""
+
 class Cueing:
     """Streaming cueing (one sample per call)."""
 
