@@ -88,24 +88,37 @@ def band_limited_acc_deg_s2(rate_deg_s: np.ndarray, dt_s: float) -> np.ndarray:
     return signal.filtfilt([1.0 - a], [1.0, -a], acc, padtype="constant", axis=-1)
 
 
-def _metrics(
-    rate: np.ndarray, acc_bl: np.ndarray, cor: np.ndarray, mism: np.ndarray, caz: np.ndarray, dt_s: float
-) -> dict[str, np.ndarray]:
-    """:data:`METRIC_KEYS` of each row (each run) of the (runs, samples) arrays."""
-    mism = np.abs(mism)
-    step = np.abs(np.diff(rate, axis=-1))
-    return {
-        "peak_cabin_rate_deg_s": np.max(np.abs(rate), axis=-1),
-        "rms_cabin_rate_deg_s": np.sqrt(np.mean(rate**2, axis=-1)),
-        "peak_cabin_acc_deg_s2": np.max(np.abs(acc_bl), axis=-1),
-        # The first sample's step (to itself) is 0.
-        "max_rate_step_deg_s": np.max(step, axis=-1, initial=0.0),
-        "peak_coriolis_deg_s2": np.max(np.abs(cor), axis=-1),
-        "rms_coriolis_deg_s2": np.sqrt(np.mean(cor**2, axis=-1)),
-        "max_abs_mismatch_deg": np.max(mism, axis=-1),
-        "time_at_caz_limit_s": np.count_nonzero(mism >= caz - CAZ_LIMIT_TOL_DEG, axis=-1) * dt_s,
-        "time_beyond_caz_s": np.count_nonzero(mism > caz + CAZ_LIMIT_TOL_DEG, axis=-1) * dt_s,
-    }
+class _Samples:
+    """The per-sample quantities the measures reduce, computed once for whole runs (rows) and
+    reduced over any window of samples, so the onsets' windows cost only their reductions."""
+
+    def __init__(
+        self, rate: np.ndarray, acc_bl: np.ndarray, cor: np.ndarray, mism: np.ndarray, caz: np.ndarray
+    ) -> None:
+        mism = np.abs(mism)
+        self.abs_rate, self.rate_sq = np.abs(rate), rate**2
+        self.abs_acc = np.abs(acc_bl)
+        # |rate[k] - rate[k-1]|; the first sample's step (to itself) is 0 and is left out.
+        self.step = np.abs(np.diff(rate, axis=-1))
+        self.abs_cor, self.cor_sq = np.abs(cor), cor**2
+        self.abs_mism = mism
+        self.at_limit = mism >= caz - CAZ_LIMIT_TOL_DEG
+        self.beyond = mism > caz + CAZ_LIMIT_TOL_DEG
+
+    def metrics(self, rows: Any, lo: int, hi: int, dt_s: float) -> dict[str, np.ndarray]:
+        """:data:`METRIC_KEYS` of the ``rows`` (runs) over samples ``lo`` to ``hi`` (exclusive)."""
+        w = (rows, slice(lo, hi))
+        return {
+            "peak_cabin_rate_deg_s": np.max(self.abs_rate[w], axis=-1),
+            "rms_cabin_rate_deg_s": np.sqrt(np.mean(self.rate_sq[w], axis=-1)),
+            "peak_cabin_acc_deg_s2": np.max(self.abs_acc[w], axis=-1),
+            "max_rate_step_deg_s": np.max(self.step[rows, lo : hi - 1], axis=-1, initial=0.0),
+            "peak_coriolis_deg_s2": np.max(self.abs_cor[w], axis=-1),
+            "rms_coriolis_deg_s2": np.sqrt(np.mean(self.cor_sq[w], axis=-1)),
+            "max_abs_mismatch_deg": np.max(self.abs_mism[w], axis=-1),
+            "time_at_caz_limit_s": np.count_nonzero(self.at_limit[w], axis=-1) * dt_s,
+            "time_beyond_caz_s": np.count_nonzero(self.beyond[w], axis=-1) * dt_s,
+        }
 
 
 def _row(metrics: dict[str, np.ndarray], i: int) -> dict[str, float]:
@@ -220,9 +233,15 @@ def summarize_runs(
     n_runs = rate.shape[0]
     groups = np.arange(n_runs) if arm_group is None else np.asarray(arm_group)
     dt_s = float((t[-1] - t[0]) / (t.size - 1))
-    acc_bl = band_limited_acc_deg_s2(rate, dt_s)
-    whole = _metrics(rate, acc_bl, cor, mism, caz, dt_s)
-    flag_counts = {name: np.count_nonzero(flags >> bit & 1, axis=-1) for bit, name in enumerate(FLAG_NAMES)}
+    samples = _Samples(rate, band_limited_acc_deg_s2(rate, dt_s), cor, mism, caz)
+    whole = samples.metrics(slice(None), 0, t.size, dt_s)
+    # Only the bits that are set anywhere need counting.
+    present = int(np.bitwise_or.reduce(flags, axis=None)) if flags.size else 0
+    zero = np.zeros(n_runs, dtype=np.int64)
+    flag_counts = {
+        name: np.count_nonzero(flags >> bit & 1, axis=-1) if present >> bit & 1 else zero
+        for bit, name in enumerate(FLAG_NAMES)
+    }
     outs: list[dict[str, Any]] = []
     for i in range(n_runs):
         out: dict[str, Any] = _row(whole, i)
@@ -233,13 +252,14 @@ def summarize_runs(
         outs.append(out)
     for lead in np.unique(groups):
         members = np.flatnonzero(groups == lead)
+        # All runs in one group (the usual sweep): a view, not a copy, of each window.
+        rows = slice(None) if members.size == n_runs else members
         gl = g[lead]
         onsets: list[list[dict[str, Any]]] = [[] for _ in members]
         for lo, hi, pk in find_onsets(
             t, gl, onset_threshold_g, pad_before_s, pad_after_s, hysteresis_g, min_duration_s
         ):
-            sl = (members, slice(lo, hi))
-            m = _metrics(rate[sl], acc_bl[sl], cor[sl], mism[sl], caz[sl], dt_s)
+            m = samples.metrics(rows, lo, hi, dt_s)
             for j in range(members.size):
                 o = {
                     "t_start_s": float(t[lo]),
