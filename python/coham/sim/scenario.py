@@ -241,33 +241,13 @@ class Scenario:
     def round_duration_s(self) -> float:
         return sum(p.duration_s() if isinstance(p, Phase) else p.duration_s for p in self.phases)
 
-    def profile(self, dt_s: float, rounds: int = 1, seed: int | None = None):
-        """The target the pilot flies, sample by sample.
+    def events(self, rounds: int = 1, seed: int | None = None) -> tuple[list[tuple], list[tuple], float]:
+        """The manoeuvres :meth:`profile` samples, drawn from ``seed`` as it draws them.
 
-        Parameters
-        ----------
-        dt_s : float
-            Sample interval [s].
-        rounds : int
-            Times the phases are flown in a row; random phases draw a new engagement each round.
-        seed : int or None
-            Random phases draw from an independent stream of ``seed`` or, when it is ``None``,
-            of :attr:`default_seed` (so they are reproducible either way); pull phases get
-            human variability only with a ``seed``.
-
-        Returns
-        -------
-        time_s, nz_g, turn_sign, phase : numpy.ndarray
-            Time [s], target aircraft Nz [G], turn sign (+1 right, -1 left, 0 wings level) and
-            phase name.
+        Returns the events ``(t_start_s, onset_s, hold_s, release_s, peak_g, turn_sign, phase,
+        onset_frac, turn_from_s)`` in order (see :meth:`RandomPhase.events`), the random
+        phases' spans ``(t0_s, t1_s, phase)`` and the end of the last round [s].
         """
-        # Gaps between pulls vary by a few seconds with a seed: a quarter more covers them.
-        longest_s = self.lead_in_s + 1.25 * rounds * self.round_duration_s()
-        check_memory(
-            longest_s / dt_s,
-            f"scenario {self.name}: {rounds} round(s), {longest_s:,.0f} s at {1 / dt_s:g} Hz",
-            SIM_BYTES_PER_SAMPLE,
-        )
         rng = np.random.default_rng(seed) if seed is not None else None
         rng_random = np.random.default_rng(
             np.random.SeedSequence(self.default_seed if seed is None else seed, spawn_key=_RANDOM_STREAM)
@@ -296,23 +276,62 @@ class Scenario:
                     events.append((t, onset, hold, release, peak, sign, ph.name, 1.0, t))
                     t += onset + hold + release + gap
                     sign = -sign
+        return events, spans, t
+
+    def profile(self, dt_s: float, rounds: int = 1, seed: int | None = None):
+        """The target the pilot flies, sample by sample.
+
+        Parameters
+        ----------
+        dt_s : float
+            Sample interval [s].
+        rounds : int
+            Times the phases are flown in a row; random phases draw a new engagement each round.
+        seed : int or None
+            Random phases draw from an independent stream of ``seed`` or, when it is ``None``,
+            of :attr:`default_seed` (so they are reproducible either way); pull phases get
+            human variability only with a ``seed``.
+
+        Returns
+        -------
+        time_s, nz_g, turn_sign, phase : numpy.ndarray
+            Time [s], target aircraft Nz [G], turn sign (+1 right, -1 left, 0 wings level) and
+            phase name.
+        """
+        # Gaps between pulls vary by a few seconds with a seed: a quarter more covers them.
+        longest_s = self.lead_in_s + 1.25 * rounds * self.round_duration_s()
+        check_memory(
+            longest_s / dt_s,
+            f"scenario {self.name}: {rounds} round(s), {longest_s:,.0f} s at {1 / dt_s:g} Hz",
+            SIM_BYTES_PER_SAMPLE,
+        )
+        events, spans, t = self.events(rounds, seed)
         n = int(math.ceil(t / dt_s)) + 1
         time = np.arange(n) * dt_s
         nz = np.ones(n)
         turn = np.ones(n)
         phase = np.array(["lead_in"] * n, dtype=object)
+
+        def index(t_s: float) -> int:
+            """The first sample at or after ``t_s`` (``time >= t_s`` from there on)."""
+            return int(np.searchsorted(time, t_s, side="left"))
+
         for t0, t1, name in spans:
-            phase[(time >= t0) & (time < t1)] = name
+            phase[index(t0) : index(t1)] = name
         for t0, onset, hold, release, peak, sgn, name, frac, turn_from in events:
-            # An early release (frac < 1) stops the ramp up at that fraction of the onset.
-            up = 0.5 - 0.5 * np.cos(np.pi * np.clip((time - t0) / onset, 0, frac))
-            down = 0.5 + 0.5 * np.cos(np.pi * np.clip((time - t0 - frac * onset - hold) / release, 0, 1))
-            shape = up * down
-            nz += (peak - 1.0) * shape
             end = t0 + frac * onset + hold + release
-            span = (time >= turn_from) & (time < end)
-            turn[span] = sgn
-            phase[(time >= t0) & (time < end + 1e-9)] = name
+            # The raised cosines are exactly 0 outside [t0, end] (cos(0) = 1 before, cos(pi) = -1
+            # after), so only the window's samples (with a margin) change: the same doubles
+            # as over the whole grid, in a fraction of the time.
+            w = slice(max(0, index(t0) - 2), min(n, index(end) + 2))
+            tw = time[w]
+            # An early release (frac < 1) stops the ramp up at that fraction of the onset.
+            up = 0.5 - 0.5 * np.cos(np.pi * np.clip((tw - t0) / onset, 0, frac))
+            down = 0.5 + 0.5 * np.cos(np.pi * np.clip((tw - t0 - frac * onset - hold) / release, 0, 1))
+            shape = up * down
+            nz[w] += (peak - 1.0) * shape
+            turn[index(turn_from) : index(end)] = sgn
+            phase[index(t0) : index(end + 1e-9)] = name
         return time, nz, turn, phase
 
 
