@@ -61,6 +61,12 @@ class NzLaw:
         nz = 1.0 + float(np.interp(stick_pitch_lbf, self._sx, self._sy))
         return min(max(nz, self.g.nz_min_g), self.g.nz_max_g)
 
+    def nz_command_array_g(self, stick_pitch_lbf: np.ndarray) -> np.ndarray:
+        """:meth:`nz_command_g` of every sample at once, the same doubles (``np.interp`` computes
+        each sample alike; the clamp is the same ``max`` then ``min``)."""
+        nz = 1.0 + np.interp(np.asarray(stick_pitch_lbf, dtype=float), self._sx, self._sy)
+        return np.minimum(np.maximum(nz, self.g.nz_min_g), self.g.nz_max_g)
+
     def step(
         self, stick_pitch_lbf: float, stick_roll_lbf: float, s: dict[str, float]
     ) -> tuple[float, float, float]:

@@ -115,16 +115,22 @@ class Pilot:
             return float(np.interp(inc, *self._inv_fwd))
         return self._zero_lbf
 
-    def step(self, nz_target_g: float, turn_sign: float, s: dict[str, float]) -> tuple[float, float, float]:
-        """Returns (stick_pitch_lbf, stick_roll_lbf, throttle_norm)."""
+    def vertical_load_g(self, s: dict[str, float]) -> float:
+        """The vertical load factor that holds the reference altitude: ``cos(pitch)`` corrected
+        for the altitude error and the climb rate."""
         g = self.g
         theta = math.radians(s["pitch_deg"])
-        # Vertical load needed to hold altitude, then the Nz to fly: level turn or wings level.
-        vert = (
+        return (
             math.cos(theta)
             + g.k_alt_per_ft * (self.h_ref - s["altitude_ft"])
             - g.k_alt_rate_per_ft_s * s["climb_rate_ft_s"]
         )
+
+    def step(self, nz_target_g: float, turn_sign: float, s: dict[str, float]) -> tuple[float, float, float]:
+        """Returns (stick_pitch_lbf, stick_roll_lbf, throttle_norm)."""
+        g = self.g
+        # Vertical load needed to hold altitude, then the Nz to fly: level turn or wings level.
+        vert = self.vertical_load_g(s)
         if nz_target_g < 1.0:
             # Push-over: below what level flight needs, fly the target wings level and let the
             # altitude go (a level turn cannot be flown under 1 G). Roll out first: the push
