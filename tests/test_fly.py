@@ -1,0 +1,202 @@
+"""Flying in JSBSim: the pilot and the Nz law as a generated ``<system>`` fly the same flight as
+the Python reference, double for double (marked ``jsbsim``).
+
+The equality is exact, not within a tolerance: the system evaluates the reference's own
+operations in the reference's order (``coham.aircraft.jsbsim_system``), reads the Auxiliary
+values (Nz, alpha, qbar, airspeed) of the previous frame as the Python loop does after
+``run()``, and takes the Propagate state (altitude, climb rate, attitude, rates) from a latch
+computed at the end of the previous frame. Any change that breaks one of these shows here as
+a difference in the first affected sample.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+from coham import _core
+from coham.adapters.jsbsim_f16 import F16, AircraftError
+from coham.aircraft import jsbsim_system
+from coham.aircraft.fcs import FcsGains
+from coham.aircraft.pilot import PilotGains
+from coham.config import default_config
+from coham.errors import ConfigError
+from coham.sim import flight, fly, load_scenario, simulate
+from coham.sim.loop import FLIGHT_COLUMNS, cue_columns, cue_flight
+from coham.sim.scenario import scenario_from_dict
+
+pytestmark = pytest.mark.jsbsim
+DT = 1 / 120
+
+
+def both(scenario, seed=None):
+    a, ia = fly(scenario, seed=seed, engine="python")
+    b, ib = fly(scenario, seed=seed, engine="jsbsim")
+    assert (ia["engine"], ib["engine"]) == ("python", "jsbsim")
+    assert ia["steps"] == ib["steps"] == len(a) == len(b)
+    return a, b
+
+
+def assert_same_flight(a: pd.DataFrame, b: pd.DataFrame) -> None:
+    assert list(a.columns) == list(b.columns) == [*FLIGHT_COLUMNS, "phase"]
+    for c in FLIGHT_COLUMNS:
+        diff = np.abs(a[c].to_numpy() - b[c].to_numpy())
+        assert np.array_equal(a[c].to_numpy(), b[c].to_numpy()), (
+            f"{c}: max difference {diff.max():.3g} from t = {a.t_s.iloc[int(np.argmax(diff > 0))]:.3f} s"
+        )
+    pd.testing.assert_series_equal(a["phase"], b["phase"])
+
+
+@pytest.mark.parametrize("seed", [None, 3])
+def test_engines_fly_the_same_pulls(seed):
+    """Without a seed (no tremor) and with one (the tremor's draws reach the engine)."""
+    a, b = both(load_scenario("pulls"), seed)
+    assert_same_flight(a, b)
+    assert a.nz_cg_g.max() > 6.5 and a.bank_deg.abs().max() > 60.0  # it did fly the pulls
+
+
+def test_engines_fly_the_same_canyon_round():
+    a, b = both(load_scenario("canyon"), seed=1)
+    assert_same_flight(a, b)
+    assert len(a) > 50_000
+
+
+PUSH_OVERS = {
+    "name": "push-overs",
+    "airspeed_kt": 450.0,
+    "altitude_ft": 8000.0,
+    "lead_in_s": 2.0,
+    "phase": [
+        {
+            "kind": "random",
+            "duration_s": 45.0,
+            "peak_g": [3.0, 5.0],
+            "onset_s": [0.6, 1.2],
+            "hold_s": [0.5, 1.5],
+            "release_s": [0.6, 1.2],
+            "gap_s": [1.0, 2.0],
+            "p_push": 0.9,
+            "push_g": [-1.5, 0.0],
+            "push_hold_s": [0.8, 1.5],
+        }
+    ],
+}
+
+
+def test_engines_fly_the_same_push_overs():
+    """Targets below 1 G: wings level, the altitude let go, then the rate-limited recovery."""
+    sc = scenario_from_dict(PUSH_OVERS)
+    a, b = both(sc, seed=5)
+    assert a.nz_target_g.min() < 0.0 and (a.nz_target_g < 1.0).mean() > 0.1
+    assert a.nz_cg_g.min() < 0.3
+    assert_same_flight(a, b)
+
+
+def test_same_seed_same_flight_other_seed_other_flight():
+    sc = load_scenario("pulls")
+    a, _ = fly(sc, seed=3)
+    b, _ = fly(sc, seed=3)
+    c, _ = fly(sc, seed=4)
+    pd.testing.assert_frame_equal(a, b)
+    assert not np.array_equal(a.stick_pitch_lbf, c.stick_pitch_lbf[: len(a)])
+
+
+def test_tremor_draws_are_the_pilots():
+    """The engine gets rng.standard_normal(n): the n single draws Pilot makes."""
+    gains = flight.pilot_gains(9)
+    assert gains.tremor_lbf > 0
+    one = np.random.default_rng(9)
+    singles = np.array([one.standard_normal() for _ in range(1000)])
+    np.testing.assert_array_equal(np.random.default_rng(9).standard_normal(1000), singles)
+
+
+def test_batch_cueing_equals_the_streaming_loop():
+    """Every filter over the whole log equals ``_core.Cueing.step`` sample by sample, trimmed
+    as the streaming loop was (on the trimmed aircraft: its Nz, stick 0), bit for bit."""
+    sc = load_scenario("pulls")
+    flight, _ = fly(sc, seed=2)
+    cfg = default_config("desdemona")
+    trim = F16(DT).trim(sc.airspeed_kt, sc.altitude_ft)
+    filters = (
+        ("rm", "rocketman"),
+        ("coham", "coham"),
+        ("smooth", "coham-smooth"),
+        ("predictive", "predictive"),
+    )
+    cued = cue_flight(flight, cfg, DT, filters)
+    nz, stick = flight.nz_pilot_g.tolist(), flight.stick_pitch_lbf.tolist()
+    for prefix, flt in filters:
+        stream = _core.Cueing(cfg.with_filter(flt).to_dict(), DT, trim["nz_pilot_g"], 0.0)
+        steps = [stream.step(x, y) for x, y in zip(nz, stick, strict=True)]
+        for c in cue_columns(flt):
+            np.testing.assert_array_equal(cued[f"{prefix}_{c}"], np.array([o[c] for o in steps]), err_msg=c)
+
+
+def test_simulate_engines_give_the_same_run():
+    sc = load_scenario("pulls")
+    a, sa = simulate(sc, seed=1, engine="python")
+    b, sb = simulate(sc, seed=1)
+    pd.testing.assert_frame_equal(a, b)
+    for key in ("rm", "coham", "g_peaks_g"):
+        assert sa[key] == sb[key]
+
+
+@pytest.mark.parametrize(
+    "pilot,fcs,needle",
+    [
+        (
+            PilotGains(kp_lbf_per_g=math.nan),
+            FcsGains(),
+            r"pilot\.kp_lbf_per_g: expected a finite number, got nan",
+        ),
+        (PilotGains(), FcsGains(kq_s=math.inf), r"fcs\.kq_s: expected a finite number, got inf"),
+        (
+            PilotGains(neuromuscular_tau_s=0.0),
+            FcsGains(),
+            r"pilot\.neuromuscular_tau_s: expected a time constant",
+        ),
+        (PilotGains(push_bank_full_deg=50.0), FcsGains(), r"pilot\.push_bank_full_deg"),
+    ],
+)
+def test_bad_gains_are_refused_before_jsbsim(pilot, fcs, needle):
+    with pytest.raises(ConfigError, match=needle):
+        jsbsim_system.system_xml(default_config(), DT, pilot, fcs, tremor=True)
+
+
+def test_bad_stick_law_and_step_are_refused():
+    cfg = default_config().replace(
+        stick_law={"stick_pitch_lbf": [-17.0, 0.0, 32.0], "nz_incremental_g": [-4.0, 0.0, 8.0]}
+    )
+    jsbsim_system.system_xml(cfg, DT)  # a table without a breakout is fine
+    with pytest.raises(ConfigError, match="dt_s"):
+        jsbsim_system.system_xml(cfg, math.nan)
+
+
+def test_system_file_is_per_flight_and_every_constant_is_a_number():
+    xml = jsbsim_system.system_xml(default_config(), DT, PilotGains(tremor_lbf=0.3), tremor=True)
+    numbers = re.findall(r"<(?:v|min|max)>([^<]*)</(?:v|min|max)>", xml)
+    assert len(numbers) > 50 and all(math.isfinite(float(x)) for x in numbers)
+    assert repr(math.exp(-DT / PilotGains().neuromuscular_tau_s)) in xml  # generated, not copied
+    a, b = F16(DT, system_xml=xml), F16(DT, system_xml=xml)
+    assert a._out.name != b._out.name  # each flight its own systems folder
+
+
+def test_envelope_error_fires_the_same_in_both_engines(monkeypatch):
+    """The first time it is left, with the Python loop's message (the JSBSim engine checks its
+    log chunk by chunk)."""
+    monkeypatch.setitem(flight.ENVELOPE, "altitude_ft", (300.0, 3100.0))  # pulls climb to ~3230 ft
+    sc = load_scenario("pulls")
+    with pytest.raises(AircraftError, match="left its envelope: altitude_ft") as python:
+        fly(sc, engine="python")
+    with pytest.raises(AircraftError) as jsb:
+        fly(sc)
+    assert str(jsb.value) == str(python.value)
+    assert "(expected 300-3100)" in str(python.value)
+
+
+def test_unknown_engine_is_refused():
+    with pytest.raises(AircraftError, match="engine: expected one of jsbsim, python"):
+        fly(load_scenario("pulls"), engine="fortran")
