@@ -11,13 +11,16 @@ a difference in the first affected sample.
 
 from __future__ import annotations
 
+import json
 import math
 import re
+import shutil
 
 import numpy as np
 import pandas as pd
 import pytest
 from coham import _core
+from coham.adapters import jsbsim_f16
 from coham.adapters.jsbsim_f16 import F16, AircraftError
 from coham.aircraft import jsbsim_system
 from coham.aircraft.fcs import FcsGains
@@ -92,6 +95,24 @@ def test_engines_fly_the_same_push_overs():
     a, b = both(sc, seed=5)
     assert a.nz_target_g.min() < 0.0 and (a.nz_target_g < 1.0).mean() > 0.1
     assert a.nz_cg_g.min() < 0.3
+    assert_same_flight(a, b)
+
+
+def test_engines_fly_the_same_at_the_limits():
+    """A 9 G pull at 400 kt and 35000 ft that the aircraft cannot fly: the elevator saturates
+    (the law's anti-windup) and alpha passes its limit (the limiter)."""
+    sc = scenario_from_dict(
+        {
+            "name": "limits",
+            "airspeed_kt": 400.0,
+            "altitude_ft": 35000.0,
+            "lead_in_s": 1.0,
+            "phase": [{"pulls_g": [9.0], "onset_s": 1.0, "hold_s": 1.0, "release_s": 1.0, "gap_s": 3.0}],
+        }
+    )
+    a, b = both(sc)
+    assert (a.elevator_norm.abs() >= 1.0).sum() > 100
+    assert (a.alpha_deg > FcsGains().alpha_limit_deg).sum() > 100
     assert_same_flight(a, b)
 
 
@@ -200,3 +221,18 @@ def test_envelope_error_fires_the_same_in_both_engines(monkeypatch):
 def test_unknown_engine_is_refused():
     with pytest.raises(AircraftError, match="engine: expected one of jsbsim, python"):
         fly(load_scenario("pulls"), engine="fortran")
+
+
+def test_a_cache_from_before_the_variant_is_completed(tmp_path):
+    """A derived model folder of an earlier version (no f16-coham, a manifest without it) is
+    derived again with the variant, under the same name."""
+    root = jsbsim_f16.patched_root(tmp_path)
+    variant = root / "aircraft" / jsbsim_f16.MODEL_WITH_SYSTEM
+    shutil.rmtree(variant)
+    manifest = json.loads((root / jsbsim_f16.MANIFEST).read_text())
+    older = {
+        k: v for k, v in manifest.items() if not k.startswith(f"aircraft/{jsbsim_f16.MODEL_WITH_SYSTEM}/")
+    }
+    (root / jsbsim_f16.MANIFEST).write_text(json.dumps(older))
+    assert jsbsim_f16.patched_root(tmp_path) == root
+    assert (variant / f"{jsbsim_f16.MODEL_WITH_SYSTEM}.xml").read_text().count(jsbsim_f16.SYSTEM_FILE) == 1

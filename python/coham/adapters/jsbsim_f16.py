@@ -156,17 +156,22 @@ def patched_root(cache: Path | None = None) -> Path:
 
     The folder's name carries the hash of the patched model, so a new jsbsim or a changed patch
     gets a new folder; every file's hash is kept in a manifest and checked on each use, so a
-    truncated or altered cache is derived again. Written atomically (a temporary folder renamed
-    into place).
+    truncated or altered cache is derived again, as is one without this version's variant.
+    Written atomically (a temporary folder renamed into place).
     """
     jsbsim = _jsbsim()
     src_root = Path(jsbsim.get_default_root_dir())
     xml = patched_xml(src_root, jsbsim.__version__)
     variant = with_system_xml(xml, jsbsim.__version__)
-    digest = hashlib.sha256((xml + variant).encode()).hexdigest()
+    digest = hashlib.sha256(xml.encode()).hexdigest()
     base = cache or cache_dir()
     root = base / f"jsbsim-{jsbsim.__version__}-f16-flaperon-fix-{digest[:16]}"
-    if _intact(root):
+    variant_path = root / "aircraft" / MODEL_WITH_SYSTEM / f"{MODEL_WITH_SYSTEM}.xml"
+
+    def complete() -> bool:  # intact, and with this version's variant (a cache from before has none)
+        return _intact(root) and variant_path.is_file() and variant_path.read_text() == variant
+
+    if complete():
         return root
     try:
         base.mkdir(parents=True, exist_ok=True)
@@ -206,7 +211,7 @@ def patched_root(cache: Path | None = None) -> Path:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    if not _intact(root):
+    if not complete():
         raise AircraftError(f"model cache {root}: the derived model does not match its manifest")
     return root
 

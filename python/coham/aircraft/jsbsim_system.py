@@ -463,7 +463,7 @@ def system_xml(
     # -(s * (a - b)) is s * (b - a) and -(u - v) is v - u, exactly (IEEE rounding is symmetric).
     c.append(
         _component(
-            "coham-law/elevator-unclamped-norm",
+            OUTPUTS["elevator_norm"],
             op(
                 "ifthen",
                 op("gt", alpha_deg, lim),
@@ -478,10 +478,12 @@ def system_xml(
                 ),
                 op("product", sched, op("difference", damping, pid)),
             ),
+            clip=(-1.0, 1.0),
         )
     )
-    el = P("coham-law/elevator-unclamped-norm")
-    # Anti-windup, NzLaw.step's `-1 < el < 1 or (el >= 1) == (err > 0)` as nested tests.
+    el = P(OUTPUTS["elevator_norm"])
+    # Anti-windup, NzLaw.step's `-1 < el < 1 or (el >= 1) == (err > 0)` as nested tests, on the
+    # clamped elevator: clamping to [-1, 1] keeps both tests' outcomes.
     winding_ok = op(
         "ifthen",
         op("ge", el, V(1.0, w)),
@@ -494,7 +496,6 @@ def system_xml(
             op("ifthen", winding_ok, op("sum", integral, op("product", err, V(dt_s, "dt_s"))), integral),
         )
     )
-    c.append(_component(OUTPUTS["elevator_norm"], el, clip=(-1.0, 1.0)))
     c.append(
         _component(
             "coham-law/roll-rate-cmd-deg_s",  # copysign(interp(|stick|), stick)

@@ -16,12 +16,11 @@ Both give the same flight, double for double (``tests/test_fly.py``). The envelo
 (:data:`ENVELOPE`) is checked on the logged columns, chunk by chunk, with the same message as
 the Python loop (the first time it was left).
 
-Measured on the project VM (``benchmarks/bench_sim.py``), the alternatives for getting the
-profile in and the log out of the engine, per step of a canyon round: a JSBSim ``<table>`` on
-the frame number searches its rows linearly from the first (tens of us per step at 54 k rows);
-JSBSim's CSV ``<output>`` prints each property with 18 digits through an ``ostream`` and
-flushes every line (+9 us per step for the 17 columns); property writes and reads from Python
-cost ~0.05 us each.
+Measured on the project VM (``benchmarks/bench_sim.py --alternatives``, per step of a canyon
+round over bare ``fdm.run()`` at ~10 us): reading the 14 logged properties from Python costs
++1.2 us; JSBSim's CSV ``<output>`` of the same properties +9 us (it prints each with 18 digits
+through an ``ostream`` and flushes every line); three property writes +0.45 us; one input as a
+JSBSim ``<table>`` on the frame number +11 us (its rows are searched linearly from the first).
 """
 
 from __future__ import annotations
@@ -29,7 +28,6 @@ from __future__ import annotations
 import functools
 import math
 import time
-from array import array
 from collections.abc import Callable
 from typing import Any
 
@@ -260,9 +258,12 @@ def _fly_jsbsim(
         np.arange(0, n + 1, chunk),
     ).tolist()
     cuts = sorted(set(cuts) | {n})
-    buf = array("d")
+    # The reads go to a list (list.append is ~4x cheaper than array.append), turned into an
+    # array per chunk (np.fromiter), where the envelope is checked.
+    buf: list[float] = []
     run, append = ac.fdm.run, buf.append
-    done = 0  # steps checked against the envelope
+    blocks: list[np.ndarray] = []
+    done = 0  # steps logged in blocks
     for a, b in zip(cuts[:-1], cuts[1:], strict=True):
         if turn_changes[a]:
             set_turn(turn_list[a])
@@ -281,17 +282,17 @@ def _fly_jsbsim(
         if not steps(run, append, *setters, *getters, rows):
             raise AircraftError("jsbsim stopped (run() returned false)")
         if b % chunk == 0 or b == n:  # a chunk done: its envelope, then progress
-            view = np.frombuffer(buf, offset=done * m * 8).reshape(-1, m)
-            outside = [not (lo <= view[:, i].min() and view[:, i].max() <= hi) for i, (lo, hi) in envelope]
+            block = np.fromiter(buf, dtype=float, count=len(buf)).reshape(-1, m)
+            buf.clear()
+            blocks.append(block)
+            outside = [not (lo <= block[:, i].min() and block[:, i].max() <= hi) for i, (lo, hi) in envelope]
             if any(outside):
-                check_envelope(
-                    scenario.name, t[done:b], {logged[i][0]: view[:, i].copy() for i, _ in envelope}
-                )
-            del view  # the buffer grows again next
+                check_envelope(scenario.name, t[done:b], {logged[i][0]: block[:, i] for i, _ in envelope})
             done = b
             if progress is not None and b < n:
                 progress(b, n)
-    flight = dict(zip((c for c, _, _ in logged), np.frombuffer(buf).reshape(n, m).T.copy(), strict=True))
+    log = np.concatenate(blocks).T.copy()  # one contiguous row per column
+    flight = dict(zip((c for c, _, _ in logged), log, strict=True))
     for c, _, scale in logged:
         if scale != 1.0:
             flight[c] *= scale  # the adapter's unit table, as F16.read applies it
