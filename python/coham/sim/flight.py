@@ -17,10 +17,11 @@ Both give the same flight, double for double (``tests/test_fly.py``). The envelo
 the Python loop (the first time it was left).
 
 Measured on the project VM (``benchmarks/bench_sim.py --alternatives``, per step of a canyon
-round over bare ``fdm.run()`` at ~10 us): reading the 14 logged properties from Python costs
-+1.2 us; JSBSim's CSV ``<output>`` of the same properties +9 us (it prints each with 18 digits
-through an ``ostream`` and flushes every line); three property writes +0.45 us; one input as a
-JSBSim ``<table>`` on the frame number +11 us (its rows are searched linearly from the first).
+round over bare ``fdm.run()`` at ~9.5-10 us): reading the 14 logged properties from Python
+costs +1.1 us; JSBSim's CSV ``<output>`` of the same properties +9.8 us (it prints each with 18
+digits through an ``ostream`` and flushes every line); a property write ~0.1 us; one input as
+a JSBSim ``<table>`` on the frame number +10.9 us (its rows are searched linearly from the
+first).
 """
 
 from __future__ import annotations
@@ -64,7 +65,7 @@ ADAPTER_FIELDS = frozenset(f for f, _, _ in PROPERTIES)
 ENVELOPE = {"altitude_ft": (300.0, 40000.0), "airspeed_true_kt": (150.0, 700.0)}
 ENGINES = ("jsbsim", "python")
 #: Progress reports per flight (the flight runs in as many chunks).
-PROGRESS_STEPS = 200
+PROGRESS_STEPS = 100
 
 
 def pilot_gains(seed: int | None) -> PilotGains:
