@@ -5,6 +5,8 @@ the same run on the same trimmed model, best of ``--repeat`` (the cases interlea
   as many steps as the round (no pilot, no law, no log);
 - (b) ``fly(engine="jsbsim")``: pilot and Nz law inside JSBSim, the whole call (profile, model
   load, trim, flight, log);
+- (b') the same, logging only the cueing's inputs (``columns=CUE_INPUTS``: what a sweep's
+  flights keep; the envelope's two columns are read too);
 - (c) ``fly(engine="python")``: the reference loop;
 - (d) ``simulate()``: (b), then Rocket Man and COHAM cued over the log.
 
@@ -30,7 +32,7 @@ import pandas as pd
 from coham.adapters.jsbsim_f16 import F16, PROPERTIES
 from coham.aircraft import jsbsim_system
 from coham.sim import fly, load_scenario, simulate
-from coham.sim.flight import FLIGHT_COLUMNS, _stepper
+from coham.sim.flight import CUE_INPUTS, FLIGHT_COLUMNS, _stepper
 
 FLOOR = 0.8
 SEED = 1
@@ -166,6 +168,9 @@ def main() -> None:
     cases = {
         "(a) bare JSBSim fdm.run()": lambda: bare_s(sc, steps, dt_s),
         '(b) fly(engine="jsbsim")': lambda: timed(lambda: fly(sc, seed=SEED)),
+        "(b') fly(columns=CUE_INPUTS), a sweep's flight": lambda: timed(
+            lambda: fly(sc, seed=SEED, columns=CUE_INPUTS)
+        ),
         '(c) fly(engine="python")': lambda: timed(lambda: fly(sc, seed=SEED, engine="python")),
         "(d) simulate() (fly + cue rm, coham)": lambda: timed(lambda: simulate(sc, seed=SEED)),
     }
@@ -180,9 +185,10 @@ def main() -> None:
         f"({args.scenario} seed {SEED}, {flown:.0f} s flown, {steps:,} steps at 120 Hz: wall [s] best of "
         f"{args.repeat}, us/step, real-time factor, speed relative to (a))"
     )
-    ratio = bare / best['(b) fly(engine="jsbsim")']
-    verdict = "meets" if ratio >= FLOOR else "BELOW"
-    print(f"(b)/(a) speed: {ratio:.2f} ({verdict} the {FLOOR}x floor)")
+    for case in ('(b) fly(engine="jsbsim")', "(b') fly(columns=CUE_INPUTS), a sweep's flight"):
+        ratio = bare / best[case]
+        verdict = "meets" if ratio >= FLOOR else "BELOW"
+        print(f"{case.split()[0]}/(a) speed: {ratio:.2f} ({verdict} the {FLOOR}x floor)")
     if args.alternatives:
         alternatives(sc, steps, dt_s, args.repeat)
     print(

@@ -218,6 +218,22 @@ def test_envelope_error_fires_the_same_in_both_engines(monkeypatch):
     assert "(expected 300-3100)" in str(python.value)
 
 
+def test_a_flight_logging_only_the_cue_inputs_is_the_same_flight():
+    """A sweep's flights read only the cueing's inputs (and the envelope) each step: the same
+    doubles as the whole log's columns; unknown columns are refused."""
+    sc = load_scenario("pulls")
+    whole, _ = fly(sc, seed=3)
+    few, _ = fly(sc, seed=3, columns=flight.CUE_INPUTS)
+    assert list(few.columns) == [*flight.CUE_INPUTS, "phase"]
+    for c in flight.CUE_INPUTS:
+        assert np.array_equal(few[c].to_numpy(), whole[c].to_numpy()), c
+    with_cmd, _ = fly(sc, seed=3, columns=("nz_command_g", "t_s"))
+    assert list(with_cmd.columns) == ["t_s", "nz_command_g", "phase"]  # in FLIGHT_COLUMNS' order
+    assert np.array_equal(with_cmd.nz_command_g.to_numpy(), whole.nz_command_g.to_numpy())
+    with pytest.raises(AircraftError, match="columns: expected some of t_s, .*got speed"):
+        fly(sc, columns=("t_s", "speed"))
+
+
 def test_unknown_engine_is_refused():
     with pytest.raises(AircraftError, match="engine: expected one of jsbsim, python"):
         fly(load_scenario("pulls"), engine="fortran")

@@ -64,6 +64,8 @@ FLIGHT_COLUMNS = (
 ADAPTER_FIELDS = frozenset(f for f, _, _ in PROPERTIES)
 ENVELOPE = {"altitude_ft": (300.0, 40000.0), "airspeed_true_kt": (150.0, 700.0)}
 ENGINES = ("jsbsim", "python")
+#: The flight's columns the cueing reads (what a sweep keeps of its flights).
+CUE_INPUTS = ("t_s", "nz_pilot_g", "stick_pitch_lbf")
 #: Progress reports per flight (the flight runs in as many chunks).
 PROGRESS_STEPS = 100
 
@@ -101,6 +103,7 @@ def fly(
     dt_s: float = 1 / 120,
     progress: Callable[[int, int], None] | None = None,
     engine: str = "jsbsim",
+    columns: tuple[str, ...] = FLIGHT_COLUMNS,
 ) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Fly ``scenario`` (``rounds`` times in a row) with the pilot model and the Nz law on the
     stick law of ``config`` (or the platform's defaults).
@@ -109,7 +112,16 @@ def fly(
     ``{"engine", "steps", "wall_s", "realtime_factor"}`` (wall time from loading the model to
     the assembled log; flown time over it). The same seed gives the same flight, sample for
     sample, and both engines give the same one. ``progress(k, n)`` is called between chunks.
+    ``columns`` (a subset of :data:`FLIGHT_COLUMNS`, in its order) keeps only those: the
+    JSBSim engine then reads only them and the envelope's columns each step (a sweep's flights
+    need ``t_s``, ``nz_pilot_g`` and ``stick_pitch_lbf``: :data:`CUE_INPUTS`).
     """
+    unknown = [c for c in columns if c not in FLIGHT_COLUMNS]
+    if unknown or not columns:
+        raise AircraftError(
+            f"columns: expected some of {', '.join(FLIGHT_COLUMNS)}, got {', '.join(unknown) or 'none'}"
+        )
+    columns = tuple(c for c in FLIGHT_COLUMNS if c in columns)
     if engine not in ENGINES:
         raise AircraftError(f"engine: expected one of {', '.join(ENGINES)}, got {engine!r}")
     if rounds < 1:
@@ -118,9 +130,9 @@ def fly(
     t, nz_target, turn, phase = scenario.profile(dt_s, rounds, seed)
     wall0 = time.perf_counter()
     fly_engine = _fly_jsbsim if engine == "jsbsim" else _fly_python
-    columns = fly_engine(scenario, cfg, dt_s, t, nz_target, turn, seed, progress)
+    logged = fly_engine(scenario, cfg, dt_s, t, nz_target, turn, seed, progress, columns)
     # phase: the object array of names becomes the same string column as .astype(str), ~3x faster.
-    df = pd.DataFrame({**{c: columns[c] for c in FLIGHT_COLUMNS}, "phase": phase}, copy=False)
+    df = pd.DataFrame({**{c: logged[c] for c in columns}, "phase": phase}, copy=False)
     wall = time.perf_counter() - wall0
     if progress is not None:
         progress(t.size, t.size)
@@ -142,8 +154,10 @@ def _fly_python(
     turn: np.ndarray,
     seed: int | None,
     progress: Callable[[int, int], None] | None,
+    columns: tuple[str, ...] = FLIGHT_COLUMNS,
 ) -> dict[str, np.ndarray]:
-    """The reference: ``Pilot.step -> NzLaw.step -> command -> run() -> read`` per step."""
+    """The reference: ``Pilot.step -> NzLaw.step -> command -> run() -> read`` per step (it
+    logs every column; :func:`fly` keeps ``columns``)."""
     n = t.size
     ac = F16(dt_s)
     s = ac.trim(scenario.airspeed_kt, scenario.altitude_ft)
@@ -220,6 +234,7 @@ def _fly_jsbsim(
     turn: np.ndarray,
     seed: int | None,
     progress: Callable[[int, int], None] | None,
+    columns: tuple[str, ...] = FLIGHT_COLUMNS,
 ) -> dict[str, np.ndarray]:
     """The pilot and the law inside JSBSim (:mod:`coham.aircraft.jsbsim_system`).
 
@@ -243,7 +258,8 @@ def _fly_jsbsim(
     logged = [
         (c, *adapter[c]) if c in adapter else (c, jsbsim_system.OUTPUTS[c], 1.0)
         for c in FLIGHT_COLUMNS
-        if c in adapter or c in jsbsim_system.OUTPUTS
+        if (c in columns or c in ENVELOPE or (c == "stick_pitch_lbf" and "nz_command_g" in columns))
+        and (c in adapter or c in jsbsim_system.OUTPUTS)
     ]
     m = len(logged)
     getters = [ac.node(prop).get_double_value for _, prop, _ in logged]
@@ -268,18 +284,18 @@ def _fly_jsbsim(
     for a, b in zip(cuts[:-1], cuts[1:], strict=True):
         if turn_changes[a]:
             set_turn(turn_list[a])
-        columns: list[list[float]] = []
+        inputs: list[list[float]] = []
         setters = []
         if nz_changes[a]:
-            columns.append(nz_list[a:b])
+            inputs.append(nz_list[a:b])
             setters.append(set_nz)
         elif a == 0:
             set_nz(nz_list[0])
         if normal is not None:
-            columns.append(normal[a:b])
+            inputs.append(normal[a:b])
             setters.append(set_normal)
         steps = _stepper(len(setters), m)
-        rows = zip(*columns, strict=True) if columns else b - a
+        rows = zip(*inputs, strict=True) if inputs else b - a
         if not steps(run, append, *setters, *getters, rows):
             raise AircraftError("jsbsim stopped (run() returned false)")
         if b % chunk == 0 or b == n:  # a chunk done: its envelope, then progress
@@ -299,5 +315,6 @@ def _fly_jsbsim(
             flight[c] *= scale  # the adapter's unit table, as F16.read applies it
     flight["t_s"] = t
     flight["nz_target_g"] = nz_target
-    flight["nz_command_g"] = NzLaw(cfg, dt_s).nz_command_array_g(flight["stick_pitch_lbf"])
+    if "nz_command_g" in columns:
+        flight["nz_command_g"] = NzLaw(cfg, dt_s).nz_command_array_g(flight["stick_pitch_lbf"])
     return flight

@@ -55,11 +55,14 @@ def fly(spec: Spec, out: Path, progress: Callable[[str], None] | None = None) ->
     for name, seed in spec.scenarios:
         path = _flight_path(out, name, seed)
         if not path.is_file():
-            from coham.sim import load_scenario, simulate
+            from coham.sim import fly as fly_scenario
+            from coham.sim import load_scenario
+            from coham.sim.flight import CUE_INPUTS
 
             if progress:
                 progress(f"flying {name} seed {seed}")
-            df, _ = simulate(load_scenario(name), seed=seed, platform=spec.platform, filters=("rocketman",))
+            # Only what the cueing reads is logged (the flight is the same: coham.sim.fly).
+            df, _ = fly_scenario(load_scenario(name), seed=seed, platform=spec.platform, columns=CUE_INPUTS)
             log = pd.DataFrame(
                 {"t_s": df["t_s"], "nz_g": df["nz_pilot_g"], "stick_pitch_lbf": df["stick_pitch_lbf"]}
             )
