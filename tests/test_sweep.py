@@ -385,12 +385,14 @@ def test_perception_measures_in_the_rows(tmp_path):
         parse({"sweep": {"inputs": [str(short)], "perception": "yes"}}, "s", tmp_path)
 
 
-def test_the_batched_task_gives_the_rows_of_one_run_at_a_time(tmp_path):
+def test_the_batched_task_gives_the_rows_of_one_run_at_a_time(tmp_path, monkeypatch):
     """run_batch cues runs of one input together (the core's batch, the vectorised summary):
     its rows and onset rows equal run_one's, value for value, over two inputs, two arms and
     every filter, in the batch's order."""
+    from coham.sweep import engine
     from coham.sweep.engine import run_batch, run_one
 
+    monkeypatch.setattr(engine, "CUE_CHUNK", 5)  # chunks that split an input's runs
     spec_file(tmp_path, "")
     other = tmp_path / "other.csv"
     pd.read_csv(EXAMPLE).iloc[2500:5000].assign(t_s=lambda d: d.t_s - d.t_s.iloc[0]).to_csv(

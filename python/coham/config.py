@@ -101,6 +101,10 @@ CohamConfig = SECTIONS["coham"]
 CohamSmoothConfig = SECTIONS["coham_smooth"]
 PredictiveConfig = SECTIONS["predictive"]
 InputLimits = SECTIONS["input_limits"]
+#: Each section's field names, in order.
+_SECTION_FIELDS: dict[str, tuple[str, ...]] = {
+    name: tuple(f.name for f in dataclasses.fields(cls)) for name, cls in SECTIONS.items()
+}
 
 
 class _CueConfigMethods:
@@ -109,9 +113,12 @@ class _CueConfigMethods:
     def to_dict(self) -> dict[str, Any]:
         """Nested dict with the core's field names (what ``coham._core`` and TOML accept)."""
         d: dict[str, Any] = {"filter": self.filter}
-        for name in SECTIONS:
-            values = dataclasses.asdict(getattr(self, name))
-            d[name] = {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}
+        for name, fields in _SECTION_FIELDS.items():
+            # The sections hold only floats, strings and tuples of floats: no deep copy needed
+            # (dataclasses.asdict's took ~0.25 ms per config, the most of a sweep's expansion).
+            sec = getattr(self, name)
+            values = ((k, getattr(sec, k)) for k in fields)
+            d[name] = {k: list(v) if isinstance(v, tuple) else v for k, v in values}
         return d
 
     @classmethod

@@ -17,7 +17,7 @@ from coham import _core
 from coham.config import CueConfig, default_config, merge
 from coham.errors import ConfigError
 from coham.io import as_frame
-from coham.logs import prepare_log
+from coham.logs import CheckedLog, prepare_log
 
 #: Every output column in order (the core's column table; each filter produces a subset:
 #: :func:`output_columns`). The core converts rad to deg in its loop.
@@ -164,7 +164,7 @@ class Batch:
     #: stick law, yaw drive, input screening) equals configuration ``i``'s; the arm's half of
     #: every sample was computed once per group.
     arm_group: np.ndarray
-    #: The configurations, resolved.
+    #: The configurations, resolved (empty from :func:`cue_prepared`, which takes dicts).
     configs: tuple[CueConfig, ...]
     #: How the log was read (as ``cue``'s ``attrs["input_options"]``).
     input_options: dict[str, Any] = field(default_factory=dict)
@@ -236,13 +236,25 @@ def cue_batch(
         except ConfigError as e:
             raise ConfigError(f"configs[{i}]: {e}") from None
     cfgs = tuple(resolved)
+    return cue_prepared(p, [c.to_dict() for c in cfgs], columns, cfgs)
+
+
+def cue_prepared(
+    log: CheckedLog,
+    config_dicts: Sequence[Mapping[str, Any]],
+    columns: Sequence[str] = SUMMARY_COLUMNS,
+    configs: tuple[CueConfig, ...] = (),
+) -> Batch:
+    """:func:`cue_batch` on a log already checked (:func:`coham.logs.prepare_log`) with full
+    configuration dicts (:meth:`CueConfig.to_dict`, which the core validates field by field):
+    the path of a sweep's task, which reads its log once and holds its runs' dicts already."""
     try:
         cols, groups = _core.cue_batch(
-            [c.to_dict() for c in cfgs], p.dt_s, p.nz_g, p.stick_pitch_lbf, list(columns)
+            [dict(c) for c in config_dicts], log.dt_s, log.nz_g, log.stick_pitch_lbf, list(columns)
         )
     except (KeyError, TypeError, ValueError) as e:
         raise ConfigError(e.args[0] if e.args else str(e)) from None
-    return Batch(p.t_s, {c: cols[c] for c in columns}, groups, cfgs, p.options)
+    return Batch(log.t_s, {c: cols[c] for c in columns}, groups, configs, log.options)
 
 
 class Cueing:

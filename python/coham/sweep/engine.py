@@ -80,6 +80,15 @@ def _log(path: str) -> pd.DataFrame:
     return read_table(path)
 
 
+@lru_cache(maxsize=16)
+def _checked_log(path: str):
+    """A log read and checked for the core once per worker process (as :func:`coham.cue` checks
+    it: :func:`coham.logs.prepare_log` with its defaults)."""
+    from coham.logs import prepare_log
+
+    return prepare_log(_log(path), source=path)
+
+
 def _worker_name() -> str:
     try:
         from distributed import get_worker
@@ -90,8 +99,9 @@ def _worker_name() -> str:
 
 
 #: Runs of one input cued per core call: bounds one call's memory (the summary's six columns
-#: of 8 bytes per sample and run: 29 MB for 64 runs of the 9 360-sample example log).
-CUE_CHUNK = 64
+#: of 8 bytes per sample and run: 7 MB for 16 runs of the 9 360-sample example log). 16 to 64
+#: cost the same per run on the project VM (4 is 20 % slower: the arm's half is shared less).
+CUE_CHUNK = 16
 
 
 def _rows(run: Run, s: dict[str, Any]) -> tuple[dict[str, Any], list[dict[str, Any]]]:
@@ -129,8 +139,7 @@ def _cue_many(runs: list[Run], log_path: str) -> list[tuple[dict[str, Any], list
     """Runs of one input through the core's batch (:func:`coham.cueing.cue_batch`) and the
     vectorised summary: the same rows as :func:`run_one` (tested). Runs with perception
     measures ask the batch for the head-frame columns too."""
-    from coham.config import CueConfig
-    from coham.cueing import SUMMARY_COLUMNS, cue_batch
+    from coham.cueing import SUMMARY_COLUMNS, cue_prepared
     from coham.metrics import summarize_runs
 
     perception = any(r.perception for r in runs)
@@ -139,7 +148,8 @@ def _cue_many(runs: list[Run], log_path: str) -> list[tuple[dict[str, Any], list
         from coham.perception import PERCEIVE_COLUMNS
 
         columns = tuple(dict.fromkeys((*SUMMARY_COLUMNS, *PERCEIVE_COLUMNS)))
-    b = cue_batch(_log(log_path), [CueConfig.from_dict(r.config) for r in runs], columns=columns)
+    # Each run's config is its full resolved dict (expand checked it in the core).
+    b = cue_prepared(_checked_log(log_path), [r.config for r in runs], columns)
     summaries = summarize_runs(b.t_s, *(b.columns[c] for c in SUMMARY_COLUMNS), arm_group=b.arm_group)
     out = [_rows(r, s) for r, s in zip(runs, summaries, strict=True)]
     if perception:
