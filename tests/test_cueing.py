@@ -162,3 +162,25 @@ def test_cue_batch_refusals_name_the_item(pull_log, configs, columns, needle):
     with pytest.raises(coham.ConfigError) as e:
         coham.cue_batch(pull_log, configs, columns=columns)
     assert needle in str(e.value)
+
+
+def test_cue_batch_refuses_a_bare_string_and_empty_core_calls(pull_log):
+    with pytest.raises(coham.ConfigError, match="got the string 'g_sim_g'"):
+        coham.cue_batch(pull_log, [{"filter": "coham"}], columns="g_sim_g")
+    with pytest.raises(ValueError, match="configs: expected at least one configuration"):
+        coham._core.cue_batch([], 0.01, np.ones(10), np.zeros(10), ["g_sim_g"])
+
+
+def test_summarize_runs_checks_shapes_naming_the_argument(pull_log):
+    b = coham.cue_batch(pull_log, [{"filter": "coham"}, {"filter": "rocketman"}])
+    cols = [b.columns[c] for c in coham.cueing.SUMMARY_COLUMNS]
+    assert len(coham.summarize_runs(b.t_s, *cols, arm_group=b.arm_group)) == 2
+    short = [cols[0], cols[1][:, :-1], *cols[2:]]
+    with pytest.raises(coham.InputError, match=r"cabin_rate_deg_s: expected shape \(runs, 2000\)"):
+        coham.summarize_runs(b.t_s, *short)
+    with pytest.raises(coham.InputError, match="mismatch_deg"):
+        coham.summarize_runs(b.t_s, *cols[:3], cols[3][0], *cols[4:])
+    with pytest.raises(coham.InputError, match="t_s: expected at least 2 samples"):
+        coham.summarize_runs(b.t_s[:1], *(c[:, :1] for c in cols))
+    with pytest.raises(coham.InputError, match="arm_group: expected 2 indices"):
+        coham.summarize_runs(b.t_s, *cols, arm_group=np.array([1, 0]))

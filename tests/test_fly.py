@@ -24,7 +24,7 @@ from coham.adapters import jsbsim_f16
 from coham.adapters.jsbsim_f16 import F16, AircraftError
 from coham.aircraft import jsbsim_system
 from coham.aircraft.fcs import FcsGains
-from coham.aircraft.pilot import PilotGains
+from coham.aircraft.pilot import Pilot, PilotGains
 from coham.config import default_config
 from coham.errors import ConfigError
 from coham.sim import flight, fly, load_scenario, simulate
@@ -126,28 +126,52 @@ def test_same_seed_same_flight_other_seed_other_flight():
 
 
 def test_tremor_draws_are_the_pilots():
-    """The engine gets rng.standard_normal(n): the n single draws Pilot makes."""
+    """The engine gets rng.standard_normal(n) and forms the tremor as Pilot does: Pilot's own
+    tremor state, stepped, equals the AR(1) of those draws."""
     gains = flight.pilot_gains(9)
     assert gains.tremor_lbf > 0
-    one = np.random.default_rng(9)
-    singles = np.array([one.standard_normal() for _ in range(1000)])
-    np.testing.assert_array_equal(np.random.default_rng(9).standard_normal(1000), singles)
-
-
-def test_batch_cueing_equals_the_streaming_loop():
-    """Every filter over the whole log equals ``_core.Cueing.step`` sample by sample, trimmed
-    as the streaming loop was (on the trimmed aircraft: its Nz, stick 0), bit for bit."""
-    sc = load_scenario("pulls")
-    flight, _ = fly(sc, seed=2)
     cfg = default_config("desdemona")
+    pilot = Pilot(cfg, DT, 400.0, 3000.0, 0.5, gains, seed=9)
+    s = {
+        "pitch_deg": 2.0,
+        "altitude_ft": 3000.0,
+        "climb_rate_ft_s": 0.0,
+        "bank_deg": 0.0,
+        "nz_cg_g": 1.0,
+        "airspeed_true_kt": 400.0,
+    }
+    got = []
+    for _ in range(500):
+        pilot.step(1.0, 1.0, s)
+        got.append(pilot._tremor)
+    x, expected = 0.0, []
+    for z in np.random.default_rng(9).standard_normal(500):  # the engine's draws
+        x = 0.95 * x + gains.tremor_lbf * math.sqrt(1 - 0.95**2) * z
+        expected.append(x)
+    np.testing.assert_array_equal(got, expected)
+
+
+@pytest.mark.parametrize("breakout", [True, False])
+def test_batch_cueing_equals_the_streaming_loop(breakout):
+    """Every filter over the whole log equals ``_core.Cueing.step`` sample by sample, trimmed
+    as the streaming loop was (on the trimmed aircraft: its Nz, stick 0), bit for bit; also
+    with a stick law without a breakout (the pilot's first stick force is then not inside one)."""
+    sc = load_scenario("pulls")
+    cfg = default_config("desdemona")
+    if not breakout:
+        cfg = cfg.replace(
+            stick_law={"stick_pitch_lbf": [-20.0, 0.0, 30.0], "nz_incremental_g": [-4.0, 0.0, 8.0]}
+        )
+    flight, info = fly(sc, seed=2, config=cfg)
     trim = F16(DT).trim(sc.airspeed_kt, sc.altitude_ft)
+    assert info["trim_nz_pilot_g"] == trim["nz_pilot_g"]
     filters = (
         ("rm", "rocketman"),
         ("coham", "coham"),
         ("smooth", "coham-smooth"),
         ("predictive", "predictive"),
     )
-    cued = cue_flight(flight, cfg, DT, filters)
+    cued = cue_flight(flight, cfg, DT, filters, info["trim_nz_pilot_g"])
     nz, stick = flight.nz_pilot_g.tolist(), flight.stick_pitch_lbf.tolist()
     for prefix, flt in filters:
         stream = _core.Cueing(cfg.with_filter(flt).to_dict(), DT, trim["nz_pilot_g"], 0.0)

@@ -11,10 +11,15 @@ from coham.sim.scenario import SHIPPED
 DT = 1 / 120
 
 
-def whole_grid(time: np.ndarray, events: list[tuple]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Nz target, turn sign and phase from every event over every sample (no windows)."""
+def whole_grid(
+    time: np.ndarray, events: list[tuple], spans: list[tuple]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Nz target, turn sign and phase from every event over every sample (no windows; the
+    random phases' spans named first, by comparisons on the whole grid)."""
     nz, turn = np.ones(time.size), np.ones(time.size)
     phase = np.array(["lead_in"] * time.size, dtype=object)
+    for t0, t1, name in spans:
+        phase[(time >= t0) & (time < t1)] = name
     for t0, onset, hold, release, peak, sgn, name, frac, turn_from in events:
         up = 0.5 - 0.5 * np.cos(np.pi * np.clip((time - t0) / onset, 0, frac))
         down = 0.5 + 0.5 * np.cos(np.pi * np.clip((time - t0 - frac * onset - hold) / release, 0, 1))
@@ -32,8 +37,7 @@ def test_windowed_profile_equals_the_whole_grid(name, seed):
     time, nz, turn, phase = sc.profile(DT, 2, seed)
     events, spans, _ = sc.events(2, seed)
     assert len(events) >= 2
-    ref_nz, ref_turn, ref_phase = whole_grid(time, events)
+    ref_nz, ref_turn, ref_phase = whole_grid(time, events, spans)
     np.testing.assert_array_equal(nz, ref_nz)
     np.testing.assert_array_equal(turn, ref_turn)
-    if not spans:  # random phases name their span between manoeuvres too
-        np.testing.assert_array_equal(phase, ref_phase)
+    np.testing.assert_array_equal(phase, ref_phase)

@@ -22,8 +22,10 @@ def cue_columns(
     dt_s: float,
     nz_g: npt.NDArray[np.float64],
     stick_pitch_lbf: npt.NDArray[np.float64],
+    trim: tuple[float, float] | None = None,
 ) -> dict[str, npt.NDArray[Any]]:
-    """Run the cueing over arrays, trimmed on the first sample; columns in deg/G and ``status_flags``."""
+    """Run the cueing over arrays, trimmed on the first sample (or on ``trim``: nz [G], stick
+    [lbf]); columns in deg/G and ``status_flags``."""
 
 def cue_batch(
     configs: list[dict[str, Any]],

@@ -179,8 +179,12 @@ def cue_batch(
     configs: Sequence[CueConfig | Mapping[str, Any]],
     columns: Sequence[str] = SUMMARY_COLUMNS,
     platform: str = "desdemona",
+    resample_hz: float | None = None,
+    log_columns: Mapping[str, str] | None = None,
+    nz_units: str | None = None,
+    gaps: str = "refuse",
+    nz_prefilter_hz: float | None = None,
     source: str = "log",
-    **log_options: Any,
 ) -> Batch:
     """Cue one log with many configurations in one call: what a parameter sweep runs.
 
@@ -201,11 +205,10 @@ def cue_batch(
         Output columns (:data:`OUTPUT_COLUMNS` and ``status_flags``) to return; default the
         ones :func:`coham.metrics.summarize_runs` needs. Every configuration's filter must
         produce each of them.
-    platform, source
+    platform, resample_hz, nz_units, gaps, nz_prefilter_hz, source
         As for :func:`cue`.
-    **log_options
-        ``resample_hz``, ``columns`` (as ``log_columns``), ``nz_units``, ``gaps``,
-        ``nz_prefilter_hz``: as for :func:`cue`.
+    log_columns : dict, optional
+        :func:`cue`'s ``columns``: canonical column -> the log's header.
 
     Examples
     --------
@@ -217,18 +220,17 @@ def cue_batch(
     """
     if isinstance(configs, (CueConfig, Mapping)) or not len(configs):
         raise ConfigError("configs: expected a non-empty sequence of configurations")
-    opts = dict(log_options)
+    if isinstance(columns, str):
+        raise ConfigError(f"columns: expected a sequence of column names, got the string {columns!r}")
     p = prepare_log(
         as_frame(log),
         source=source,
-        columns=opts.pop("log_columns", None),
-        nz_units=opts.pop("nz_units", None),
-        gaps=opts.pop("gaps", "refuse"),
-        nz_prefilter_hz=opts.pop("nz_prefilter_hz", None),
-        resample_hz=opts.pop("resample_hz", None),
+        columns=log_columns,
+        nz_units=nz_units,
+        gaps=gaps,
+        nz_prefilter_hz=nz_prefilter_hz,
+        resample_hz=resample_hz,
     )
-    if opts:
-        raise ConfigError(f"cue_batch: unknown option(s) {', '.join(sorted(opts))}")
     resolved = []
     for i, c in enumerate(configs):
         try:
@@ -248,6 +250,8 @@ def cue_prepared(
     """:func:`cue_batch` on a log already checked (:func:`coham.logs.prepare_log`) with full
     configuration dicts (:meth:`CueConfig.to_dict`, which the core validates field by field):
     the path of a sweep's task, which reads its log once and holds its runs' dicts already."""
+    if not len(config_dicts):
+        raise ConfigError("configs: expected at least one configuration")
     try:
         cols, groups = _core.cue_batch(
             [dict(c) for c in config_dicts], log.dt_s, log.nz_g, log.stick_pitch_lbf, list(columns)

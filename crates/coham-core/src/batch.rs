@@ -53,8 +53,8 @@ pub fn arm_trace(cue: &Cue, st: &mut CueState, inputs: &[CueInput], trace: &mut 
 
 /// The cabin's half of each sample of `trace` for `cue` from state `st`, handing each output
 /// (with its index) to `sink`. `trace` must come from [`arm_trace`] of a configuration with
-/// [`Cue::same_arm`] and the same starting arm state (checked in debug builds only: it is a
-/// comparison per configuration, not per sample). The arm's part of `st` is not advanced.
+/// [`Cue::same_arm`] and the same starting arm state ([`run`] sees to both). The arm's part of
+/// `st` is not advanced.
 pub fn cabin_pass(
     cue: &Cue,
     st: &mut CueState,
@@ -94,6 +94,48 @@ pub fn arm_groups(cues: &[Cue], groups: &mut [usize]) -> usize {
         distinct += (groups[i] == i) as usize;
     }
     distinct
+}
+
+/// Are `a` and `b` the same, bit for bit (`-0.0` and `0.0` differ, as do NaNs of other bits)?
+pub fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// Every configuration of `cues` over `inputs`, each trimmed on the first input: the arm's half
+/// once per arm group (`groups` from [`arm_groups`]), into `trace`, then the cabin's half of each
+/// configuration of the group; `sink(i, k, output)` receives configuration `i`'s sample `k`.
+/// Configurations are visited group by group (in the order of their first member), so a
+/// group's members need not be adjacent. Processes `min(inputs.len(), trace.len())` samples;
+/// does nothing without inputs.
+pub fn run(
+    cues: &[Cue],
+    groups: &[usize],
+    inputs: &[CueInput],
+    trace: &mut [ArmSample],
+    measures: Measures,
+    mut sink: impl FnMut(usize, usize, &CueOutput),
+) {
+    let n = inputs.len().min(trace.len());
+    let (Some(first), trace) = (inputs.first(), &mut trace[..n]) else {
+        return;
+    };
+    let m = cues.len().min(groups.len());
+    for lead in 0..m {
+        if groups[lead] != lead {
+            continue;
+        }
+        arm_trace(
+            &cues[lead],
+            &mut CueState::trimmed(&cues[lead], *first),
+            inputs,
+            trace,
+        );
+        for i in (lead..m).filter(|&i| groups[i] == lead) {
+            debug_assert!(cues[i].same_arm(&cues[lead]));
+            let mut st = CueState::trimmed(&cues[i], *first);
+            cabin_pass(&cues[i], &mut st, trace, measures, |k, o| sink(i, k, o));
+        }
+    }
 }
 
 #[cfg(test)]
@@ -152,34 +194,74 @@ mod tests {
         assert_eq!(groups, [0, 0, 0, 0, 4]);
         for measures in [Measures::All, Measures::Cabin] {
             let mut trace = [rest_sample(&cues[0]); 600];
-            let mut traced = usize::MAX;
-            for (i, cue) in cues.iter().enumerate() {
-                if traced != groups[i] {
-                    let mut st = CueState::trimmed(&cues[groups[i]], inputs[0]);
-                    arm_trace(&cues[groups[i]], &mut st, &inputs, &mut trace);
-                    traced = groups[i];
-                }
-                let mut st = CueState::trimmed(cue, inputs[0]);
-                let mut reference = CueState::trimmed(cue, inputs[0]);
-                let mut checked = 0;
-                cabin_pass(cue, &mut st, &trace, measures, |k, o| {
-                    let r = cue.step(&mut reference, inputs[k]);
-                    assert_eq!(o.flags, r.flags, "config {i} sample {k}");
-                    for c in COLUMNS.iter() {
-                        let (a, b) = ((c.get)(o), (c.get)(&r));
-                        if measures == Measures::Cabin && needs_head(c.field) {
-                            assert!(a.is_nan());
-                        } else {
-                            assert!(same(a, b), "config {i} sample {k} {}: {a} vs {b}", c.name);
-                        }
+            let mut references = cues.map(|c| (c, CueState::trimmed(&c, inputs[0])));
+            let mut checked = [0usize; 5];
+            run(&cues, &groups, &inputs, &mut trace, measures, |i, k, o| {
+                let (cue, st) = &mut references[i];
+                let r = cue.step(st, inputs[k]);
+                assert_eq!(o.flags, r.flags, "config {i} sample {k}");
+                for c in COLUMNS.iter() {
+                    let (a, b) = ((c.get)(o), (c.get)(&r));
+                    if measures == Measures::Cabin && needs_head(c.field) {
+                        assert!(a.is_nan());
+                    } else {
+                        assert!(same(a, b), "config {i} sample {k} {}: {a} vs {b}", c.name);
                     }
-                    checked += 1;
-                });
-                assert_eq!(checked, 600);
-                assert_eq!(st.filter, reference.filter);
-                assert_eq!(st.tilt, reference.tilt);
-            }
+                }
+                assert_eq!(k, checked[i], "samples in order");
+                checked[i] += 1;
+            });
+            assert_eq!(checked, [600; 5]);
         }
+    }
+
+    #[test]
+    fn groups_need_not_be_adjacent_and_signed_zeros_differ() {
+        let cfgs = configs();
+        // Interleaved arms: each group's trace is computed once, its members visited together.
+        let order = [cfgs[4], cfgs[0], cfgs[4], cfgs[1]];
+        let cues = order.map(|c| Cue::try_build(&c, 0.01).unwrap());
+        let mut groups = [0usize; 4];
+        assert_eq!(arm_groups(&cues, &mut groups), 2);
+        assert_eq!(groups, [0, 1, 0, 1]);
+        let inputs = log(600);
+        let mut trace = [rest_sample(&cues[0]); 600];
+        let mut visits = [0usize; 4];
+        let mut last = usize::MAX;
+        let mut switches = 0;
+        run(
+            &cues,
+            &groups,
+            &inputs,
+            &mut trace,
+            Measures::Cabin,
+            |i, _, _| {
+                visits[i] += 1;
+                if i != last {
+                    switches += 1;
+                    last = i;
+                }
+            },
+        );
+        assert_eq!(visits, [600; 4]);
+        assert_eq!(switches, 4, "each configuration's samples in one run");
+        // A stick law with -0.0 where the other has 0.0 is another arm (bitwise comparison).
+        let a = CueConfig::default();
+        let mut b = a;
+        let (xs, ys) = (a.stick_law.xs(), a.stick_law.ys());
+        let mut y2 = [0.0; 16];
+        y2[..ys.len()].copy_from_slice(ys);
+        let zero = y2
+            .iter()
+            .position(|y| *y == 0.0)
+            .expect("the default stick law has a 0 G point");
+        y2[zero] = -0.0;
+        b.stick_law = crate::Table::try_new(xs, &y2[..ys.len()], "stick_law").unwrap();
+        let (ca, cb) = (
+            Cue::try_build(&a, 0.01).unwrap(),
+            Cue::try_build(&b, 0.01).unwrap(),
+        );
+        assert!(ca.same_arm(&ca) && !ca.same_arm(&cb));
     }
 
     #[test]

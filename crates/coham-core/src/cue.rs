@@ -386,16 +386,28 @@ impl Cue {
     }
 
     /// Do `self` and `other` drive the arm alike: the same sample time, radius, G scaling,
-    /// stick law, yaw drive and input screening? Then the same inputs give them the same
-    /// [`ArmSample`]s, whatever their filters, CAZ or cabin drives.
+    /// stick law, yaw drive and input screening, bit for bit? Then the same inputs give them the
+    /// same [`ArmSample`]s, whatever their filters, CAZ or cabin drives. (These are every
+    /// coefficient [`Cue::arm_step`] reads.)
     pub fn same_arm(&self, other: &Cue) -> bool {
-        self.dt_s == other.dt_s
-            && self.radius_m == other.radius_m
-            && self.g_scale == other.g_scale
-            && self.stick_law == other.stick_law
-            && self.yaw == other.yaw
-            && self.input_limits == other.input_limits
+        let il = |c: &Cue| {
+            let l = c.input_limits;
+            [
+                c.dt_s,
+                c.radius_m,
+                c.g_over_r_s2,
+                c.r_over_g_s2,
+                l.nz_min_g,
+                l.nz_max_g,
+                l.stick_pitch_abs_max_lbf,
+                l.fault_hold_s,
+            ]
+        };
+        crate::batch::same_bits(&il(self), &il(other))
             && self.fault_hold_samples == other.fault_hold_samples
+            && self.g_scale.same_bits(&other.g_scale)
+            && self.stick_law.same_bits(&other.stick_law)
+            && crate::batch::same_bits(&self.yaw.coefficients(), &other.yaw.coefficients())
     }
 
     /// Run a block of samples. Processes `min(inputs.len(), outputs.len())` samples.

@@ -95,6 +95,24 @@ impl LimiterState {
 }
 
 impl Limiter {
+    /// Every coefficient, for a bitwise comparison (`-0.0` and `0.0` differ: they can give
+    /// outputs that differ in the sign of a zero).
+    pub(crate) fn coefficients(&self) -> [f64; 10] {
+        let l = &self.limits;
+        [
+            l.min,
+            l.max,
+            l.rate_max,
+            l.acc_max,
+            self.dt_s,
+            self.inv_dt,
+            self.acc_dt,
+            self.inv_two_acc,
+            self.clear_lo,
+            self.clear_hi,
+        ]
+    }
+
     /// Validate `limits` (names the fields with the given prefix-free names) and build for `dt_s`.
     pub fn try_build(
         limits: Limits,

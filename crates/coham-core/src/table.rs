@@ -18,6 +18,14 @@ pub struct Table {
 }
 
 impl Table {
+    /// The same table, bit for bit (`-0.0` and `0.0` differ)?
+    pub(crate) fn same_bits(&self, other: &Table) -> bool {
+        self.len == other.len
+            && crate::batch::same_bits(&self.x, &other.x)
+            && crate::batch::same_bits(&self.y, &other.y)
+            && crate::batch::same_bits(&self.slope, &other.slope)
+    }
+
     /// Build from `x` and `y` (same length, 2..=16 points, `x` strictly rising, all finite).
     /// `field` names the table in errors.
     pub fn try_new(x: &[f64], y: &[f64], field: &'static str) -> Result<Self, ConfigError> {

@@ -354,15 +354,18 @@ fn columns_of(filter: FilterKind) -> impl Iterator<Item = &'static coham_core::C
     COLUMNS.iter().filter(move |c| c.produced_by(filter))
 }
 
-/// Run the cueing over whole arrays (trimmed on the first sample). Returns the filter's output
-/// columns in edge units (deg, G) and `status_flags`.
+/// Run the cueing over whole arrays, trimmed on the first sample or on `trim` (nz [G], stick
+/// [lbf]: where a host's stream started). Returns the filter's output columns in edge units
+/// (deg, G) and `status_flags`.
 #[pyfunction]
+#[pyo3(signature = (config, dt_s, nz_g, stick_pitch_lbf, trim = None))]
 fn cue_columns<'py>(
     py: Python<'py>,
     config: &Bound<'py, PyDict>,
     dt_s: f64,
     nz_g: PyReadonlyArray1<'py, f64>,
     stick_pitch_lbf: PyReadonlyArray1<'py, f64>,
+    trim: Option<(f64, f64)>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let cue = build(config, dt_s)?;
     let (nz, stick) = log_inputs(&nz_g, &stick_pitch_lbf)?;
@@ -376,11 +379,12 @@ fn cue_columns<'py>(
         let mut data: Vec<Vec<f64>> = cols.iter().map(|_| Vec::with_capacity(n)).collect();
         let mut fl = Vec::with_capacity(n);
         if n > 0 {
+            let (nz_0, stick_0) = trim.unwrap_or((nz[0], stick[0]));
             let mut st = CueState::trimmed(
                 &cue,
                 CueInput {
-                    nz_g: nz[0],
-                    stick_pitch_lbf: stick[0],
+                    nz_g: nz_0,
+                    stick_pitch_lbf: stick_0,
                 },
             );
             for (&nz_g, &stick_pitch_lbf) in nz.iter().zip(stick) {
@@ -479,52 +483,36 @@ fn cue_batch<'py>(
         }
         cols.push((j, c));
     }
+    if cues.is_empty() {
+        return Err(PyValueError::new_err(
+            "configs: expected at least one configuration",
+        ));
+    }
     let (n, m) = (nz.len(), cues.len());
     let (data, fl, groups) = py.detach(|| {
         let mut groups = vec![0usize; m];
         batch::arm_groups(&cues, &mut groups);
         let mut data: Vec<Vec<f64>> = cols.iter().map(|_| vec![0.0; m * n]).collect();
         let mut fl = vec![0u32; if want_flags { m * n } else { 0 }];
-        if n > 0 {
-            let inputs: Vec<CueInput> = nz
-                .iter()
-                .zip(stick)
-                .map(|(&nz_g, &stick_pitch_lbf)| CueInput {
-                    nz_g,
-                    stick_pitch_lbf,
-                })
-                .collect();
-            let mut trace = vec![batch::rest_sample(&cues[0]); n];
-            let measures = batch::Measures::for_columns(cols.iter().map(|&(_, c)| c));
-            let mut traced = usize::MAX;
-            for (i, cue) in cues.iter().enumerate() {
-                if traced != groups[i] {
-                    let lead = &cues[groups[i]];
-                    batch::arm_trace(
-                        lead,
-                        &mut CueState::trimmed(lead, inputs[0]),
-                        &inputs,
-                        &mut trace,
-                    );
-                    traced = groups[i];
-                }
-                let mut st = CueState::trimmed(cue, inputs[0]);
-                let fl_row = if want_flags {
-                    &mut fl[i * n..(i + 1) * n]
-                } else {
-                    &mut [][..]
-                };
-                batch::cabin_pass(cue, &mut st, &trace, measures, |k, o| {
-                    let v = o.values();
-                    for (d, &(j, c)) in data.iter_mut().zip(&cols) {
-                        d[i * n + k] = v[j] * c.scale;
-                    }
-                    if let Some(f) = fl_row.get_mut(k) {
-                        *f = o.flags;
-                    }
-                });
+        let inputs: Vec<CueInput> = nz
+            .iter()
+            .zip(stick)
+            .map(|(&nz_g, &stick_pitch_lbf)| CueInput {
+                nz_g,
+                stick_pitch_lbf,
+            })
+            .collect();
+        let mut trace = vec![batch::rest_sample(&cues[0]); n];
+        let measures = batch::Measures::for_columns(cols.iter().map(|&(_, c)| c));
+        batch::run(&cues, &groups, &inputs, &mut trace, measures, |i, k, o| {
+            let v = o.values();
+            for (d, &(j, c)) in data.iter_mut().zip(&cols) {
+                d[i * n + k] = v[j] * c.scale;
             }
-        }
+            if want_flags {
+                fl[i * n + k] = o.flags;
+            }
+        });
         (data, fl, groups)
     });
     let d = PyDict::new(py);

@@ -225,13 +225,36 @@ def summarize_runs(
     found once. Returns one :func:`summarize` dict per run, equal to it (tested).
     """
     t = np.asarray(t_s, dtype=float)
-    g = np.asarray(g_sim_g, dtype=float)
+    if t.ndim != 1 or t.size < 2:
+        raise InputError(f"summarize_runs: t_s: expected at least 2 samples in one row, got shape {t.shape}")
+    named = {
+        "g_sim_g": g_sim_g,
+        "cabin_rate_deg_s": cabin_rate_deg_s,
+        "coriolis_deg_s2": coriolis_deg_s2,
+        "mismatch_deg": mismatch_deg,
+        "caz_deg": caz_deg,
+        "status_flags": status_flags,
+    }
+    arrays = {k: np.asarray(v) for k, v in named.items()}
+    n_runs = arrays["cabin_rate_deg_s"].shape[0] if arrays["cabin_rate_deg_s"].ndim == 2 else -1
+    for k, a in arrays.items():
+        if a.shape != (n_runs, t.size) or n_runs < 1:
+            raise InputError(
+                f"summarize_runs: {k}: expected shape (runs, {t.size}) like cabin_rate_deg_s, "
+                f"one row per run, got {a.shape}"
+            )
+    g = arrays["g_sim_g"].astype(float, copy=False)
     rate, cor, mism, caz = (
-        np.asarray(a, dtype=float) for a in (cabin_rate_deg_s, coriolis_deg_s2, mismatch_deg, caz_deg)
+        arrays[k].astype(float, copy=False)
+        for k in ("cabin_rate_deg_s", "coriolis_deg_s2", "mismatch_deg", "caz_deg")
     )
-    flags = np.asarray(status_flags).astype(np.uint32, copy=False)
-    n_runs = rate.shape[0]
+    flags = arrays["status_flags"].astype(np.uint32, copy=False)
     groups = np.arange(n_runs) if arm_group is None else np.asarray(arm_group)
+    if groups.shape != (n_runs,) or not np.all((groups >= 0) & (groups <= np.arange(n_runs))):
+        raise InputError(
+            f"summarize_runs: arm_group: expected {n_runs} indices, each of a run at or before "
+            f"its own (as cue_batch gives), got {groups.tolist()}"
+        )
     dt_s = float((t[-1] - t[0]) / (t.size - 1))
     samples = _Samples(rate, band_limited_acc_deg_s2(rate, dt_s), cor, mism, caz)
     whole = samples.metrics(slice(None), 0, t.size, dt_s)

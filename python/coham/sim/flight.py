@@ -17,7 +17,7 @@ Both give the same flight, double for double (``tests/test_fly.py``). The envelo
 the Python loop (the first time it was left).
 
 Measured on the project VM (``benchmarks/bench_sim.py --alternatives``, per step of a canyon
-round over bare ``fdm.run()`` at ~9.5-10 us): reading the 14 logged properties from Python
+round over bare ``fdm.run()`` at ~10-11 us): reading the 14 logged properties from Python
 costs +1.1 us; JSBSim's CSV ``<output>`` of the same properties +9.8 us (it prints each with 18
 digits through an ``ostream`` and flushes every line); a property write ~0.1 us; one input as
 a JSBSim ``<table>`` on the frame number +10.9 us (its rows are searched linearly from the
@@ -109,8 +109,9 @@ def fly(
     stick law of ``config`` (or the platform's defaults).
 
     Returns the flight (:data:`FLIGHT_COLUMNS` and ``phase``, one row per step) and
-    ``{"engine", "steps", "wall_s", "realtime_factor"}`` (wall time from loading the model to
-    the assembled log; flown time over it). The same seed gives the same flight, sample for
+    ``{"engine", "steps", "wall_s", "realtime_factor", "trim_nz_pilot_g"}`` (wall time from
+    loading the model to the assembled log; flown time over it; the trimmed aircraft's Nz at
+    the pilot, where a cueing streaming beside the flight starts). The same seed gives the same flight, sample for
     sample, and both engines give the same one. ``progress(k, n)`` is called between chunks.
     ``columns`` (a subset of :data:`FLIGHT_COLUMNS`, in its order) keeps only those: the
     JSBSim engine then reads only them and the envelope's columns each step (a sweep's flights
@@ -130,7 +131,7 @@ def fly(
     t, nz_target, turn, phase = scenario.profile(dt_s, rounds, seed)
     wall0 = time.perf_counter()
     fly_engine = _fly_jsbsim if engine == "jsbsim" else _fly_python
-    logged = fly_engine(scenario, cfg, dt_s, t, nz_target, turn, seed, progress, columns)
+    logged, trim_nz_pilot_g = fly_engine(scenario, cfg, dt_s, t, nz_target, turn, seed, progress, columns)
     # phase: the object array of names becomes the same string column as .astype(str), ~3x faster.
     df = pd.DataFrame({**{c: logged[c] for c in columns}, "phase": phase}, copy=False)
     wall = time.perf_counter() - wall0
@@ -141,6 +142,7 @@ def fly(
         "steps": int(t.size),
         "wall_s": wall,
         "realtime_factor": float(t[-1] / wall) if wall > 0 else math.inf,
+        "trim_nz_pilot_g": trim_nz_pilot_g,
     }
     return df, info
 
@@ -155,12 +157,13 @@ def _fly_python(
     seed: int | None,
     progress: Callable[[int, int], None] | None,
     columns: tuple[str, ...] = FLIGHT_COLUMNS,
-) -> dict[str, np.ndarray]:
+) -> tuple[dict[str, np.ndarray], float]:
     """The reference: ``Pilot.step -> NzLaw.step -> command -> run() -> read`` per step (it
     logs every column; :func:`fly` keeps ``columns``)."""
     n = t.size
     ac = F16(dt_s)
     s = ac.trim(scenario.airspeed_kt, scenario.altitude_ft)
+    trim_nz_pilot_g = float(s["nz_pilot_g"])
     law = NzLaw(cfg, dt_s)
     pilot = Pilot(
         cfg, dt_s, scenario.airspeed_kt, scenario.altitude_ft, ac.trim_throttle_norm, pilot_gains(seed), seed
@@ -189,7 +192,7 @@ def _fly_python(
             progress(k, n)
     flight["t_s"][:] = t
     flight["nz_target_g"][:] = nz_target
-    return flight
+    return flight, trim_nz_pilot_g
 
 
 @functools.cache
@@ -235,7 +238,7 @@ def _fly_jsbsim(
     seed: int | None,
     progress: Callable[[int, int], None] | None,
     columns: tuple[str, ...] = FLIGHT_COLUMNS,
-) -> dict[str, np.ndarray]:
+) -> tuple[dict[str, np.ndarray], float]:
     """The pilot and the law inside JSBSim (:mod:`coham.aircraft.jsbsim_system`).
 
     Inputs are written when they change: the turn sign at its ~2 changes per pull, the target
@@ -247,6 +250,7 @@ def _fly_jsbsim(
     xml = jsbsim_system.system_xml(cfg, dt_s, gains, FcsGains(), tremor=tremor)
     ac = F16(dt_s, system_xml=xml)
     s = ac.trim(scenario.airspeed_kt, scenario.altitude_ft)
+    trim_nz_pilot_g = float(s["nz_pilot_g"])
     pilot = Pilot(cfg, dt_s, scenario.airspeed_kt, scenario.altitude_ft, ac.trim_throttle_norm, gains)
     jsbsim_system.engage(ac.node, pilot, ac.trim_throttle_norm, s)
     set_nz = ac.node(jsbsim_system.INPUTS["nz_target_g"]).set_double_value
@@ -297,6 +301,9 @@ def _fly_jsbsim(
         steps = _stepper(len(setters), m)
         rows = zip(*inputs, strict=True) if inputs else b - a
         if not steps(run, append, *setters, *getters, rows):
+            # Left the envelope before JSBSim stopped? Then say that, as the Python loop would.
+            part = np.fromiter(buf, dtype=float, count=len(buf) - len(buf) % m).reshape(-1, m)
+            check_envelope(scenario.name, t[done:], {logged[i][0]: part[:, i] for i, _ in envelope})
             raise AircraftError("jsbsim stopped (run() returned false)")
         if b % chunk == 0 or b == n:  # a chunk done: its envelope, then progress
             block = np.fromiter(buf, dtype=float, count=len(buf)).reshape(-1, m)
@@ -317,4 +324,4 @@ def _fly_jsbsim(
     flight["nz_target_g"] = nz_target
     if "nz_command_g" in columns:
         flight["nz_command_g"] = NzLaw(cfg, dt_s).nz_command_array_g(flight["stick_pitch_lbf"])
-    return flight
+    return flight, trim_nz_pilot_g

@@ -55,15 +55,22 @@ def cue_columns(filter: str) -> tuple[str, ...]:
 
 
 def cue_flight(
-    flight: pd.DataFrame, config: CueConfig, dt_s: float, filters: tuple[tuple[str, str], ...]
+    flight: pd.DataFrame,
+    config: CueConfig,
+    dt_s: float,
+    filters: tuple[tuple[str, str], ...],
+    trim_nz_pilot_g: float | None = None,
 ) -> dict[str, np.ndarray]:
     """Each ``(prefix, filter)``'s cueing columns over the whole flight (``nz_pilot_g`` and
-    ``stick_pitch_lbf``), trimmed on its first sample, under ``prefix_``."""
+    ``stick_pitch_lbf``) under ``prefix_``, trimmed where a cueing streaming beside the flight
+    starts: on the trimmed aircraft's Nz at the pilot with the stick free (``trim_nz_pilot_g``;
+    without it, on the flight's first sample)."""
+    trim = None if trim_nz_pilot_g is None else (float(trim_nz_pilot_g), 0.0)
     nz = np.ascontiguousarray(flight["nz_pilot_g"].to_numpy(dtype=float))
     stick = np.ascontiguousarray(flight["stick_pitch_lbf"].to_numpy(dtype=float))
     cued: dict[str, np.ndarray] = {}
     for name, flt in filters:
-        out = _core.cue_columns(config.with_filter(flt).to_dict(), dt_s, nz, stick)
+        out = _core.cue_columns(config.with_filter(flt).to_dict(), dt_s, nz, stick, trim)
         for c in cue_columns(flt):
             cued[f"{name}_{c}"] = out[c]
         cued[f"{name}_status_flags"] = np.asarray(cued[f"{name}_status_flags"], dtype=np.uint32)
@@ -104,7 +111,7 @@ def simulate(
     cfg = config or default_config(platform)
     flight, info = fly(scenario, rounds, seed, platform, cfg, dt_s, progress, engine)
     wall0 = time.perf_counter()
-    cued = cue_flight(flight, cfg, dt_s, sim_filters)
+    cued = cue_flight(flight, cfg, dt_s, sim_filters, info["trim_nz_pilot_g"])
     df = pd.DataFrame({**{c: flight[c] for c in flight.columns}, **cued}, copy=False)
     wall = info["wall_s"] + time.perf_counter() - wall0
     summary: dict[str, Any] = {}

@@ -210,11 +210,11 @@ def read_results(out: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
 
 def _auto_batch(todo: list[Run], logs: dict[str, Path], n_workers: int) -> int:
     """Runs per task: about a second of work (the scheduler's overhead is about a millisecond
-    per task), but at least four tasks per worker so the load spreads. Timed on a second
-    batch of up to 16 runs (the first pays for reading the log)."""
+    per task), but at least four tasks per worker so the load spreads. Timed on 8 runs, after
+    one that pays for reading the log."""
     str_logs = {k: str(p) for k, p in logs.items()}
-    probe = todo[:16]
-    run_batch(probe, str_logs)
+    run_batch(todo[:1], str_logs)
+    probe = todo[:8]
     t = time.perf_counter()
     run_batch(probe, str_logs)
     per_second = int(len(probe) / max(time.perf_counter() - t, 1e-3))
