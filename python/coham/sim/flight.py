@@ -112,7 +112,8 @@ def fly(
     ``{"engine", "steps", "wall_s", "realtime_factor", "trim_nz_pilot_g"}`` (wall time from
     loading the model to the assembled log; flown time over it; the trimmed aircraft's Nz at
     the pilot, where a cueing streaming beside the flight starts). The same seed gives the
-    same flight, sample for sample, and both engines give the same one. ``progress(k, n)`` is called between chunks.
+    same flight, sample for sample, and both engines give the same one. ``progress(k, n)`` is
+    called between chunks.
     ``columns`` (a subset of :data:`FLIGHT_COLUMNS`, in its order) keeps only those: the
     JSBSim engine then reads only them and the envelope's columns each step (a sweep's flights
     need ``t_s``, ``nz_pilot_g`` and ``stick_pitch_lbf``: :data:`CUE_INPUTS`).
