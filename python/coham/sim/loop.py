@@ -9,13 +9,10 @@ The cueing does not act back on the aircraft, so the flight is flown first
 flight, so the comparison is fair. Cueing uses the Nz at the pilot's head (``nz_pilot_g``,
 ~12 ft ahead of the CG: what the pilot feels); the CG value is logged beside it.
 
-The batch cueing starts trimmed on the log's first sample, as ``coham cue`` does with any log;
-the streaming loop before it started trimmed on the trimmed aircraft (its Nz at the pilot,
-stick 0). The core's trim depends on its input through the G-scale table and the stick table
-only (it keeps the input itself as the last valid sample, used on an input fault): a flight
-starts level, Nz just under 1 G (the table's baseline below its first point) and the stick
-inside the breakout, so both trims are the same state and the columns the same doubles
-(``tests/test_fly.py`` checks every filter against the streaming loop).
+The batch cueing starts trimmed where the streaming loop before it did: on the trimmed
+aircraft (its Nz at the pilot, the stick free; ``fly``'s ``trim_nz_pilot_g``), so its columns
+are the streaming loop's, bit for bit (``tests/test_fly.py`` checks every filter, also with a
+stick law without a breakout).
 """
 
 from __future__ import annotations
