@@ -290,8 +290,21 @@ impl Cue {
         fl |= bit(yaw.range_limited, flags::YAW_RATE_LIMIT)
             | bit(yaw.rate_limited, flags::YAW_ACC_LIMIT)
             | bit(yaw.acc_limited, flags::YAW_JERK_LIMIT);
-        let (g_act_g, theta_true_rad, hyp_m_s2) = self.arm_kinematics(st.yaw);
-        let a_t = kin::tangential_acc_m_s2(st.yaw.v, self.radius_m);
+        self.arm_sample(input, fl, g_demand_g, st.yaw)
+    }
+
+    /// What follows from the arm alone, for the screened `input` and the yaw follower's state
+    /// `yaw` (after its step, or at rest for a trim).
+    #[inline]
+    fn arm_sample(
+        &self,
+        input: CueInput,
+        fl: u32,
+        g_demand_g: f64,
+        yaw: LimiterState,
+    ) -> ArmSample {
+        let (g_act_g, theta_true_rad, hyp_m_s2) = self.arm_kinematics(yaw);
+        let a_t = kin::tangential_acc_m_s2(yaw.v, self.radius_m);
         ArmSample {
             input,
             flags: fl,
@@ -306,7 +319,7 @@ impl Cue {
             } else {
                 libm::atan(a_t / hyp_m_s2)
             },
-            yaw: st.yaw,
+            yaw,
         }
     }
 
@@ -439,18 +452,7 @@ impl CueState {
         let g_demand_g = gscale::g_demand_g(&cue.g_scale, input.nz_g);
         let yaw = LimiterState::at_rest(&cue.yaw, kin::omega_for_g_rad_s(g_demand_g, cue.radius_m));
         let rest = LimiterState::at_rest(&cue.tilt, 0.0);
-        let (g_act_g, theta_true_rad, _) = cue.arm_kinematics(yaw);
-        let arm = ArmSample {
-            input,
-            flags: 0,
-            g_demand_g,
-            g_act_g,
-            g_lead_g: stick::g_lead_g(&cue.stick_law, &cue.g_scale, input.stick_pitch_lbf),
-            theta_true_rad,
-            g_sim_g: g_act_g,
-            a_t_misalignment_rad: 0.0,
-            yaw,
-        };
+        let arm = cue.arm_sample(input, 0, g_demand_g, yaw);
         let fi = cue.filter_input(&arm, rest);
         let (filter, theta_cmd) = cue.filter.steady(&fi);
         CueState {
