@@ -123,9 +123,11 @@ def test_cue_batch_equals_cue_bit_for_bit(pull_log):
     common = [c for c in coham.OUTPUT_COLUMNS if all(c in coham.output_columns(k.filter) for k in cfgs)]
     b = coham.cue_batch(pull_log, cfgs, columns=[*common, "status_flags"])
     assert b.columns["g_sim_g"].shape == (len(cfgs), len(pull_log))
-    # The arm is shared by the Desdemona configurations, not by the other radius or NASTAR.
-    n_desdemona = len(coham._core.FILTERS) + 2
-    assert b.arm_group.tolist() == [0] * n_desdemona + [n_desdemona, n_desdemona + 1]
+    # The arm is shared by the Desdemona configurations of the paper's filters (unconditioned,
+    # mode auto), and by coham-smooth and predictive (conditioned); not by the other radius or
+    # NASTAR.
+    assert tuple(coham._core.FILTERS) == ("rocketman", "coham", "coham-smooth", "predictive")
+    assert b.arm_group.tolist() == [0, 0, 2, 2, 0, 0, 6, 7]
     for i, cfg in enumerate(cfgs):
         ref = coham.cue(pull_log, config=cfg)
         for c in [*common, "status_flags"]:

@@ -182,19 +182,24 @@ def cue_pulls_new_filters() -> None:
     dt = 0.02
     t, nz, stick = synthetic.pull_sequence([3.0, 7.0, 5.0], dt)
     base = {"t_s": t, "nz_g": nz, "stick_pitch_lbf": stick}
-    write_csv("cue_pulls_coham-smooth.csv", {**base, **reference_smooth.cue_smooth(nz, stick, dt, None)})
+    # The default conditioning (mode auto) applies to these filters: the references get the
+    # input conditioned by scipy's Butterworth (tools/reference.py: condition).
+    nz_c, stick_c = ref.condition(nz, stick, dt)
+    write_csv("cue_pulls_coham-smooth.csv", {**base, **reference_smooth.cue_smooth(nz_c, stick_c, dt, None)})
     write_csv(
         "cue_pulls_desdemona_coham-smooth.csv",
-        {**base, **reference_smooth.cue_smooth(nz, stick, dt, ref.DESDEMONA)},
+        {**base, **reference_smooth.cue_smooth(nz_c, stick_c, dt, ref.DESDEMONA)},
     )
     write_csv(
         "cue_pulls_desdemona_predictive.csv",
-        {**base, **reference_predictive.cue_predictive(nz, stick, dt, ref.DESDEMONA)},
+        {**base, **reference_predictive.cue_predictive(nz_c, stick_c, dt, ref.DESDEMONA)},
     )
     write_toml(
         "cue_pulls_new_filters.toml",
         """# coham-smooth and predictive on the 3/7/5 G pull sequence of cue_pulls.toml, default
-# parameters. References: tools/reference_smooth.py (plain Python loops, scipy LP2) and
+# parameters, with the default input conditioning (mode auto: 5 Hz fourth-order Butterworth on
+# Nz and stick). References: tools/reference.py's condition (scipy.signal.butter and sosfilt),
+# then tools/reference_smooth.py (plain Python loops, scipy LP2) and
 # tools/reference_predictive.py (the horizon problems solved by Clarabel, not the core's
 # interior point).
 dt_s = 0.02

@@ -56,6 +56,22 @@ def lp2_filter_fast(u, damping, natural_freq_rad_s, dt_s, y0=None):
     return signal.lfilter(b, den, u, zi=signal.lfilter_zi(b, den) * y0)[0]
 
 
+#: The core's default input conditioning ([conditioning]: mode auto, 5 Hz on both channels).
+CONDITIONING_HZ = (5.0, 5.0)
+
+
+def condition(nz_g, stick_lbf, dt_s, cutoffs_hz=CONDITIONING_HZ):
+    """The input conditioning written from its definition with scipy: each channel through
+    ``scipy.signal.butter(4, fc, fs=1/dt_s)`` (bilinear, pre-warped), started settled on the
+    first sample (``sosfilt_zi``)."""
+    out = []
+    for x, fc in zip((nz_g, stick_lbf), cutoffs_hz, strict=True):
+        x = np.asarray(x, dtype=float)
+        sos = signal.butter(4, min(fc, 0.4 / dt_s), fs=1.0 / dt_s, output="sos")
+        out.append(signal.sosfilt(sos, x, zi=signal.sosfilt_zi(sos) * x[0])[0])
+    return out[0], out[1]
+
+
 def dynamic_lookup_deg(g_act_g, g_low_g, g_max_g, caz_deg):
     """U_COHAM [deg] = interp(G_act; [g_low, G_max] -> [+caz, -caz]), clamped."""
     g_act_g = np.asarray(g_act_g, dtype=float)

@@ -258,7 +258,8 @@ def _time(s: pd.Series, m: Match, source: str) -> tuple[np.ndarray, str, str]:
             f'(--map t_s="{_clean(m.header)} [ms]"; Python: columns={{"t_s": "{_clean(m.header)} [ms]"}})'
         )
     unit = m.unit if m.unit is not None else "s"
-    return values * _factor("t_s", unit, label, source), "number", unit
+    fmt = "integer" if integer else "number"
+    return values * _factor("t_s", unit, label, source), fmt, unit
 
 
 def _check_name_unit(col: str, m: Match, source: str) -> None:
@@ -354,11 +355,15 @@ def normalize(
         f = _factor(c, unit, labels[c], source)
         out[c] = values * f if f != 1.0 else values
         units[c] = unit
+    # Integer time (e.g. ms) rounds each stamp to its unit: a 60 Hz log in ms steps by 16 and
+    # 17 ms. Such steps are uniform within one unit (check_arrays).
+    resolution_s = _factor("t_s", t_unit, labels["t_s"], source) if time_format == "integer" else 0.0
     options = {
         "columns": {c: str(m.header) for c, m in matches.items()},
         "mapping": dict(columns) if columns else None,
         "units": units,
         "time_format": time_format,
+        "time_resolution_s": resolution_s,
         "nz_units": nz_as or "auto",
     }
     if df.attrs.get("csv"):
@@ -392,11 +397,14 @@ def check_arrays(
     source: str = "log",
     labels: Mapping[str, str] | None = None,
     gaps: str = "refuse",
+    time_resolution_s: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray]:
     """Validate the canonical arrays; return them (bridged), ``dt_s`` and the bridged mask.
 
-    Uniform sampling is judged on the median step: the error names the first row whose step
-    differs. With ``gaps="bridge"`` a step that is a whole multiple of the median is filled with
+    Uniform sampling is judged on the median step, within ``UNIFORM_RTOL`` of it or within the
+    time stamps' resolution ``time_resolution_s`` (integer ms: a 60 Hz log steps by 16 and 17
+    ms), whichever is larger; ``dt_s`` is the mean step. The error names the first row whose
+    step differs. With ``gaps="bridge"`` a step that is a whole multiple of the median is filled with
     samples whose nz and stick are NaN, so the core holds the last valid input and flags them.
     """
     if gaps not in GAPS:
@@ -431,7 +439,8 @@ def check_arrays(
             f"[{lo:g}, {hi:g}] s: is the time unit right? State it in the header (e.g. 'time [ms]') "
             f'or the mapping (--map t_s="HEADER [ms]"), or resample (--resample HZ)'
         )
-    tol = UNIFORM_RTOL * med
+    # The resolution's own rounding (a stamp is off by up to half a unit, a step by one).
+    tol = max(UNIFORM_RTOL * med, time_resolution_s * (1 + 1e-9))
     off = np.abs(steps - med) > tol
     any_off = bool(off.any())
     k = np.rint(steps / med) if any_off else np.ones_like(steps)
@@ -535,7 +544,13 @@ def prepare_log(
         arrays = {c: grid[c].to_numpy(dtype=float) for c in INPUT_COLUMNS}
         labels = {}  # rows and values are the grid's now
     t, nz, stick, dt_s, bridged = check_arrays(
-        arrays["t_s"], arrays["nz_g"], arrays["stick_pitch_lbf"], source, labels, gaps
+        arrays["t_s"],
+        arrays["nz_g"],
+        arrays["stick_pitch_lbf"],
+        source,
+        labels,
+        gaps,
+        0.0 if resample_hz is not None else float(n.options.get("time_resolution_s", 0.0)),
     )
     raw = None
     if nz_prefilter_hz is not None:

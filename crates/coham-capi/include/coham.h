@@ -191,6 +191,15 @@ typedef struct CueOutput {
    */
   double f_head_z_m_s2;
   /*
+   Aircraft `Nz` as the cueing used it [G]: screened (the last valid sample during a fault,
+   the safe one after the hold) and conditioned ([`crate::conditioning`]).
+   */
+  double nz_cued_g;
+  /*
+   Pitch stick force as the cueing used it [lbf] (screened and conditioned).
+   */
+  double stick_pitch_cued_lbf;
+  /*
    [`crate::flags`] bits.
    */
   uint32_t flags;

@@ -160,7 +160,10 @@ mod tests {
     }
 
     fn configs() -> [CueConfig; 5] {
-        let base = CueConfig::default();
+        // Conditioning on for every filter, so that the arm is shared across filters (under
+        // `auto` the paper's filters and the new ones have different arms: tested below).
+        let mut base = CueConfig::default();
+        base.conditioning.mode = crate::ConditioningMode::On;
         let mut quick_lp2 = base;
         quick_lp2.coham.lp2_natural_freq_rad_s = 2.0;
         let mut fast_tilt = base;
@@ -213,6 +216,34 @@ mod tests {
             });
             assert_eq!(checked, [600; 5]);
         }
+    }
+
+    #[test]
+    fn under_auto_conditioning_the_paper_filters_and_the_new_ones_are_two_arms() {
+        let cues = FilterKind::ALL.iter().map(|&filter| {
+            Cue::try_build(
+                &CueConfig {
+                    filter,
+                    ..CueConfig::default()
+                },
+                0.01,
+            )
+            .unwrap()
+        });
+        let cues: [Cue; 4] = core::array::from_fn({
+            let v: [Option<Cue>; 4] = {
+                let mut it = cues;
+                core::array::from_fn(|_| it.next())
+            };
+            move |i| v[i].unwrap()
+        });
+        let mut groups = [0usize; 4];
+        assert_eq!(arm_groups(&cues, &mut groups), 2);
+        assert_eq!(
+            groups,
+            [0, 0, 2, 2],
+            "rocketman, coham | coham-smooth, predictive"
+        );
     }
 
     #[test]

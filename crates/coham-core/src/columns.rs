@@ -65,6 +65,11 @@ pub struct CueOutput {
     pub f_head_y_m_s2: f64,
     /// Specific force at the head, z (up) [m/s^2].
     pub f_head_z_m_s2: f64,
+    /// Aircraft `Nz` as the cueing used it [G]: screened (the last valid sample during a fault,
+    /// the safe one after the hold) and conditioned ([`crate::conditioning`]).
+    pub nz_cued_g: f64,
+    /// Pitch stick force as the cueing used it [lbf] (screened and conditioned).
+    pub stick_pitch_cued_lbf: f64,
     /// [`crate::flags`] bits.
     pub flags: u32,
 }
@@ -73,7 +78,7 @@ impl CueOutput {
     /// Every f64 field in declaration order: `values()[i]` is [`COLUMNS`]`[i]`'s value in SI
     /// units (tested), for writers that read many columns per sample without a call per column.
     #[inline]
-    pub fn values(&self) -> [f64; 27] {
+    pub fn values(&self) -> [f64; 29] {
         [
             self.g_demand_g,
             self.g_act_g,
@@ -102,6 +107,8 @@ impl CueOutput {
             self.f_head_x_m_s2,
             self.f_head_y_m_s2,
             self.f_head_z_m_s2,
+            self.nz_cued_g,
+            self.stick_pitch_cued_lbf,
         ]
     }
 }
@@ -155,7 +162,7 @@ macro_rules! col {
 
 /// The output columns, in file order (the input columns `t_s`, `nz_g`, `stick_pitch_lbf` come
 /// first in files, `status_flags` last).
-pub const COLUMNS: [Column; 27] = [
+pub const COLUMNS: [Column; 29] = [
     col!(
         "g_demand_g",
         g_demand_g,
@@ -372,6 +379,22 @@ pub const COLUMNS: [Column; 27] = [
         ALL,
         "specific force at the head, z (up)"
     ),
+    col!(
+        "nz_cued_g",
+        nz_cued_g,
+        "G",
+        1.0,
+        ALL,
+        "aircraft Nz as cued: screened (held during a fault) and conditioned"
+    ),
+    col!(
+        "stick_pitch_cued_lbf",
+        stick_pitch_cued_lbf,
+        "lbf",
+        1.0,
+        ALL,
+        "pitch stick force as cued: screened and conditioned"
+    ),
 ];
 
 /// The status column's name (the [`CueOutput::flags`] bits, see [`crate::flags`]).
@@ -387,7 +410,7 @@ mod tests {
         assert_eq!(core::mem::size_of::<CueOutput>(), 8 * COLUMNS.len() + 8);
         let mut o = CueOutput::default();
         // Distinct values per field: a column reading the wrong field would show.
-        let fields: [&mut f64; 27] = [
+        let fields: [&mut f64; 29] = [
             &mut o.g_demand_g,
             &mut o.g_act_g,
             &mut o.g_sim_g,
@@ -415,6 +438,8 @@ mod tests {
             &mut o.f_head_x_m_s2,
             &mut o.f_head_y_m_s2,
             &mut o.f_head_z_m_s2,
+            &mut o.nz_cued_g,
+            &mut o.stick_pitch_cued_lbf,
         ];
         for (i, f) in fields.into_iter().enumerate() {
             *f = i as f64;

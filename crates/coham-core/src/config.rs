@@ -2,9 +2,11 @@
 //! schema (see [`crate::schema`]): one `visit` per section lists its fields once.
 //!
 //! TOML layout (every section optional): top-level `filter`, then `[platform]`, `[g_scale]`,
-//! `[stick_law]`, `[caz]`, `[coham]`, `[coham_smooth]`, `[predictive]`, `[input_limits]`.
+//! `[stick_law]`, `[caz]`, `[coham]`, `[coham_smooth]`, `[predictive]`, `[input_limits]`,
+//! `[conditioning]`.
 
 use crate::caz::CazConfig;
+use crate::conditioning::ConditioningConfig;
 use crate::filters::{CohamConfig, CohamSmoothConfig, FilterKind, PredictiveConfig};
 use crate::platform::PlatformConfig;
 use crate::schema::{number, ChoiceField, TableField, Visitor};
@@ -91,6 +93,8 @@ pub struct CueConfig {
     pub predictive: PredictiveConfig,
     /// Input plausibility and fault handling.
     pub input_limits: InputLimits,
+    /// Input conditioning (between the screening and Calc Gact).
+    pub conditioning: ConditioningConfig,
 }
 
 impl Default for CueConfig {
@@ -106,6 +110,7 @@ impl Default for CueConfig {
             coham_smooth: CohamSmoothConfig::default(),
             predictive: PredictiveConfig::default(),
             input_limits: InputLimits::default(),
+            conditioning: ConditioningConfig::default(),
         }
     }
 }
@@ -156,6 +161,7 @@ impl CueConfig {
         self.coham.visit(v)?;
         self.coham_smooth.visit(v)?;
         self.predictive.visit(v)?;
-        self.input_limits.visit(v)
+        self.input_limits.visit(v)?;
+        self.conditioning.visit(v)
     }
 }

@@ -17,6 +17,7 @@ pub use crate::columns::CueOutput;
 pub use crate::config::{CueConfig, InputLimits};
 
 use crate::caz::Caz;
+use crate::conditioning::{Conditioning, ConditioningState};
 use crate::error::{finite, positive, ConfigError};
 use crate::filters::{AnyFilter, AnyFilterState, FilterInput, FilterKind};
 use crate::flags;
@@ -55,7 +56,8 @@ impl CueInput {
 /// depend on the cabin. SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ArmSample {
-    /// The screened input (the last valid one during a fault, the safe one after the hold).
+    /// The input as cued: screened (the last valid one during a fault, the safe one after the
+    /// hold), then conditioned ([`crate::conditioning`]).
     pub input: CueInput,
     /// Fault and yaw-drive [`crate::flags`] bits.
     pub flags: u32,
@@ -103,6 +105,7 @@ pub struct Cue {
     tilt: Limiter,
     input_limits: InputLimits,
     fault_hold_samples: u32,
+    conditioning: Conditioning,
     dt_s: f64,
 }
 
@@ -119,6 +122,8 @@ pub struct CueState {
     pub last_valid: CueInput,
     /// Consecutive faulty samples.
     pub fault_samples: u32,
+    /// The input conditioning's filters.
+    pub conditioning: ConditioningState,
 }
 
 impl Cue {
@@ -159,6 +164,7 @@ impl Cue {
             }
         }
         let filter = AnyFilter::try_build(config, dt_s)?;
+        let conditioning = Conditioning::try_build(&config.conditioning, config.filter, dt_s)?;
         let il = config.input_limits;
         finite(il.nz_min_g, "input_limits.nz_min_g")?;
         if !(finite(il.nz_max_g, "input_limits.nz_max_g")? > il.nz_min_g) {
@@ -186,6 +192,7 @@ impl Cue {
             tilt,
             input_limits: il,
             fault_hold_samples: ceil(il.fault_hold_s / dt_s) as u32,
+            conditioning,
             dt_s,
         })
     }
@@ -203,6 +210,11 @@ impl Cue {
     /// The cabin axis that aligns the pilot.
     pub fn tilt_axis(&self) -> TiltAxis {
         self.tilt_axis
+    }
+
+    /// The input conditioning this cueing runs (its cut-offs, lag and whether it is active).
+    pub fn conditioning(&self) -> &Conditioning {
+        &self.conditioning
     }
 
     /// Is this sample plausible?
@@ -273,14 +285,24 @@ impl Cue {
         self.cabin_step::<true>(st, &arm)
     }
 
-    /// The arm's half of a sample: the input screened, Calc Gact, the yaw drive, and what
-    /// follows from the arm alone (`G_act`, `theta_true`, `G_lead`, `G_sim`). Advances only the
-    /// arm's part of `st` (`yaw`, `last_valid`, `fault_samples`). Configurations whose arms are
+    /// The arm's half of a sample: the input screened and conditioned, Calc Gact, the yaw
+    /// drive, and what follows from the arm alone (`G_act`, `theta_true`, `G_lead`, `G_sim`).
+    /// Advances only the arm's part of `st` (`yaw`, `last_valid`, `fault_samples`,
+    /// `conditioning`). Configurations whose arms are
     /// equal ([`Cue::same_arm`]) get the same [`ArmSample`]s from the same inputs, so a batch
     /// computes them once ([`crate::batch`]).
     #[inline]
     pub fn arm_step(&self, st: &mut CueState, input: CueInput) -> ArmSample {
-        let (input, mut fl) = self.screen(st, input);
+        let (screened, mut fl) = self.screen(st, input);
+        let (nz_g, stick_pitch_lbf) = self.conditioning.step(
+            &mut st.conditioning,
+            screened.nz_g,
+            screened.stick_pitch_lbf,
+        );
+        let input = CueInput {
+            nz_g,
+            stick_pitch_lbf,
+        };
 
         // Calc Gact and the centrifuge drive: Omega = sqrt(g/R sqrt(G^2 - 1)).
         let g_demand_g = gscale::g_demand_g(&self.g_scale, input.nz_g);
@@ -394,12 +416,14 @@ impl Cue {
             f_head_x_m_s2: fx,
             f_head_y_m_s2: fy,
             f_head_z_m_s2: fz,
+            nz_cued_g: arm.input.nz_g,
+            stick_pitch_cued_lbf: arm.input.stick_pitch_lbf,
             flags: fl,
         }
     }
 
     /// Do `self` and `other` drive the arm alike: the same sample time, radius, G scaling,
-    /// stick law, yaw drive and input screening, bit for bit? Then the same inputs give them the
+    /// stick law, yaw drive, input screening and input conditioning, bit for bit? Then the same inputs give them the
     /// same [`ArmSample`]s, whatever their filters, CAZ or cabin drives. (These are every
     /// coefficient [`Cue::arm_step`] reads.)
     pub fn same_arm(&self, other: &Cue) -> bool {
@@ -421,6 +445,10 @@ impl Cue {
             && self.g_scale.same_bits(&other.g_scale)
             && self.stick_law.same_bits(&other.stick_law)
             && crate::batch::same_bits(&self.yaw.coefficients(), &other.yaw.coefficients())
+            && crate::batch::same_bits(
+                &self.conditioning.coefficients(),
+                &other.conditioning.coefficients(),
+            )
     }
 
     /// Run a block of samples. Processes `min(inputs.len(), outputs.len())` samples.
@@ -461,6 +489,7 @@ impl CueState {
             filter,
             last_valid: input,
             fault_samples: 0,
+            conditioning: cue.conditioning.steady(input.nz_g, input.stick_pitch_lbf),
         }
     }
 

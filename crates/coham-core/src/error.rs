@@ -118,6 +118,8 @@ pub const RANGES: &[(&str, &str)] = &[
     ("input_limits.nz_max_g", "finite, above nz_min_g"),
     ("input_limits.stick_pitch_abs_max_lbf", "above 0 lbf"),
     ("input_limits.fault_hold_s", "0 to 60 s"),
+    ("conditioning.nz_cutoff_hz", "0.5 to 200 Hz, or inf (unfiltered); lowered to 40 % of the sample rate"),
+    ("conditioning.stick_cutoff_hz", "0.5 to 200 Hz, or inf (unfiltered); lowered to 40 % of the sample rate"),
 ];
 
 /// The accepted range of `field` (``section.name``, a table's section, or ``dt_s``), as stated

@@ -30,6 +30,7 @@
 pub mod batch;
 pub mod caz;
 pub mod columns;
+pub mod conditioning;
 pub mod config;
 pub mod cue;
 pub mod error;
@@ -49,6 +50,7 @@ pub mod stick;
 pub mod table;
 
 pub use columns::{Column, CueOutput, COLUMNS};
+pub use conditioning::{ConditioningConfig, ConditioningMode};
 pub use config::{CueConfig, InputLimits};
 pub use cue::{ArmSample, Cue, CueInput, CueState};
 pub use error::ConfigError;
