@@ -9,7 +9,7 @@ RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml C
 CC ?= cc
 SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
 
-.PHONY: all install install-capi capi-install-check browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve bench-sweep bench-batch golden header clean
+.PHONY: all install install-capi capi-install-check browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve bench-sweep bench-batch bench-corpus corpus golden header clean
 
 all: test
 
@@ -138,6 +138,14 @@ bench-filters: install
 # crate outside the workspace, so that CI does not build Clarabel).
 bench-solvers:
 	cd benchmarks/solver_compare && cargo run --release
+
+# Every filter and the bound over the corpus of realistic logs (BENCHMARKS.md, docs/corpus.md).
+bench-corpus: install
+	$(BIN)/python benchmarks/bench_corpus.py
+
+# The corpus of realistic logs in out/corpus (deterministic; docs/corpus.md).
+corpus: install
+	$(BIN)/coham corpus make out/corpus
 
 # The bound on a 1 h log at 100 Hz: time and memory.
 bench-bound: install

@@ -344,7 +344,8 @@ def test_errors_name_what_was_expected(runs):
         solve_bound(rm.drop(columns=["omega_centrifuge_rad_s"]))
     bad_t = rm.copy()
     bad_t.loc[100, "t_s"] += 0.004
-    with pytest.raises(InputError, match="column t_s row 100"):
+    # Rows counted from 1, as every log and run error counts them (index 100 is row 101).
+    with pytest.raises(InputError, match=r"column t_s row 101 \(t_s = "):
         solve_bound(bad_t)
     nan = rm.copy()
     nan.loc[7, "theta_true_deg"] = np.nan

@@ -192,6 +192,7 @@ def cue_predictive(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0):
     n = nz.size
     cmd = np.empty(n)
     a_brake = a_max * (1.0 - 0.5 * reserve)
+    th_range = rs.theta_range(1.4, 3.0, plat["arm_radius_m"], yaw_rate)
     for k in range(n):
         lp2 = ad @ lp2 + bd[:, 0] * g_unf[k]  # coham-smooth's LP2 steps first
         nz_rate = nz_decay * nz_rate + (1 - nz_decay) * (nz[k] - nz_prev) / dt_s
@@ -251,7 +252,7 @@ def cue_predictive(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0):
         w_now = theta_rate[k]
         c_guard = caz - r(sm["guard_margin_deg"])
         w = (w_now, w_now, w_now)
-        v = rs.guard_rate(proposed, x0, v0, theta_true[k], c_guard, w, a_brake, a_max, v_max, dt_s)
+        v = rs.guard_rate(proposed, x0, v0, theta_true[k], c_guard, w, a_brake, a_max, v_max, dt_s, th_range)
         cmd[k] = target if v == proposed else x0 + v * dt_s
         tilt.step(cmd[k])
     theta_cabin, rate, acc_c = ref.follow(cmd, dt_s, lo_t, hi_t, v_max, a_max)

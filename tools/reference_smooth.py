@@ -19,13 +19,13 @@ SMOOTH = {
     "g_floor_g": 1.8,
     "g_low_g": 1.4,
     "lp2_damping": 1.0,
-    "lp2_natural_freq_rad_s": 3.0,
-    "soft_clamp_width_norm": 0.3,
-    "deviation_filter_freq_rad_s": 10.0,
-    "nominal_margin_deg": 0.4,
+    "lp2_natural_freq_rad_s": 4.0,
+    "soft_clamp_width_norm": 0.5,
+    "deviation_filter_freq_rad_s": 60.0,
+    "nominal_margin_deg": 0.3,
     "guard_margin_deg": 0.05,
-    "acc_reserve_norm": 0.15,
-    "lead_threshold_g": 0.05,
+    "acc_reserve_norm": 0.2,
+    "lead_threshold_g": 0.1,
 }
 
 
@@ -64,14 +64,16 @@ class Follower:
         return x_new, v_new
 
 
-def saturate(x, w):
-    """C1 saturation: k x inside 1 - w, a parabola to +-1 with zero slope at +-1."""
-    k = 2.0 / (2.0 - w)
-    a = abs(x)
-    if a <= 1.0 - w:
-        y = k * a
+def saturate(x, w, w_low=0.0):
+    """C1 saturation: slope 1 through 0; towards G_max (x < 0) a cubic Hermite landing over the
+    last ``w`` reaching -1 at x = -1 with zero slope; towards the baseline the same over ``w_low``
+    (0: a plain clamp at +1, which G_act >= g_low never crosses)."""
+    a, width = (-x, w) if x < 0 else (x, w_low)
+    if a <= 1.0 - width:
+        y = min(a, 1.0)
     elif a < 1.0:
-        y = 1.0 - k * (1.0 - a) ** 2 / (2.0 * w)
+        t = (a - (1.0 - width)) / width
+        y = 1.0 - width + width * (t + t * t - t**3)
     else:
         y = 1.0
     return -y if x < 0 else y
@@ -81,31 +83,56 @@ def lookup_norm(g_act, g_max, p):
     width = g_max - p["g_low_g"]
     if not width > 1e-9:
         return 1.0 if g_act <= p["g_low_g"] else -1.0
-    return saturate(1.0 - 2.0 * (g_act - p["g_low_g"]) / width, p["soft_clamp_width_norm"])
+    w_low = p["soft_clamp_width_norm"] if p.get("g_scale_min_g", 1.4) < p["g_low_g"] else 0.0
+    return saturate(1.0 - 2.0 * (g_act - p["g_low_g"]) / width, p["soft_clamp_width_norm"], w_low)
 
 
-def envelope(x0, th, c, w_lo, w_hi, a_brake, dt):
+def theta_range(g_lo, g_hi, radius_m, yaw_rate_max_rad_s):
+    """The true angle's reachable range [rad]: atan(sqrt(G^2 - 1)) at the scaling's lowest and
+    highest simulator G, capped by the arm's yaw-rate limit."""
+    th = lambda g: math.atan(math.sqrt(max(g * g - 1.0, 0.0)))  # noqa: E731
+    cap = (
+        math.atan(radius_m * yaw_rate_max_rad_s**2 / 9.80665)
+        if math.isfinite(yaw_rate_max_rad_s)
+        else math.pi / 2
+    )
+    return min(th(g_lo), cap), min(th(g_hi), cap)
+
+
+def envelope(x0, th, c, w_lo, w_hi, a_brake, dt, th_range=(-math.inf, math.inf)):
     """Range of the next cabin rate keeping the cabin able to stop inside [th - c, th + c] for
-    true-angle rates in [w_lo, w_hi], stopping distance s^2 / (2 a) + s dt."""
+    true-angle rates in [w_lo, w_hi], stopping distance s^2 / (2 a) + s dt; a true angle that
+    would pass the end of its range ``th_range`` stops there, and an edge that stops before the
+    cabin has matched its rate only needs to be reached no sooner than it stops."""
 
     def closing(room):
         return a_brake * (-2.0 * dt + math.sqrt(4.0 * dt * dt + 2.0 * room / a_brake))
 
+    def closing_until(room, w_abs, t_stop):
+        s1 = closing(room)
+        if not t_stop * a_brake < s1:
+            return s1
+        s2 = (room + 0.5 * a_brake * t_stop**2) / (t_stop + 2.0 * dt)
+        return max(s2, s1) if a_brake * t_stop <= s2 <= w_abs + a_brake * t_stop else s1
+
+    t_floor = max((th - th_range[0]) / -w_lo, 0.0) if w_lo < 0 else math.inf
+    t_ceiling = max((th_range[1] - th) / w_hi, 0.0) if w_hi > 0 else math.inf
     room_hi = c - (x0 + w_lo * dt - th)
-    hi = w_lo + closing(room_hi) if room_hi >= 0 else w_lo + room_hi / dt
+    hi = w_lo + closing_until(room_hi, -w_lo, t_floor) if room_hi >= 0 else w_lo + room_hi / dt
     room_lo = c + (x0 + w_hi * dt - th)
-    lo = w_hi - closing(room_lo) if room_lo >= 0 else w_hi - room_lo / dt
+    lo = w_hi - closing_until(room_lo, w_hi, t_ceiling) if room_lo >= 0 else w_hi - room_lo / dt
     return lo, hi
 
 
-def guard_rate(proposed, x0, v0, theta_true, c_guard, w, a_brake, a_max, v_max, dt_s):
+def guard_rate(proposed, x0, v0, theta_true, c_guard, w, a_brake, a_max, v_max, dt_s, th_range):
     """The tube guard: ``proposed`` (the next cabin rate) narrowed to the braking envelope for
-    true-angle rates ``w = (w_lo, w_hi, w_now)``; if that is empty, for the present rate alone;
-    if that is empty too, its middle. Then the drive's own rate and acceleration limits."""
+    true-angle rates ``w = (w_lo, w_hi, w_now)`` within the true angle's range ``th_range``; if
+    that is empty, for the present rate alone; if that is empty too, its middle. Then the
+    drive's own rate and acceleration limits."""
     w_lo, w_hi, w_now = w
-    lo, hi = envelope(x0, theta_true, c_guard, w_lo, w_hi, a_brake, dt_s)
+    lo, hi = envelope(x0, theta_true, c_guard, w_lo, w_hi, a_brake, dt_s, th_range)
     if lo > hi:
-        lo, hi = envelope(x0, theta_true, c_guard, w_now, w_now, a_brake, dt_s)
+        lo, hi = envelope(x0, theta_true, c_guard, w_now, w_now, a_brake, dt_s, th_range)
         if lo > hi:
             lo = hi = 0.5 * (lo + hi)
     acc_dt = a_max * dt_s * (1.0 - 1e-9)
@@ -177,6 +204,8 @@ def cue_smooth(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0, smooth=None):
     lo_t, hi_t = r(plat["tilt_min_deg"]), r(plat["tilt_max_deg"])
     reserve = p["acc_reserve_norm"]
     yaw_acc = r(plat["yaw_acc_max_deg_s2"])
+    # The default G scaling: simulator G 1.4 to 3.0.
+    th_range = theta_range(1.4, 3.0, plat["arm_radius_m"], r(plat["yaw_rate_max_deg_s"]))
 
     n = nz.size
     u_raw = c_nom * np.array([lookup_norm(g_act[k], g_max[k], p) for k in range(n)])
@@ -205,7 +234,7 @@ def cue_smooth(nz_g, stick_pitch_lbf, dt_s, platform, caz_deg=5.0, smooth=None):
                 elif lead < -p["lead_threshold_g"]:
                     w_lo = min(w_lo, -jump)
             v = guard_rate(
-                vp, x0, v0, theta_true[k], c_guard, (w_lo, w_hi, w_now), a_brake, a_max, v_max, dt_s
+                vp, x0, v0, theta_true[k], c_guard, (w_lo, w_hi, w_now), a_brake, a_max, v_max, dt_s, th_range
             )
             cmd[k] = xp if v == vp else x0 + v * dt_s
             tilt.step(cmd[k])

@@ -17,6 +17,10 @@ def validate_config(config: dict[str, Any], dt_s: float) -> dict[str, Any]:
 
 OUTPUT_COLUMNS: list[str]
 
+def conditioning_info(config: dict[str, Any], dt_s: float) -> dict[str, Any]:
+    """``active``, ``nz_cutoff_hz``, ``stick_cutoff_hz`` [Hz] (as applied) and ``nz_lag_s``,
+    ``stick_lag_s`` [s] of the input conditioning for ``config`` at ``dt_s``."""
+
 def cue_columns(
     config: dict[str, Any],
     dt_s: float,

@@ -55,6 +55,83 @@ def _platform_option(default_note: str = "desdemona, or the file's preset"):
     )
 
 
+# The options that say how a log is read and conditioned, shared by `cue` and `bound`.
+ResampleOpt = Annotated[
+    float | None, typer.Option("--resample", metavar="HZ", help="Resample the log to HZ first.")
+]
+MapOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--map",
+        metavar='COLUMN="HEADER"',
+        help='Which header holds an input column, e.g. nz_g="Nz pilot" or t_s="stamp [ms]" '
+        "(repeatable; over the config's [columns]).",
+    ),
+]
+NzUnitsOpt = Annotated[
+    str | None,
+    typer.Option("--nz-units", help="What a nz column without unit holds: g, or m/s2 (÷ 9.80665)."),
+]
+GapsOpt = Annotated[
+    str,
+    typer.Option("--gaps", help="Missing samples: refuse, or bridge (held and flagged by the core)."),
+]
+PrefilterOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--nz-prefilter-hz",
+        metavar="HZ",
+        help="Low-pass nz at HZ before the core (second order; off by default). The core's own "
+        "conditioning (--conditioning) is the one the live server and the C ABI share.",
+    ),
+]
+ConditioningOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--conditioning",
+        help="Input conditioning in the core: auto (coham-smooth and predictive; Rocket Man and "
+        "COHAM in paper mode), on (every filter) or off; default: the config's (auto).",
+    ),
+]
+
+
+def _with_conditioning(cfg: CueConfig, mode: str | None) -> CueConfig:
+    """``cfg`` with ``[conditioning] mode`` set from the command line (checked by the core)."""
+    if mode is None:
+        return cfg
+    from coham.config import merge
+
+    return merge(cfg, {"conditioning": {"mode": mode}}, source="--conditioning")
+
+
+def _print_run_report(r: Any) -> None:
+    """:func:`_print_input_report` for a run read from a file (its provenance's config)."""
+    from coham.cli_common import err_console
+    from coham.metrics.inputs import input_report, report_lines, warnings_of
+
+    if "mismatch_deg" not in r.data or "t_s" not in r.data:
+        return
+    config = (r.meta or {}).get("config")
+    rep = input_report(r.data, config if isinstance(config, dict) else None)
+    for line in report_lines(rep, r.filter):
+        console.print(escape(line), highlight=False, soft_wrap=True)
+    for w in warnings_of(rep, r.filter):
+        err_console.print(f"[bold yellow]warning:[/] {escape(w)}", highlight=False, soft_wrap=True)
+
+
+def _print_input_report(out: Any, cfg: CueConfig) -> None:
+    """What happened to the log (faults, noise, conditioning, drive limits, CAZ) and the
+    warnings with their fix."""
+    from coham.cli_common import err_console
+    from coham.metrics.inputs import input_report, report_lines, warnings_of
+
+    rep = input_report(out, cfg.to_dict())
+    for line in report_lines(rep, cfg.filter):
+        console.print(escape(line), highlight=False, soft_wrap=True)
+    for w in warnings_of(rep, cfg.filter):
+        err_console.print(f"[bold yellow]warning:[/] {escape(w)}", highlight=False, soft_wrap=True)
+
+
 def _version(value: bool) -> None:
     if value:
         console.print(f"coham {__version__}")
@@ -87,32 +164,15 @@ def cue_cmd(
     config: Annotated[
         Path | None, typer.Option("--config", help="TOML overriding the preset's fields.")
     ] = None,
-    resample: Annotated[
-        float | None, typer.Option("--resample", metavar="HZ", help="Resample the log to HZ first.")
-    ] = None,
-    map_: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--map",
-            metavar='COLUMN="HEADER"',
-            help='Which header holds an input column, e.g. nz_g="Nz pilot" or t_s="stamp [ms]" '
-            "(repeatable; over the config's [columns]).",
-        ),
-    ] = None,
-    nz_units: Annotated[
-        str | None,
-        typer.Option("--nz-units", help="What a nz column without unit holds: g, or m/s2 (÷ 9.80665)."),
-    ] = None,
-    gaps: Annotated[
-        str,
-        typer.Option("--gaps", help="Missing samples: refuse, or bridge (held and flagged by the core)."),
-    ] = "refuse",
-    nz_prefilter_hz: Annotated[
-        float | None,
-        typer.Option("--nz-prefilter-hz", metavar="HZ", help="Low-pass nz at HZ first (off by default)."),
-    ] = None,
+    resample: ResampleOpt = None,
+    map_: MapOpt = None,
+    nz_units: NzUnitsOpt = None,
+    gaps: GapsOpt = "refuse",
+    nz_prefilter_hz: PrefilterOpt = None,
+    conditioning: ConditioningOpt = None,
 ) -> None:
-    """Cue a recorded log: cabin and centrifuge commands with Coriolis measures."""
+    """Cue a recorded log: cabin and centrifuge commands with Coriolis measures, then what
+    happened to the log (faults, noise, conditioning, drive limits, CAZ) with warnings."""
     import warnings
 
     from coham.cli_common import err_console
@@ -122,6 +182,7 @@ def cue_cmd(
         if output.resolve() == input.resolve():
             raise InputError(f"{output}: refusing to write the output onto the input log")
         cfg, platform_name = _config(filter, platform, config)
+        cfg = _with_conditioning(cfg, conditioning)
         columns = column_mapping(map_, config)
         with console.status(f"reading {escape(str(input))}"):
             log = read_table(input)
@@ -156,8 +217,10 @@ def cue_cmd(
         raise _fail(e) from None
     console.print(
         f"wrote {escape(str(output))} ({len(out):,} samples, filter {cfg.filter}, platform "
-        f"{platform_name}, dt {dt_s:g} s)"
+        f"{platform_name}, dt {dt_s:g} s)",
+        soft_wrap=True,
     )
+    _print_input_report(out, cfg)
 
 
 def _summary_table(title: str, s: dict[str, Any]) -> Table:
@@ -246,9 +309,11 @@ def summary_cmd(
         doc = next(iter(summaries.values())) if len(summaries) == 1 else summaries
         echo(json.dumps(json_safe(doc), indent=2, allow_nan=False))
         return
-    for what, s in summaries.items():
-        title = f"{output} ({what}): {s['duration_s']:.1f} s, {len(s['onsets'])} G onsets"
+    for r in runs:
+        s = summaries[r.label]
+        title = f"{output} ({r.label}): {s['duration_s']:.1f} s, {len(s['onsets'])} G onsets"
         console.print(_summary_table(escape(title), s))
+        _print_run_report(r)
         if "perception" in s:
             console.print(_perception_table(s["perception"]))
         console.print(_onset_table(s["onsets"]))
@@ -436,29 +501,61 @@ def bound_cmd(
         str, typer.Option("--objective", help="peak-rate, peak-coriolis, rms-rate or rms-coriolis.")
     ] = "peak-rate",
     as_json: Annotated[bool, typer.Option("--json", help="Print the bound's record as JSON.")] = False,
+    resample: ResampleOpt = None,
+    map_: MapOpt = None,
+    nz_units: NzUnitsOpt = None,
+    gaps: GapsOpt = "refuse",
+    nz_prefilter_hz: PrefilterOpt = None,
+    conditioning: Annotated[
+        str | None,
+        typer.Option(
+            "--conditioning",
+            help="For a log: the arm's input conditioning, on (default: the bound of the filters "
+            "that run conditioned, coham-smooth and predictive by default) or off (the raw input, "
+            "as Rocket Man and COHAM in paper mode see it).",
+        ),
+    ] = None,
 ) -> None:
     """The acausal optimal cabin path for the log's own true angle, inside the CAZ and the tilt
     drive's limits: the limit of what any filter could achieve on this flight and platform.
     No online filter can beat it (any filter's path that stays inside the same CAZ and limits is
-    one of the paths it optimises over)."""
+    one of the paths it optimises over). A log is read as `coham cue` reads it (the same input
+    options, recorded in the provenance); a run's own true angle is used as it is."""
     from coham.bound import OBJECTIVES, solve_bound
+    from coham.logs import column_mapping
 
     try:
         if objective not in OBJECTIVES:
             raise InputError(f"--objective: expected one of {', '.join(OBJECTIVES)}, got {objective!r}")
         if output.resolve() == input.resolve():
             raise InputError(f"{output}: refusing to write the output onto the input")
+        if conditioning not in (None, "on", "off"):
+            raise InputError(f"--conditioning: expected on or off, got {conditioning!r}")
         cfg, platform_name = _config("rocketman", platform, config)
+        cfg = _with_conditioning(cfg, "off" if conditioning == "off" else "on")
+        options = {
+            "resample_hz": resample,
+            "columns": column_mapping(map_, config),
+            "nz_units": nz_units,
+            "gaps": gaps,
+            "nz_prefilter_hz": nz_prefilter_hz,
+        }
         with console.status(f"reading {escape(str(input))}"):
             df, input_meta = read_run(input)
-            run = _bound_input(df, cfg)
+            run = _bound_input(df, cfg, options, str(input))
         with console.status(f"solving the {objective} bound over {len(run):,} samples"):
             path, info = solve_bound(
                 run, objective, tilt=cfg.platform, caz=(cfg.caz.g_sim_g, cfg.caz.half_width_deg)
             )
         dt_s = float(run.t_s.iloc[1] - run.t_s.iloc[0])
         meta = provenance.make(
-            info["filter"], platform_name, cfg.to_dict(), input, 1.0 / dt_s, bound=json_safe(info)
+            info["filter"],
+            platform_name,
+            cfg.to_dict(),
+            input,
+            1.0 / dt_s,
+            bound=json_safe(info),
+            input_options=run.attrs.get("input_options"),
         )
         if input_meta and input_meta.get("input"):
             # A bound on a run is a bound on that run's log: keep the log as the input (so the
@@ -471,25 +568,35 @@ def bound_cmd(
     if as_json:
         echo(json.dumps(json_safe(info), indent=2, allow_nan=False))
         return
+    unit = "deg/s" if objective.endswith("rate") else "deg/s²"
     console.print(
-        f"wrote {escape(str(output))}: {objective} bound {info['bound']:.3f} (path achieves "
-        f"{info['achieved']:.3f}), tube violation {info['tube_violation_deg']:.3g} deg, "
-        f"{info['n_segments']} segments, {info['solve_time_s']:.1f} s"
+        f"wrote {escape(str(output))}: {objective} bound {info['bound']:.3f} {unit} (path achieves "
+        f"{info['achieved']:.3f} {unit}), tube violation {info['tube_violation_deg']:.3g} deg, "
+        f"{info['n_segments']} segments, {info['solve_time_s']:.1f} s",
+        soft_wrap=True,
     )
 
 
-def _bound_input(df: Any, cfg: CueConfig) -> Any:
+def _bound_input(df: Any, cfg: CueConfig, options: dict[str, Any] | None = None, source: str = "log") -> Any:
     """The run a bound is solved on: a cue output as it is, a simulate run's Rocket Man columns,
-    or a raw log cued with Rocket Man on the platform (the true angle does not depend on the
-    filter)."""
+    or a raw log read with the input ``options`` (those of :func:`coham.cue`) and cued with
+    Rocket Man on the platform and conditioning of ``cfg`` (the true angle does not depend on
+    the filter, only on the arm's input)."""
     from coham.bound import REQUIRED_COLUMNS, run_from_simulation
 
-    if all(c in df.columns for c in REQUIRED_COLUMNS):
-        return df
+    opts = {k: v for k, v in (options or {}).items() if v is not None}
+    is_run = all(c in df.columns for c in REQUIRED_COLUMNS)
     prefixes = [c[: -len("_theta_true_deg")] for c in df.columns if str(c).endswith("_theta_true_deg")]
+    if (is_run or prefixes) and {k for k in opts if k != "gaps" or opts[k] != "refuse"}:
+        raise InputError(
+            f"{source}: input options ({', '.join(sorted(opts))}) apply to a log; this is a run, "
+            "whose true angle is used as it was cued"
+        )
+    if is_run:
+        return df
     if prefixes:  # a simulate run: every filter's columns hold the same arm and true angle
         return run_from_simulation(df, prefixes[0])
-    return cue(df, config=cfg.with_filter("rocketman"))
+    return cue(df, config=cfg.with_filter("rocketman"), source=source, **opts)
 
 
 def example_log_path() -> Path:
@@ -1038,3 +1145,7 @@ def main() -> None:
 from coham.experiment.cli import app as _experiment_app  # noqa: E402
 
 app.add_typer(_experiment_app, name="experiment")
+
+from coham.corpus.cli import app as _corpus_app  # noqa: E402
+
+app.add_typer(_corpus_app, name="corpus")

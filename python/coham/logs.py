@@ -390,6 +390,28 @@ class CheckedLog:
     options: dict[str, Any]
 
 
+def uniform_dt_s(t_s: np.ndarray, source: str = "log", label: str = "t_s") -> float:
+    """The sample time of a uniformly sampled ``t_s`` (the mean step); refused, naming the
+    first row whose step differs from the median by more than ``UNIFORM_RTOL`` of it. The one
+    rule for a run's time, wherever a run is read (the bound, perception, summaries)."""
+    t = np.asarray(t_s, dtype=float)
+    if t.size < 2:
+        raise InputError(f"{source}: column {label}: expected at least 2 samples, got {t.size}")
+    steps = np.diff(t)
+    med = float(np.median(steps))
+    if not (med > 0 and np.isfinite(med)):
+        raise InputError(f"{source}: column {label}: time must increase strictly")
+    off = np.flatnonzero(~(np.abs(steps - med) <= UNIFORM_RTOL * med))
+    if off.size:
+        i = int(off[0]) + 1
+        raise InputError(
+            f"{source}: column {label} {_row_ref(t, i)}: samples must be uniform, but the step to "
+            f"this row is {steps[i - 1]:.6g} s against a median step of {med:.6g} s; resample "
+            f"the log (CLI: --resample HZ; Python: resample_hz=HZ)"
+        )
+    return float((t[-1] - t[0]) / (t.size - 1))
+
+
 def check_arrays(
     t: np.ndarray,
     nz: np.ndarray,
@@ -476,6 +498,11 @@ def check_arrays(
         new_nz[pos], new_stick[pos] = nz, stick
         t, nz, stick = new_t, new_nz, new_stick
     dt_s = (t[-1] - t[0]) / (t.size - 1)
+    new_steps = np.diff(t)
+    if not (np.abs(new_steps - np.median(new_steps)) <= UNIFORM_RTOL * med).all():
+        # Uniform only within the stamps' resolution (integer ms at 60 Hz): the cueing runs on
+        # the uniform grid, and so does every file it writes.
+        t = t[0] + np.arange(t.size) * dt_s
     return t, nz, stick, float(dt_s), bridged
 
 

@@ -281,6 +281,14 @@ fn campaign(seed: u64, steps: u64) -> Tally {
                 set(&mut cfg, name, v);
             }
         }
+        if rng.chance(0.5) {
+            let mode = [c"auto", c"on", c"off"][rng.below(3)];
+            // SAFETY: NUL-terminated names.
+            let r = unsafe {
+                coham_config_set_choice(&mut *cfg, c"conditioning.mode".as_ptr(), mode.as_ptr())
+            };
+            assert_eq!(r, CohamResult::CohamOk);
+        }
         if rng.chance(0.3) {
             let (x, y) = redraw_table(&mut rng, 0.5, 10.0, 0.5, 8.0);
             // SAFETY: `x` and `y` hold `x.len()` doubles.

@@ -81,6 +81,16 @@ impl Table {
         &self.y[..self.len]
     }
 
+    /// The smallest y value.
+    pub fn y_min(&self) -> f64 {
+        self.ys().iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// The largest y value.
+    pub fn y_max(&self) -> f64 {
+        self.ys().iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+
     /// Evaluate with clamped linear interpolation. A NaN `x` yields the first y value (callers
     /// validate input first; this keeps the output finite regardless).
     #[inline]

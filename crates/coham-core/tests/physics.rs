@@ -348,9 +348,23 @@ fn any_config() -> impl Strategy<Value = (CueConfig, f64)> {
         (2.0f64..8.0, 2.0f64..8.0),
         prop_oneof![Just(0.001), Just(0.01), Just(1.0 / 120.0), Just(0.02)],
         prop_oneof![1 => Just(None), 3 => any_filter_params().prop_map(Some)],
+        (
+            0usize..3,
+            prop_oneof![1 => Just(f64::INFINITY), 4 => 0.5f64..200.0],
+            prop_oneof![1 => Just(f64::INFINITY), 4 => 0.5f64..200.0],
+        ),
     )
         .prop_map(
-            |(preset, filter, (tr, ta, ya, yj), (tmin, span, r), (c1, c2), dt, params)| {
+            |(
+                preset,
+                filter,
+                (tr, ta, ya, yj),
+                (tmin, span, r),
+                (c1, c2),
+                dt,
+                params,
+                (mode, fnz, fst),
+            )| {
                 let mut cfg =
                     CueConfig::preset(PlatformConfig::PRESETS[preset], FilterKind::ALL[filter])
                         .unwrap();
@@ -363,6 +377,15 @@ fn any_config() -> impl Strategy<Value = (CueConfig, f64)> {
                 if let Some((coham, smooth, predictive)) = params {
                     (cfg.coham, cfg.coham_smooth, cfg.predictive) = (coham, smooth, predictive);
                 }
+                cfg.conditioning = coham_core::ConditioningConfig {
+                    mode: [
+                        coham_core::ConditioningMode::Auto,
+                        coham_core::ConditioningMode::On,
+                        coham_core::ConditioningMode::Off,
+                    ][mode],
+                    nz_cutoff_hz: fnz,
+                    stick_cutoff_hz: fst,
+                };
                 (cfg, dt)
             },
         )

@@ -275,6 +275,26 @@ fn validate_config<'py>(
     config_to_dict(py, &cfg)
 }
 
+/// What the input conditioning does for `config` at `dt_s`: whether it is active for the
+/// config's filter, each channel's cut-off as applied [Hz] (`inf`: unfiltered) and its delay of
+/// slow signals [s].
+#[pyfunction]
+fn conditioning_info<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyDict>,
+    dt_s: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let cue = build(config, dt_s)?;
+    let c = cue.conditioning();
+    let d = PyDict::new(py);
+    d.set_item("active", c.is_active())?;
+    d.set_item("nz_cutoff_hz", c.nz().cutoff_hz())?;
+    d.set_item("stick_cutoff_hz", c.stick().cutoff_hz())?;
+    d.set_item("nz_lag_s", c.nz().lag_s(dt_s))?;
+    d.set_item("stick_lag_s", c.stick().lag_s(dt_s))?;
+    Ok(d)
+}
+
 /// The config schema: one dict per field, in TOML order (`section`, `name`, `kind` = `number`
 /// | `table` | `choice`, and `unit`, `doc`, `x_name`/`y_name`, `options` as they apply).
 #[pyfunction]
@@ -1024,6 +1044,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(validate_config, m)?)?;
     m.add_function(wrap_pyfunction!(config_schema, m)?)?;
+    m.add_function(wrap_pyfunction!(conditioning_info, m)?)?;
     m.add_function(wrap_pyfunction!(output_columns, m)?)?;
     m.add_function(wrap_pyfunction!(column_table, m)?)?;
     m.add_function(wrap_pyfunction!(cue_columns, m)?)?;

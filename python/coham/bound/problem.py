@@ -26,6 +26,7 @@ from scipy import sparse
 from coham.cueing import output_columns
 from coham.errors import ConfigError, InputError
 from coham.io import INPUT_COLUMNS
+from coham.logs import uniform_dt_s
 
 #: Columns :func:`solve_bound` needs in a cued run.
 REQUIRED_COLUMNS: tuple[str, ...] = (
@@ -36,8 +37,6 @@ REQUIRED_COLUMNS: tuple[str, ...] = (
     "g_act_g",
     "g_sim_g",
 )
-#: Relative tolerance on the uniformity of ``t_s`` (as the core's input check, per step).
-DT_REL_TOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -261,17 +260,7 @@ def run_data(run: pd.DataFrame) -> RunData:
             raise InputError(f"bound: column {c} row {bad[0]}: expected a finite number, got {a[bad[0]]}")
         cols[c] = a
     t = cols["t_s"]
-    steps = np.diff(t)
-    dt = float((t[-1] - t[0]) / (t.size - 1))
-    if not dt > 0:
-        raise InputError("bound: column t_s: expected strictly increasing times")
-    off = np.flatnonzero(np.abs(steps - dt) > DT_REL_TOL * dt + 1e-12)
-    if off.size:
-        k = int(off[0]) + 1
-        raise InputError(
-            f"bound: column t_s row {k} (t_s = {t[k]}): samples must be uniform, but this step is "
-            f"{steps[k - 1]} s against a mean of {dt} s"
-        )
+    dt = uniform_dt_s(t, "bound")
     th = cols["theta_true_deg"]
     vt = np.concatenate(([0.0], np.diff(th) / dt))
     at = np.concatenate(([0.0], np.diff(vt) / dt))

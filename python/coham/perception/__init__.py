@@ -56,14 +56,9 @@ METRIC_LABELS = {
 
 def sample_time_s(t_s: np.ndarray) -> float:
     """The uniform sample time of ``t_s``; refused (naming ``t_s``) if not uniform."""
-    t = np.asarray(t_s, dtype=float)
-    if t.size < 2:
-        raise InputError("t_s: at least two samples needed")
-    d = np.diff(t)
-    dt = float(np.median(d))
-    if not dt > 0 or np.max(np.abs(d - dt)) > 1e-6 * max(dt, 1e-9) + 1e-9:
-        raise InputError("t_s: samples must be uniformly spaced (resample the file first)")
-    return dt
+    from coham.logs import uniform_dt_s
+
+    return uniform_dt_s(t_s, "perception")
 
 
 def _model(model: str) -> set[str]:

@@ -2,25 +2,28 @@
 //!
 //! It keeps COHAM's structure (`G_maxunf`, LP2 -> `G_max`, a lookup from `[g_low, G_max]` onto
 //! `[+caz, -caz]`), with its own parameters (section `[coham_smooth]`: the same four as
-//! `[coham]`, with a faster LP2 by default, 3 rad/s: at the paper's 1 rad/s `G_max` lags the
+//! `[coham]`, with a faster LP2 by default, 4 rad/s: at the paper's 1 rad/s `G_max` lags the
 //! 1-1.5 s onsets of our logs and the lookup saturates early), and changes three things:
 //!
-//! 1. **A C1 lookup, smoothed.** The paper clamps the interpolation, which leaves corners in the cabin
+//! 1. **A C1 lookup.** The paper clamps the interpolation, which leaves corners in the cabin
 //!    angle, hence acceleration spikes. Here the normalised lookup `x = 1 - 2 f`,
-//!    `f = (G_act - g_low) / (G_max - g_low)`, goes through a C1 saturation: `s(x) = k x` for
-//!    `|x| <= 1 - w`, `sign(x) (1 - k (1 - |x|)^2 / (2 w))` for `1 - w < |x| < 1`, `sign(x)`
-//!    beyond, with `k = 2 / (2 - w)` so that `s` reaches `+-1` exactly at `x = +-1` (the
-//!    baseline and the predicted peak, as in the paper) with zero slope. The deviation then
-//!    passes a critically damped second-order low-pass (10 rad/s): its impulse response is
-//!    non-negative, so it never leaves `[-c, c]`, and it removes the fast part of the lookup's
-//!    motion (the stick's tremor through `G_lead`, fast onsets through the saturation), so the
-//!    command's acceleration stays below Rocket Man's on an ideal platform.
+//!    `f = (G_act - g_low) / (G_max - g_low)`, goes through a C1 saturation: `s(x) = x` through
+//!    the middle, and towards `G_max` a cubic Hermite landing over the last `w` of the range,
+//!    `s = -(1 - w + w (t + t^2 - t^3))` with `t = (|x| - (1 - w)) / w`, which reaches -1 at
+//!    `x = -1` with zero slope. Towards the baseline no landing is needed where `G_act` cannot
+//!    fall below `g_low` (the G scaling's floor at or above it, as by default): `x` never passes
+//!    1 there, and a landing would only flatten the lookup where gentle pulls live; where it
+//!    can, the same landing is used. The deviation then passes a critically damped second-order
+//!    low-pass (60 rad/s): its impulse response is non-negative, so it never leaves `[-c, c]`,
+//!    and it takes the sample-to-sample steps out of the lookup's motion. (The input's tremor
+//!    and noise are the input conditioning's, `crate::conditioning`.)
 //! 2. **Drive-aware shaping.** The filter plans the cabin's motion itself with the tilt drive's
 //!    rate and acceleration limits, so the drive can follow the command exactly. Each sample it
 //!    proposes the limit-respecting approach to the nominal command (the follower law of
 //!    [`crate::limiter`] with part of the acceleration held in reserve), then the
 //!    [`TubeGuard`](super::guard::TubeGuard) keeps the next cabin state inside a braking envelope
-//!    of the CAZ tube for the changes of the true angle's rate that the arm can make next.
+//!    of the CAZ tube for the changes of the true angle's rate that the arm can make next (and no
+//!    further than the true angle's range: it stops at the angle of the scaling's floor).
 //! 3. **A G-dependent CAZ** (the `[caz]` table at `G_act`, the paper's recommendation) and an
 //!    optional **return to true alignment** in steady flight: after `return_after_s` with the arm
 //!    at rest and the stick asking for the G the arm gives, the deviation decays towards zero at
@@ -28,7 +31,8 @@
 //!    restores it at the same rate scaled by `restore_factor`. Off by default (`inf`).
 //!
 //! On an ideal platform (no tilt limits) the shaping is the identity and the filter is COHAM with
-//! the C1 lookup, inside the CAZ by construction.
+//! the C1 lookup, inside the CAZ by construction. The defaults were chosen on the corpus of
+//! realistic logs (docs/corpus.md, docs/filters.md: how).
 
 use super::coham::{Coham, CohamConfig, CohamState};
 use super::guard::TubeGuard;
@@ -71,15 +75,15 @@ impl Default for CohamSmoothConfig {
     fn default() -> Self {
         CohamSmoothConfig {
             coham: CohamConfig {
-                lp2_natural_freq_rad_s: 3.0,
+                lp2_natural_freq_rad_s: 4.0,
                 ..CohamConfig::default()
             },
-            soft_clamp_width_norm: 0.3,
-            deviation_filter_freq_rad_s: 10.0,
-            nominal_margin_deg: 0.4,
+            soft_clamp_width_norm: 0.5,
+            deviation_filter_freq_rad_s: 60.0,
+            nominal_margin_deg: 0.3,
             guard_margin_deg: 0.05,
-            acc_reserve_norm: 0.15,
-            lead_threshold_g: 0.05,
+            acc_reserve_norm: 0.2,
+            lead_threshold_g: 0.1,
             return_after_s: f64::INFINITY,
             return_rate_deg_s: 0.3,
             restore_factor: 10.0,
@@ -171,10 +175,10 @@ impl CohamSmoothConfig {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CohamSmooth {
     coham: Coham,
-    /// Slope `k` of the linear part of the C1 saturation, `k / (2 w)` and `1 - w`.
-    sat_k: f64,
-    sat_q: f64,
-    sat_lin: f64,
+    /// Width of the C1 saturation's landing towards `G_max`, and towards the baseline (0 where
+    /// `G_act` cannot fall below `g_low`).
+    sat_w: f64,
+    sat_w_low: f64,
     nominal_margin_rad: f64,
     /// Critically damped low-pass on the deviation.
     deviation_lp: Lp2,
@@ -205,14 +209,23 @@ pub struct CohamSmoothState {
 }
 
 impl CohamSmooth {
-    /// The C1 saturation `s(x)` of the module docs.
+    /// The C1 saturation `s(x)` of the module docs: slope 1 through 0; towards `G_max`
+    /// (`x < 0`) a cubic landing over the last `w` that reaches -1 at `x = -1` with zero slope;
+    /// towards the baseline (`x > 0`) the same landing only where `G_act` can fall below
+    /// `g_low` (else `x` never passes 1 and the clamp there is never crossed).
     #[inline]
     fn saturate(&self, x: f64) -> f64 {
-        let a = x.abs();
-        let y = if a <= self.sat_lin {
-            self.sat_k * a
+        let (a, w) = if x < 0.0 {
+            (-x, self.sat_w)
+        } else {
+            (x, self.sat_w_low)
+        };
+        let y = if a <= 1.0 - w {
+            a
         } else if a < 1.0 {
-            1.0 - self.sat_q * (1.0 - a) * (1.0 - a)
+            // Hermite from (1 - w, 1 - w) with slope 1 to (1, 1) with slope 0, t in [0, 1].
+            let t = (a - (1.0 - w)) / w;
+            1.0 - w + w * (t + t * t - t * t * t)
         } else {
             1.0
         };
@@ -306,12 +319,29 @@ impl Filter for CohamSmooth {
         Ok(CohamSmooth {
             coham,
             deviation_lp,
-            sat_k: 2.0 / (2.0 - w),
-            sat_q: 2.0 / (2.0 - w) / (2.0 * w),
-            sat_lin: 1.0 - w,
+            sat_w: w,
+            // G_act below g_low only where the scaling's floor is (the landing is then needed).
+            sat_w_low: if config.g_scale.y_min() < c.coham.g_low_g {
+                w
+            } else {
+                0.0
+            },
             nominal_margin_rad: nominal * RAD_PER_DEG,
             approach,
-            guard: TubeGuard::new(p, guard, reserve, lead_threshold_g, true, dt_s),
+            guard: TubeGuard::new(
+                p,
+                guard,
+                reserve,
+                lead_threshold_g,
+                true,
+                super::guard::theta_range_rad(
+                    config.g_scale.y_min(),
+                    config.g_scale.y_max(),
+                    p.arm_radius_m,
+                    p.yaw_rate_max_deg_s * RAD_PER_DEG,
+                ),
+                dt_s,
+            ),
             lead_threshold_g,
             return_after_s: c.return_after_s,
             return_step: return_step.min(1.0),
@@ -393,24 +423,52 @@ mod tests {
         CohamSmooth::try_build(&cfg, 0.01).unwrap()
     }
 
+    fn slope_jump(f: &CohamSmooth, x: f64) -> f64 {
+        let h = 1e-7;
+        let d_left = (f.saturate(x) - f.saturate(x - h)) / h;
+        let d_right = (f.saturate(x + h) - f.saturate(x)) / h;
+        (d_left - d_right).abs()
+    }
+
     #[test]
-    fn saturation_is_c1_and_reaches_one_at_the_ends() {
+    fn saturation_is_c1_where_it_is_crossed_and_reaches_one_at_the_ends() {
         let f = built();
         assert_eq!(f.saturate(1.0), 1.0);
         assert_eq!(f.saturate(-1.0), -1.0);
         assert_eq!(f.saturate(3.0), 1.0);
+        assert_eq!(f.saturate(-3.0), -1.0);
         assert_eq!(f.saturate(0.0), 0.0);
-        let h = 1e-7;
+        // Towards G_max: C1 through the landing (width 0.5 by default), zero slope at -1.
         for x in [
-            -1.2, -1.0, -0.95, -0.7, -0.3, 0.2, 0.69, 0.7, 0.71, 0.9, 0.999, 1.0, 1.1,
+            -1.2, -1.0, -0.95, -0.7, -0.5, -0.49, -0.3, 0.0, 0.2, 0.7, 0.999,
         ] {
-            let d_left = (f.saturate(x) - f.saturate(x - h)) / h;
-            let d_right = (f.saturate(x + h) - f.saturate(x)) / h;
-            assert!(
-                (d_left - d_right).abs() < 1e-5,
-                "slope jumps at {x}: {d_left} vs {d_right}"
-            );
+            assert!(slope_jump(&f, x) < 1e-5, "slope jumps at {x}");
             assert!(f.saturate(x).abs() <= 1.0);
         }
+        assert!(
+            ((f.saturate(-1.0 + 1e-6) + 1.0) / 1e-6).abs() < 1e-3,
+            "flat at -1"
+        );
+        // Towards the baseline, with the default scaling (floor 1.4 G = g_low): the lookup is
+        // linear all the way, so gentle pulls see its whole slope. Its clamp at x = 1 is never
+        // crossed: G_act is never below g_low.
+        for x in [0.1, 0.5, 0.9, 0.99, 1.0] {
+            assert_eq!(f.saturate(x), x);
+        }
+        assert!(slope_jump(&f, 1.0) > 0.9);
+    }
+
+    #[test]
+    fn with_a_baseline_below_g_low_the_baseline_end_lands_too() {
+        let mut cfg = CueConfig {
+            filter: super::super::FilterKind::CohamSmooth,
+            ..CueConfig::default()
+        };
+        cfg.coham_smooth.coham.g_low_g = 1.5;
+        let f = CohamSmooth::try_build(&cfg, 0.01).unwrap();
+        for x in [0.3, 0.5, 0.51, 0.9, 1.0, 1.1] {
+            assert!(slope_jump(&f, x) < 1e-5, "slope jumps at {x}");
+        }
+        assert_eq!(f.saturate(1.0), 1.0);
     }
 }

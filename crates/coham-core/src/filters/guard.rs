@@ -45,7 +45,20 @@ pub struct TubeGuard {
     lead_threshold_g: f64,
     margin_rad: f64,
     anticipate: bool,
+    /// The range the true angle can reach [rad]: from the lowest simulator G the scaling can
+    /// ask for to the highest the arm can give.
+    theta_lo_rad: f64,
+    theta_hi_rad: f64,
     dt_s: f64,
+}
+
+/// The range `[theta_lo, theta_hi]` [rad] of the true alignment angle for simulator G-levels in
+/// `[g_lo, g_hi]` [G] on an arm of radius `radius_m` whose yaw rate is at most
+/// `yaw_rate_max_rad_s`: `theta = atan(sqrt(G^2 - 1))`, capped at `atan(R Omega_max^2 / g)`.
+pub fn theta_range_rad(g_lo: f64, g_hi: f64, radius_m: f64, yaw_rate_max_rad_s: f64) -> (f64, f64) {
+    let theta = |g: f64| libm::atan(libm::sqrt((g * g - 1.0).max(0.0)));
+    let cap = libm::atan(radius_m * yaw_rate_max_rad_s * yaw_rate_max_rad_s / G0_M_S2);
+    (theta(g_lo).min(cap), theta(g_hi).min(cap))
 }
 
 impl TubeGuard {
@@ -53,13 +66,16 @@ impl TubeGuard {
     /// fraction of the tilt acceleration the filter does not use to approach its command;
     /// `anticipate`: also guard against the arm stopping, and against the jumps the stick
     /// announces (a filter without a forecast of its own); else only against the true angle
-    /// keeping its present rate (a filter that plans on a forecast).
+    /// keeping its present rate (a filter that plans on a forecast). `theta_range_rad` is the
+    /// range the true angle can reach ([`theta_range_rad`]): no anticipated motion of the true
+    /// angle passes it (the arm cannot go below the G the scaling's floor asks for).
     pub fn new(
         platform: &PlatformConfig,
         margin_deg: f64,
         acc_reserve_norm: f64,
         lead_threshold_g: f64,
         anticipate: bool,
+        theta_range_rad: (f64, f64),
         dt_s: f64,
     ) -> Self {
         let acc_max = platform.tilt_acc_max_deg_s2 * RAD_PER_DEG;
@@ -72,6 +88,8 @@ impl TubeGuard {
             lead_threshold_g,
             margin_rad: margin_deg * RAD_PER_DEG,
             anticipate,
+            theta_lo_rad: theta_range_rad.0,
+            theta_hi_rad: theta_range_rad.1,
             dt_s,
         }
     }
@@ -102,22 +120,57 @@ impl TubeGuard {
         a * (-2.0 * h + sqrt(4.0 * h * h + 2.0 * room / a))
     }
 
+    /// The largest closing rate `s >= 0` towards an edge `room >= 0` away that closes in at
+    /// `|w|` for at most `t_stop` more seconds and then stands still (the true angle reaching the
+    /// end of its range). The cabin brakes towards the edge's motion at `a`, so the gap is
+    /// `room - s t + a t^2 / 2` while the edge moves. If the cabin would match the edge's rate
+    /// first (`s / a <= t_stop`) the bound is [`TubeGuard::max_closing_rate`]'s; else the edge
+    /// stops first, and it suffices that the gap is still open then,
+    /// `room - s (t_stop + 2 dt) + a t_stop^2 / 2 >= 0`, with the cabin then moving away from
+    /// the resting edge (`s - a t_stop <= |w|`); where that does not hold, the first bound.
+    #[inline]
+    fn max_closing_rate_until(&self, room: f64, w_abs: f64, t_stop: f64) -> f64 {
+        let s1 = self.max_closing_rate(room);
+        let (a, h) = (self.acc_brake, self.dt_s);
+        if !(t_stop * a < s1) {
+            return s1;
+        }
+        let s2 = (room + 0.5 * a * t_stop * t_stop) / (t_stop + 2.0 * h);
+        if s2 >= a * t_stop && s2 <= w_abs + a * t_stop {
+            s2.max(s1)
+        } else {
+            s1
+        }
+    }
+
     /// Range of the next cabin rate [rad/s] inside the braking envelope of the tube
-    /// `[theta_true - c, theta_true + c]` for true-angle rates in `[w_lo, w_hi]`; may come out
-    /// empty (`lo > hi`).
+    /// `[theta_true - c, theta_true + c]` for true-angle rates in `[w_lo, w_hi]`, the true angle
+    /// stopping at the end of its range; may come out empty (`lo > hi`).
     fn envelope(&self, x0: f64, theta_true: f64, c: f64, w_lo: f64, w_hi: f64) -> (f64, f64) {
         let h = self.dt_s;
+        // How long a falling (rising) true angle can keep its rate before it reaches the
+        // lowest (highest) angle the arm can give.
+        let t_floor = if w_lo < 0.0 {
+            ((theta_true - self.theta_lo_rad) / -w_lo).max(0.0)
+        } else {
+            f64::INFINITY
+        };
+        let t_ceiling = if w_hi > 0.0 {
+            ((self.theta_hi_rad - theta_true) / w_hi).max(0.0)
+        } else {
+            f64::INFINITY
+        };
         // Upper edge: e1 + d(max(v1 - w_lo, 0)) <= c with e1 = x0 + v1 h - theta_true.
         let room_hi = c - (x0 + w_lo * h - theta_true);
         let hi = if room_hi >= 0.0 {
-            w_lo + self.max_closing_rate(room_hi)
+            w_lo + self.max_closing_rate_until(room_hi, -w_lo, t_floor)
         } else {
             w_lo + room_hi / h // below w_lo: the cabin must move away from the edge now
         };
         // Lower edge, mirrored: e1 - d(max(w_hi - v1, 0)) >= -c.
         let room_lo = c + (x0 + w_hi * h - theta_true);
         let lo = if room_lo >= 0.0 {
-            w_hi - self.max_closing_rate(room_lo)
+            w_hi - self.max_closing_rate_until(room_lo, w_hi, t_ceiling)
         } else {
             w_hi - room_lo / h
         };
@@ -176,7 +229,15 @@ mod tests {
 
     #[test]
     fn envelope_brakes_before_the_edge() {
-        let g = TubeGuard::new(&PlatformConfig::desdemona(), 0.0, 0.0, 0.05, true, 0.01);
+        let g = TubeGuard::new(
+            &PlatformConfig::desdemona(),
+            0.0,
+            0.0,
+            0.05,
+            true,
+            (-1.0, 2.0),
+            0.01,
+        );
         // Cabin on the true angle, true angle at rest: the cabin may approach an edge 2 deg away
         // only as fast as it can still stop on it.
         let c = 2.0 * RAD_PER_DEG;

@@ -341,12 +341,12 @@ impl Predictive {
             weights: self.weights,
         };
         let mut prev = input.theta_true_rad;
+        // The lookup's upper end: coham-smooth's G_max for the next sample.
+        let g_max_g = st.smooth.coham.lp2.x[0];
         for j in 0..m {
             pb.dtheta_deg[j] = (prev - f.theta_true_rad[j]) * DEG_PER_RAD;
             prev = f.theta_true_rad[j];
             pb.caz_deg[j] = (f.caz_rad[j] * DEG_PER_RAD - self.tube_margin_deg).max(0.05);
-            // The lookup's upper end: coham-smooth's G_max for the next sample.
-            let g_max_g = st.smooth.coham.lp2.x[0];
             pb.u_pref_deg[j] =
                 self.smooth
                     .nominal_deviation_rad(&st.smooth, f.g_act_g[j], g_max_g, f.caz_rad[j])
@@ -484,6 +484,12 @@ impl Filter for Predictive {
                 reserve,
                 s.lead_threshold_g,
                 false,
+                super::guard::theta_range_rad(
+                    config.g_scale.y_min(),
+                    config.g_scale.y_max(),
+                    p.arm_radius_m,
+                    p.yaw_rate_max_deg_s * RAD_PER_DEG,
+                ),
                 dt_s,
             ),
             forecaster,
