@@ -1,10 +1,13 @@
 //! The whole per-sample path from stick and `Nz` to cabin command, as in the paper's diagram:
 //!
 //! ```text
-//! nz_g ──Calc Gact──> G_demand ──yaw follower──> Omega, dOmega/dt ──> G_act, theta_true ─┐
-//! stick_pitch_lbf ──Calc G-lead──> G_lead ────────────────────────> filter (any kind) ───┴─>
+//! nz_g ──screen, condition──Calc Gact──> G_demand ──yaw follower──> Omega ──> G_act, theta_true ─┐
+//! stick_pitch_lbf ──screen, condition──Calc G-lead──> G_lead ──────────> filter (any kind) ───┴─>
 //!     theta_cmd ──tilt follower──> theta_cabin ──> mismatch, Holly, Omega·theta_dot
 //! ```
+//!
+//! "screen" holds implausible samples and ramps to the safe input after a long fault;
+//! "condition" is [`crate::conditioning`] (the low-passes of the input).
 //!
 //! The cabin aligns with the G-level the arm actually produces (`G_act` from the achieved
 //! `Omega`); with an unlimited arm this is exactly the paper's `G_act`. The filter is any
