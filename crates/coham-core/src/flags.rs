@@ -24,6 +24,15 @@ pub const TUBE_GUARD: u32 = 1 << 9;
 /// `predictive`: the horizon solver did not converge; the filter used its fallback.
 pub const FILTER_FALLBACK: u32 = 1 << 10;
 
+/// The host's time stamp did not advance by the sample time (a host at another rate, a jump, a
+/// clock that went back): the sample was handled as a bad input ([`crate::timecheck`]). Set
+/// only by the entry points that take a time stamp (the C ABI's `coham_cue_step_at`, Python's
+/// `Cueing.step(..., t_s=...)`), never by `Cue::step`. Not in [`NAMES`] (bits 11-13 come
+/// first): its name is [`TIME_FAULT_NAME`].
+pub const TIME_FAULT: u32 = 1 << 14;
+/// The name of [`TIME_FAULT`] in logs.
+pub const TIME_FAULT_NAME: &str = "time_fault";
+
 /// Flag names in bit order, for hosts and logs.
 pub const NAMES: [&str; 11] = [
     "input_fault",

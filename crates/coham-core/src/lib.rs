@@ -47,6 +47,7 @@ pub mod platform;
 pub mod schema;
 pub mod stick;
 pub mod table;
+pub mod timecheck;
 
 pub use columns::{Column, CueOutput, COLUMNS};
 pub use config::{CueConfig, InputLimits};
