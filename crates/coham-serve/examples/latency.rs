@@ -37,20 +37,15 @@ fn start(
 ) {
     let listen = free_addr();
     let client = UdpSocket::bind("127.0.0.1:0").unwrap();
-    let o = Options {
+    let mut o = Options::new(
         listen,
-        send: client.local_addr().unwrap(),
-        clock,
-        rate_hz,
-        watchdog_ms: 200.0,
-        config: CueConfig::preset("desdemona", filter).unwrap(),
-        platform: "desdemona",
-        record: None,
-        record_flush: Duration::from_millis(200),
-        report_every: None,
-        realtime: true,
-        command: "bench".into(),
-    };
+        client.local_addr().unwrap(),
+        CueConfig::preset("desdemona", filter).unwrap(),
+    );
+    o.clock = clock;
+    o.rate_hz = rate_hz;
+    o.watchdog_ms = 200.0;
+    o.realtime = true;
     let stop = Arc::new(AtomicBool::new(false));
     let h = {
         let stop = Arc::clone(&stop);
@@ -68,6 +63,7 @@ fn packet(seq: u32, t: f64) -> [u8; INPUT_LEN] {
     wire::encode_input(
         &InputPacket {
             seq,
+            flags: 0,
             t_s: t,
             nz_g: nz,
             stick_pitch_lbf: 0.0,

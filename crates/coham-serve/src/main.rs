@@ -7,7 +7,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use coham_serve::config;
+use coham_serve::engine::StartState;
 use coham_serve::server::{self, Clock, Options};
+use coham_serve::short;
+use coham_serve::supervisor::DEFAULT_RAMP_S;
 
 const HELP: &str = "\
 coham-serve: live motion cueing for a centrifuge, driven by a simulator host over UDP.
@@ -18,8 +21,14 @@ Options (defaults in brackets):
   --listen HOST:PORT     where input packets arrive [127.0.0.1:47800]
   --send HOST:PORT       where output packets go [127.0.0.1:47801]
   --clock input|internal lockstep with the host, or the server's own clock [input]
-  --rate-hz HZ           cycle rate; the core's dt = 1 / rate [100]
+  --rate-hz HZ|auto      cycle rate; the core's dt = 1 / rate; auto (lockstep): learnt
+                         from the host's t_s, the start state held until it is steady [100]
+  --time-tolerance-pct P lockstep: a t_s step more than P % off the sample time is a time
+                         fault (held, then the ramp to the safe state) [1]
   --watchdog-ms MS       internal clock: no valid input this long is an input fault [100]
+  --ramp-s S             soft stop, resume, start and fault ramps, 1 to 5 s [3]
+  --start STATE          the drive's state at the start: baseline, rest, or
+                         ARM_DEG_S,CABIN_DEG (a host may report it in a control packet) [baseline]
   --filter F             rocketman (rm), coham, coham-smooth, predictive [coham, or the file's]
   --platform P           desdemona, nastar, envihab, dlr_longarm, ideal [desdemona, or the file's]
   --config FILE          TOML as for `coham cue --config`
@@ -28,12 +37,19 @@ Options (defaults in brackets):
   --report-s S           counters on stderr every S seconds, 0 for exit only [10]
   --realtime             try SCHED_FIFO and mlockall for the clock thread
   -h, --help             this text
-Wire format v1 and the watchdog: docs/protocol.md.";
+Signals: SIGINT/SIGTERM end the server; SIGUSR1 requests a soft stop (the platform ramps to
+the safe state and holds), SIGUSR2 releases it (ramps back into cueing).
+Wire format v1, the state machine and the watchdog: docs/protocol.md.";
 
 static STOP: AtomicBool = AtomicBool::new(false);
+static HOLD: AtomicBool = AtomicBool::new(false);
 
-extern "C" fn on_signal(_: libc::c_int) {
-    STOP.store(true, Ordering::Relaxed);
+extern "C" fn on_signal(sig: libc::c_int) {
+    match sig {
+        libc::SIGUSR1 => HOLD.store(true, Ordering::Relaxed),
+        libc::SIGUSR2 => HOLD.store(false, Ordering::Relaxed),
+        _ => STOP.store(true, Ordering::Relaxed),
+    }
 }
 
 fn addr(flag: &str, v: &str) -> Result<SocketAddr, String> {
@@ -44,14 +60,45 @@ fn addr(flag: &str, v: &str) -> Result<SocketAddr, String> {
 }
 
 fn number(flag: &str, v: &str) -> Result<f64, String> {
-    v.parse::<f64>()
+    if v.len() > 40 {
+        return Err(format!(
+            "{flag}: expected a number, got {} characters",
+            v.len()
+        ));
+    }
+    v.trim()
+        .parse::<f64>()
         .map_err(|_| format!("{flag}: expected a number, got {v:?}"))
+}
+
+fn start_state(v: &str) -> Result<StartState, String> {
+    match v {
+        "baseline" => Ok(StartState::Baseline),
+        "rest" => Ok(StartState::Drive {
+            omega_centrifuge_rad_s: 0.0,
+            theta_cabin_rad: 0.0,
+        }),
+        _ => {
+            let parts: Vec<&str> = v.split(',').collect();
+            let [w, th] = parts[..] else {
+                return Err(format!(
+                    "--start: expected baseline, rest or ARM_DEG_S,CABIN_DEG, got {v:?}"
+                ));
+            };
+            Ok(StartState::Drive {
+                omega_centrifuge_rad_s: number("--start (arm rate)", w)?.to_radians(),
+                theta_cabin_rad: number("--start (cabin angle)", th)?.to_radians(),
+            })
+        }
+    }
 }
 
 fn parse(args: &[String]) -> Result<Option<Options>, String> {
     let mut listen = "127.0.0.1:47800".to_string();
     let mut send = "127.0.0.1:47801".to_string();
     let (mut clock, mut rate_hz, mut watchdog_ms) = (Clock::Input, 100.0, 100.0);
+    let (mut rate_auto, mut tolerance_pct, mut ramp_s) = (false, 1.0, DEFAULT_RAMP_S);
+    let mut start = StartState::Baseline;
     let (mut filter, mut platform, mut config_path, mut record) = (None, None, None, None);
     let (mut flush_ms, mut report_s, mut realtime) = (200.0, 10.0, false);
     let mut it = args.iter();
@@ -76,7 +123,16 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
                     }
                 }
             }
-            "--rate-hz" => rate_hz = number(a, &value()?)?,
+            "--rate-hz" => match value()?.as_str() {
+                "auto" => rate_auto = true,
+                v => {
+                    rate_hz = number(a, v)?;
+                    rate_auto = false;
+                }
+            },
+            "--time-tolerance-pct" => tolerance_pct = number(a, &value()?)?,
+            "--ramp-s" => ramp_s = number(a, &value()?)?,
+            "--start" => start = start_state(&value()?)?,
             "--watchdog-ms" => watchdog_ms = number(a, &value()?)?,
             "--filter" => filter = Some(value()?),
             "--platform" => platform = Some(value()?),
@@ -85,7 +141,10 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
             "--record-flush-ms" => flush_ms = number(a, &value()?)?,
             "--report-s" => report_s = number(a, &value()?)?,
             "--realtime" => realtime = true,
-            other => return Err(format!("unknown option {other:?} (see --help)")),
+            other => {
+                let shown: String = other.chars().take(60).collect();
+                return Err(format!("unknown option {shown:?} (see --help)"));
+            }
         }
     }
     let text = match &config_path {
@@ -110,12 +169,14 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
     }
     if !(flush_ms.is_finite() && flush_ms > 0.0 && flush_ms <= 60e3) {
         return Err(format!(
-            "--record-flush-ms: expected above 0, at most 60000 ms, got {flush_ms}"
+            "--record-flush-ms: expected above 0, at most 60000 ms, got {}",
+            short(flush_ms)
         ));
     }
     if !(report_s.is_finite() && (0.0..=86_400.0).contains(&report_s)) {
         return Err(format!(
-            "--report-s: expected 0 (only at exit) to 86400 s, got {report_s}"
+            "--report-s: expected 0 (only at exit) to 86400 s, got {}",
+            short(report_s)
         ));
     }
     Ok(Some(Options {
@@ -123,19 +184,49 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
         send: addr("--send", &send)?,
         clock,
         rate_hz,
+        rate_auto,
+        time_tolerance: tolerance_pct / 100.0,
         watchdog_ms,
+        ramp_s,
+        start,
         config: resolved.config,
         platform: resolved.platform,
         record,
         record_flush: Duration::from_secs_f64(flush_ms / 1e3),
         report_every: (report_s > 0.0).then(|| Duration::from_secs_f64(report_s)),
         realtime,
-        command: std::env::args().collect::<Vec<_>>().join(" "),
+        command: std::env::args_os()
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect::<Vec<_>>()
+            .join(" "),
     }))
 }
 
+/// The arguments as UTF-8, or an error naming the first that is not (shown lossily).
+fn utf8_args() -> Result<Vec<String>, String> {
+    std::env::args_os()
+        .skip(1)
+        .enumerate()
+        .map(|(k, a)| {
+            a.into_string().map_err(|a| {
+                format!(
+                    "argument {} is not valid UTF-8: {:?}",
+                    k + 1,
+                    a.to_string_lossy()
+                )
+            })
+        })
+        .collect()
+}
+
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let args = match utf8_args() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
     let opts = match parse(&args) {
         Ok(Some(o)) => o,
         Ok(None) => {
@@ -147,12 +238,16 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    // SAFETY: installing a handler that only stores to an atomic.
+    // SAFETY: installing a handler that only stores to atomics, and ignoring SIGXFSZ: a record
+    // past the file-size limit then fails with EFBIG, which the recorder reports (as ENOSPC),
+    // instead of the signal killing the server mid-run.
     unsafe {
-        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
-        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+        for sig in [libc::SIGINT, libc::SIGTERM, libc::SIGUSR1, libc::SIGUSR2] {
+            libc::signal(sig, on_signal as *const () as libc::sighandler_t);
+        }
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
     }
-    match server::run(&opts, &STOP) {
+    match server::run_controlled(&opts, &STOP, &HOLD) {
         Ok(_) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");

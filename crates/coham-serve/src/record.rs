@@ -33,7 +33,7 @@ pub struct Row {
 }
 
 /// The server's columns after the run format's.
-const SERVER_COLUMNS: [&str; 11] = [
+const SERVER_COLUMNS: [&str; 14] = [
     "in_seq",
     "host_t_s",
     "cycles",
@@ -45,6 +45,9 @@ const SERVER_COLUMNS: [&str; 11] = [
     "watchdog_cycles",
     "overruns",
     "record_rows_dropped",
+    "time_faults",
+    "time_fault_cycles",
+    "send_failed",
 ];
 
 /// The CSV header for `filter`.
@@ -77,7 +80,7 @@ fn push_row(buf: &mut Vec<u8>, filter: FilterKind, r: &Row) {
     let n = &r.counters;
     let _ = writeln!(
         buf,
-        ",{},{},{},{},{},{},{},{},{},{},{},{}",
+        ",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
         r.cycle.packet.status_flags,
         r.cycle.packet.in_seq,
         r.host_t_s,
@@ -89,8 +92,25 @@ fn push_row(buf: &mut Vec<u8>, filter: FilterKind, r: &Row) {
         n.resyncs,
         n.watchdog_cycles,
         n.overruns,
-        n.record_dropped
+        n.record_dropped,
+        n.time_faults,
+        n.time_fault_cycles,
+        n.send_failed
     );
+}
+
+/// An I/O error as the operator should read it: a full disk and a file-size limit (`ulimit -f`,
+/// systemd's `LimitFSIZE`: `coham-serve` ignores SIGXFSZ, so the write fails with EFBIG instead
+/// of the signal killing the server) are named.
+pub fn describe(e: &std::io::Error) -> String {
+    match e.raw_os_error() {
+        Some(libc::ENOSPC) => format!("{e} (the disk is full)"),
+        Some(libc::EFBIG) => {
+            format!("{e} (the file-size limit: ulimit -f, or LimitFSIZE in systemd)")
+        }
+        Some(libc::EDQUOT) => format!("{e} (the disk quota)"),
+        _ => e.to_string(),
+    }
 }
 
 /// Write `text` to `path` by a temporary file renamed into place.

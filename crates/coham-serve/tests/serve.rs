@@ -10,7 +10,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use coham_core::{Cue, CueConfig, FilterKind, COLUMNS};
-use coham_serve::engine::{Counters, CycleInput, Gate, Stepper};
+use coham_serve::engine::{Admitted, Counters, CycleInput, Gate, StartState, Stepper};
 use coham_serve::server::{self, Clock, Options};
 use coham_serve::wire::{self, InputPacket, FLAG_WATCHDOG, INPUT_LEN, OUTPUT_LEN};
 use proptest::prelude::*;
@@ -75,7 +75,12 @@ fn soak_of_a_million_faulty_packets() {
     let mut cfg = CueConfig::preset("nastar", FilterKind::CohamSmooth).unwrap();
     cfg.platform.yaw_jerk_max_deg_s3 = 200.0;
     let dt_s = 0.001;
-    let mut stepper = Stepper::new(Cue::try_build(&cfg, dt_s).unwrap());
+    let mut stepper = Stepper::new(
+        Cue::try_build(&cfg, dt_s).unwrap(),
+        &cfg,
+        StartState::Baseline,
+        3.0,
+    );
     let counters = Counters::default();
     let mut gate = Gate::default();
     let mut rng = Rng(42);
@@ -84,8 +89,10 @@ fn soak_of_a_million_faulty_packets() {
     let mut held: Option<[u8; INPUT_LEN]> = None; // the packet delayed behind its successor
     let mut prev_omega_dot = 0.0;
     let feed = |bytes: &[u8], stepper: &mut Stepper, gate: &mut Gate, prev: &mut f64| {
-        if let Some(p) = gate.admit(bytes, &counters) {
-            let c = stepper.step(CycleInput::Sample(p), 0.0, &counters).unwrap();
+        if let Some(Admitted::Sample { packet: p, .. }) = gate.admit(bytes, &counters) {
+            let c = stepper
+                .step(CycleInput::Sample(p), false, 0.0, &counters)
+                .unwrap();
             within_limits(&cfg, &c.output, *prev, dt_s)
                 .unwrap_or_else(|e| panic!("seq {}: {e}", p.seq));
             *prev = c.output.omega_dot_centrifuge_rad_s2;
@@ -100,6 +107,7 @@ fn soak_of_a_million_faulty_packets() {
         wire::encode_input(
             &InputPacket {
                 seq,
+                flags: 0,
                 t_s: t,
                 nz_g: nz,
                 stick_pitch_lbf: 10.0 * (t * 0.7).sin(),
@@ -180,7 +188,7 @@ proptest! {
     fn parser_accepts_exactly_the_encoded_packets(seq in any::<u32>(), nz in any::<f64>(), stick in any::<f64>(),
                                                   change in proptest::option::of((0usize..INPUT_LEN, 1u8..=255))) {
         let mut b = [0u8; INPUT_LEN];
-        wire::encode_input(&InputPacket { seq, t_s: 0.5, nz_g: nz, stick_pitch_lbf: stick }, &mut b);
+        wire::encode_input(&InputPacket { seq, flags: 0, t_s: 0.5, nz_g: nz, stick_pitch_lbf: stick }, &mut b);
         if let Some((i, x)) = change {
             b[i] ^= x;
         }
@@ -198,27 +206,24 @@ proptest! {
     #[test]
     fn any_single_bit_flip_is_caught(seq in any::<u32>(), nz in -10.0f64..10.0, bit in 0usize..(INPUT_LEN * 8)) {
         let mut b = [0u8; INPUT_LEN];
-        wire::encode_input(&InputPacket { seq, t_s: 1.0, nz_g: nz, stick_pitch_lbf: 0.0 }, &mut b);
+        wire::encode_input(&InputPacket { seq, flags: 0, t_s: 1.0, nz_g: nz, stick_pitch_lbf: 0.0 }, &mut b);
         b[bit / 8] ^= 1 << (bit % 8);
         prop_assert!(wire::parse_input(&b).is_err());
     }
 }
 
 fn options(listen: &str, send: &str, clock: Clock, rate_hz: f64, watchdog_ms: f64) -> Options {
-    Options {
-        listen: listen.parse().unwrap(),
-        send: send.parse().unwrap(),
-        clock,
-        rate_hz,
-        watchdog_ms,
-        config: CueConfig::preset("desdemona", FilterKind::Coham).unwrap(),
-        platform: "desdemona",
-        record: None,
-        record_flush: Duration::from_millis(100),
-        report_every: None,
-        realtime: false,
-        command: "test".into(),
-    }
+    let mut o = Options::new(
+        listen.parse().unwrap(),
+        send.parse().unwrap(),
+        CueConfig::preset("desdemona", FilterKind::Coham).unwrap(),
+    );
+    o.clock = clock;
+    o.rate_hz = rate_hz;
+    o.watchdog_ms = watchdog_ms;
+    o.record_flush = Duration::from_millis(100);
+    o.command = "test".into();
+    o
 }
 
 /// The internal clock on real sockets: 3 G for a second, then a silent host. The output keeps
@@ -256,6 +261,7 @@ fn watchdog_brings_a_silent_host_back_to_the_baseline() {
         wire::encode_input(
             &InputPacket {
                 seq,
+                flags: 0,
                 t_s: 0.0,
                 nz_g: nz,
                 stick_pitch_lbf: 0.0,
@@ -359,6 +365,7 @@ fn packet(seq: u32) -> [u8; INPUT_LEN] {
     wire::encode_input(
         &InputPacket {
             seq,
+            flags: 0,
             t_s: 0.0,
             nz_g: 1.0,
             stick_pitch_lbf: 0.0,
@@ -376,7 +383,10 @@ fn a_restarted_host_is_followed() {
     let (mut gate, c) = (Gate::default(), Counters::default());
     let admitted: Vec<u32> = (1..=100)
         .chain(1..=20)
-        .filter_map(|s| gate.admit(&packet(s), &c).map(|p| p.seq))
+        .filter_map(|s| match gate.admit(&packet(s), &c) {
+            Some(Admitted::Sample { packet, .. }) => Some(packet.seq),
+            _ => None,
+        })
         .collect();
     let k = RESYNC_AFTER;
     assert_eq!(admitted.len() as u32, 100 + 20 - (k - 1));
