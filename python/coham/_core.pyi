@@ -6,6 +6,8 @@ import numpy as np
 import numpy.typing as npt
 
 FLAG_NAMES: list[str]
+TIME_FAULT: int
+TIME_FAULT_NAME: str
 PLATFORMS: list[str]
 G0_M_S2: float
 
@@ -43,8 +45,9 @@ class Cueing:
     def __init__(
         self, config: dict[str, Any], dt_s: float, nz_g: float = 1.0, stick_pitch_lbf: float = 0.0
     ) -> None: ...
-    def step(self, nz_g: float, stick_pitch_lbf: float) -> dict[str, float]:
-        """One sample: the columns of ``cue_columns`` as floats, and ``status_flags``."""
+    def step(self, nz_g: float, stick_pitch_lbf: float, t_s: float | None = None) -> dict[str, float]:
+        """One sample: the columns of ``cue_columns`` as floats, and ``status_flags``; with
+        ``t_s`` the stamp is checked against ``dt_s`` (a time fault: bit 14)."""
     def reset(self, nz_g: float = 1.0, stick_pitch_lbf: float = 0.0) -> None: ...
     @property
     def dt_s(self) -> float: ...

@@ -24,6 +24,9 @@ from coham.logs import CheckedLog, prepare_log
 OUTPUT_COLUMNS: tuple[str, ...] = tuple(_core.OUTPUT_COLUMNS)
 #: Flag bit names, bit 0 first (``status_flags`` column).
 FLAG_NAMES: tuple[str, ...] = tuple(_core.FLAG_NAMES)
+#: ``status_flags`` bit of a time stamp that did not advance by the sample time
+#: (:meth:`Cueing.step` with ``t_s``).
+TIME_FAULT: int = _core.TIME_FAULT
 
 
 def output_columns(filter: str) -> tuple[str, ...]:
@@ -301,12 +304,28 @@ class Cueing:
         """Sample time [s]."""
         return self._core.dt_s
 
-    def step(self, nz_g: float, stick_pitch_lbf: float) -> dict[str, float]:
+    def step(self, nz_g: float, stick_pitch_lbf: float, t_s: float | None = None) -> dict[str, float]:
         """One sample; returns the output columns of :func:`cue` as floats (and ``status_flags``).
 
         Bad samples (NaN, implausible) are held and flagged (``status_flags & 1``), never raised.
+
+        Parameters
+        ----------
+        nz_g : float
+            Normal load factor [G].
+        stick_pitch_lbf : float
+            Pitch stick force [lbf], + aft.
+        t_s : float, optional
+            The sample's time stamp [s]. Given, it must advance by :attr:`dt_s` (within 1 %)
+            from the last stamped sample: one that does not (another rate, a jump, a stamp that
+            does not advance) is a time fault, handled as a bad sample (held, then the ramp to
+            the safe state) and flagged ``time_fault`` (:data:`TIME_FAULT`) until the stamps
+            have advanced correctly for 1 s. Without it nothing is checked (a time fault is
+            forgotten), and the next stamped sample only sets the reference.
         """
-        return self._core.step(float(nz_g), float(stick_pitch_lbf))
+        if t_s is None:
+            return self._core.step(float(nz_g), float(stick_pitch_lbf))
+        return self._core.step(float(nz_g), float(stick_pitch_lbf), float(t_s))
 
     def reset(self, nz_g: float = 1.0, stick_pitch_lbf: float = 0.0) -> None:
         """Re-trim on a constant input."""
@@ -314,5 +333,11 @@ class Cueing:
 
 
 def decode_flags(flags: int) -> list[str]:
-    """Names of the bits set in a ``status_flags`` value."""
-    return [name for bit, name in enumerate(FLAG_NAMES) if int(flags) >> bit & 1]
+    """Names of the bits set in a ``status_flags`` value (the core's bits, ``time_fault`` and
+    the live server's bits 16-23, ``docs/protocol.md``)."""
+    names = dict(enumerate(FLAG_NAMES))
+    names[TIME_FAULT.bit_length() - 1] = _core.TIME_FAULT_NAME
+    from coham.serve.wire import SERVER_FLAG_NAMES
+
+    names.update({16 + k: n for k, n in enumerate(SERVER_FLAG_NAMES)})
+    return [names.get(bit, f"bit_{bit}") for bit in range(32) if int(flags) >> bit & 1]

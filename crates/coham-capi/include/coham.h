@@ -27,6 +27,12 @@
 #define COHAM_TABLE_MAX_POINTS 16
 
 /*
+ Status bit of `coham_cue_step_at`: the time stamp did not advance by `dt_s` (1 % tolerance)
+ and the sample was handled as a bad input.
+ */
+#define COHAM_FLAG_TIME_FAULT (1 << 14)
+
+/*
  Result of every call.
  */
 typedef enum CohamResult {
@@ -287,7 +293,29 @@ enum CohamResult coham_cue_init(struct CohamCue *cue,
                                 size_t err_len);
 
 /*
- One sample. Writes `*out` on success. Bad samples are held and flagged, not refused.
+ One sample with its time stamp `t_s` [s] (the host's simulation time): the stamp must
+ advance by the `dt_s` the cueing was built for, within 1 %. One that does not (a host at
+ another rate, a jump, a stamp equal to or before the last one, a non-finite one) is a time
+ fault: the sample is handled as a bad input (the last valid input held for
+ `input_limits.fault_hold_s`, then the ramp to the safe state) and `COHAM_FLAG_TIME_FAULT` is
+ set, until the stamps have advanced correctly for 1 s. The first stamp after init, reset or
+ a `coham_cue_step` without a stamp only sets the reference (and has no fault to carry).
+ Writes `*out` on success.
+
+ # Safety
+ `cue` as for `coham_cue_init` (after it); `out` NULL or valid for writes.
+ */
+enum CohamResult coham_cue_step_at(struct CohamCue *cue,
+                                   double t_s,
+                                   double nz_g,
+                                   double stick_pitch_lbf,
+                                   CohamOutput *out);
+
+/*
+ One sample. Writes `*out` on success. Bad samples are held and flagged, not refused. (No
+ time stamp: nothing checks the host's rate; `coham_cue_step_at` does. A step without a
+ stamp forgets the time check's reference and any time fault: the next stamped step only
+ sets the reference.)
 
  # Safety
  `cue` as for `coham_cue_init` (after it); `out` NULL or valid for writes.
@@ -298,7 +326,7 @@ enum CohamResult coham_cue_step(struct CohamCue *cue,
                                 CohamOutput *out);
 
 /*
- Re-trim the cueing on a constant input.
+ Re-trim the cueing on a constant input (and forget the time check's reference and fault).
 
  # Safety
  `cue` as for `coham_cue_step`.

@@ -20,7 +20,8 @@ use std::sync::Once;
 
 use coham_core::schema::{self, Access};
 use coham_core::table::TABLE_MAX_POINTS;
-use coham_core::{Cue, CueConfig, CueInput, CueState, FilterKind};
+use coham_core::timecheck::{TimeCheck, TimeCheckState, DEFAULT_TOLERANCE};
+use coham_core::{flags, Cue, CueConfig, CueInput, CueState, FilterKind};
 
 pub use coham_core::CueOutput;
 
@@ -30,8 +31,12 @@ pub const COHAM_CUE_WORDS: usize = 4096;
 pub const COHAM_CONFIG_WORDS: usize = 512;
 /// Most points a table field (`"g_scale"`, `"stick_law"`, `"caz"`) can hold.
 pub const COHAM_TABLE_MAX_POINTS: usize = 16;
+/// Status bit of `coham_cue_step_at`: the time stamp did not advance by `dt_s` (1 % tolerance)
+/// and the sample was handled as a bad input.
+pub const COHAM_FLAG_TIME_FAULT: u32 = 1 << 14;
+const _: () = assert!(COHAM_FLAG_TIME_FAULT == flags::TIME_FAULT);
 
-const CUE_MAGIC: u64 = 0x434F_4841_4D43_5532; // "COHAMCU2"
+const CUE_MAGIC: u64 = 0x434F_4841_4D43_5533; // "COHAMCU3" (with the time check)
 const CONFIG_MAGIC: u64 = 0x434F_4841_4D43_4632; // "COHAMCF2"
 const _: () = assert!(COHAM_TABLE_MAX_POINTS == TABLE_MAX_POINTS);
 
@@ -78,6 +83,8 @@ struct CueInner {
     magic: u64,
     cue: Cue,
     state: CueState,
+    time: TimeCheck,
+    time_state: TimeCheckState,
 }
 
 #[repr(C)]
@@ -428,15 +435,70 @@ pub unsafe extern "C" fn coham_cue_init(
         unsafe {
             cue.cast::<CueInner>().write(CueInner {
                 magic: CUE_MAGIC,
+                time: TimeCheck::new(built.dt_s(), DEFAULT_TOLERANCE),
                 cue: built,
                 state,
+                time_state: TimeCheckState::default(),
             })
         };
         CohamResult::CohamOk
     })
 }
 
-/// One sample. Writes `*out` on success. Bad samples are held and flagged, not refused.
+/// One sample with its time stamp `t_s` [s] (the host's simulation time): the stamp must
+/// advance by the `dt_s` the cueing was built for, within 1 %. One that does not (a host at
+/// another rate, a jump, a stamp equal to or before the last one, a non-finite one) is a time
+/// fault: the sample is handled as a bad input (the last valid input held for
+/// `input_limits.fault_hold_s`, then the ramp to the safe state) and `COHAM_FLAG_TIME_FAULT` is
+/// set, until the stamps have advanced correctly for 1 s. The first stamp after init, reset or
+/// a `coham_cue_step` without a stamp only sets the reference (and has no fault to carry).
+/// Writes `*out` on success.
+///
+/// # Safety
+/// `cue` as for `coham_cue_init` (after it); `out` NULL or valid for writes.
+#[no_mangle]
+pub unsafe extern "C" fn coham_cue_step_at(
+    cue: *mut CohamCue,
+    t_s: f64,
+    nz_g: f64,
+    stick_pitch_lbf: f64,
+    out: *mut CohamOutput,
+) -> CohamResult {
+    guard(|| {
+        if out.is_null() {
+            return CohamResult::CohamNullPointer;
+        }
+        // SAFETY: forwarded contract.
+        let inner = match unsafe { cue_mut(cue) } {
+            Ok(i) => i,
+            Err(r) => return r,
+        };
+        let v = inner.time.check(&mut inner.time_state, t_s, 1);
+        let input = if v.fault {
+            CueInput {
+                nz_g: f64::NAN,
+                stick_pitch_lbf: f64::NAN,
+            }
+        } else {
+            CueInput {
+                nz_g,
+                stick_pitch_lbf,
+            }
+        };
+        let mut o = inner.cue.step(&mut inner.state, input);
+        if v.fault {
+            o.flags |= flags::TIME_FAULT;
+        }
+        // SAFETY: checked non-NULL; the caller guarantees validity for writes.
+        unsafe { out.write(o) };
+        CohamResult::CohamOk
+    })
+}
+
+/// One sample. Writes `*out` on success. Bad samples are held and flagged, not refused. (No
+/// time stamp: nothing checks the host's rate; `coham_cue_step_at` does. A step without a
+/// stamp forgets the time check's reference and any time fault: the next stamped step only
+/// sets the reference.)
 ///
 /// # Safety
 /// `cue` as for `coham_cue_init` (after it); `out` NULL or valid for writes.
@@ -456,6 +518,7 @@ pub unsafe extern "C" fn coham_cue_step(
             Ok(i) => i,
             Err(r) => return r,
         };
+        inner.time_state = TimeCheckState::default();
         let o = inner.cue.step(
             &mut inner.state,
             CueInput {
@@ -469,7 +532,7 @@ pub unsafe extern "C" fn coham_cue_step(
     })
 }
 
-/// Re-trim the cueing on a constant input.
+/// Re-trim the cueing on a constant input (and forget the time check's reference and fault).
 ///
 /// # Safety
 /// `cue` as for `coham_cue_step`.
@@ -492,6 +555,7 @@ pub unsafe extern "C" fn coham_cue_reset(
                 stick_pitch_lbf,
             },
         );
+        inner.time_state = TimeCheckState::default();
         CohamResult::CohamOk
     })
 }
@@ -522,6 +586,84 @@ pub extern "C" fn coham_version() -> *const c_char {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `coham_cue_step_at`: a host at the cueing's rate is never flagged; a 50 Hz host into a
+    /// 100 Hz cueing is flagged from its second sample, held and then ramped to the safe state
+    /// (the arm back at the 1.4 G baseline); a clock that restarts recovers after 1 s.
+    #[test]
+    fn stamped_steps_are_time_checked() {
+        let mut cfg = std::mem::MaybeUninit::<CohamConfig>::zeroed();
+        let mut cue = Box::new(std::mem::MaybeUninit::<CohamCue>::zeroed());
+        let mut out = std::mem::MaybeUninit::<CohamOutput>::zeroed();
+        let err = core::ptr::null_mut();
+        // SAFETY: valid storage of the right sizes, NUL-terminated strings.
+        unsafe {
+            let cfg = cfg.as_mut_ptr();
+            let cue = cue.as_mut_ptr();
+            assert_eq!(
+                coham_config_default(
+                    cfg,
+                    size_of::<CohamConfig>(),
+                    c"desdemona".as_ptr(),
+                    c"coham".as_ptr()
+                ),
+                CohamResult::CohamOk
+            );
+            assert_eq!(
+                coham_cue_init(cue, size_of::<CohamCue>(), cfg, 0.01, 3.0, 0.0, err, 0),
+                CohamResult::CohamOk
+            );
+            let outp = out.as_mut_ptr();
+            let step = |t: f64| {
+                assert_eq!(
+                    coham_cue_step_at(cue, t, 3.0, 0.0, outp),
+                    CohamResult::CohamOk
+                );
+                outp.read()
+            };
+            for k in 0..200 {
+                assert_eq!(
+                    step(0.01 * f64::from(k)).flags & COHAM_FLAG_TIME_FAULT,
+                    0,
+                    "sample {k}"
+                );
+            }
+            // Now 50 Hz: flagged, held (input_fault), then the safe ramp to the baseline.
+            let mut last = step(2.01); // 0.02 s after the last stamp, 1.99 s
+
+            assert!(last.flags & COHAM_FLAG_TIME_FAULT != 0);
+            for k in 1..1500 {
+                last = step(2.01 + 0.02 * f64::from(k));
+                assert!(
+                    last.flags & COHAM_FLAG_TIME_FAULT != 0 && last.flags & flags::INPUT_FAULT != 0
+                );
+            }
+            assert!(
+                last.flags & flags::SAFE_RAMP != 0,
+                "ramped to the safe state"
+            );
+            assert!(
+                (last.g_sim_g - 1.4).abs() < 0.01,
+                "at the baseline: {}",
+                last.g_sim_g
+            );
+            // The host's clock restarts at 0 and runs at 100 Hz: flagged for 1 s, then cueing.
+            let flagged: Vec<bool> = (0..150)
+                .map(|k| step(0.01 * f64::from(k)).flags & COHAM_FLAG_TIME_FAULT != 0)
+                .collect();
+            assert!(
+                flagged[..100].iter().all(|f| *f) && !flagged[100..].iter().any(|f| *f),
+                "{flagged:?}"
+            );
+            // A step without a stamp forgets the reference: the next stamp is not judged.
+            assert_eq!(coham_cue_step(cue, 3.0, 0.0, outp), CohamResult::CohamOk);
+            assert_eq!(step(1000.0).flags & COHAM_FLAG_TIME_FAULT, 0);
+            assert_eq!(
+                coham_cue_step_at(cue, 1.0, 3.0, 0.0, core::ptr::null_mut()),
+                CohamResult::CohamNullPointer
+            );
+        }
+    }
 
     /// Run in a child process (so its stderr can be read): a panic inside a call comes back as
     /// `COHAM_PANIC` and prints nothing; a panic outside the library still reaches the host's

@@ -530,6 +530,8 @@ fn cue_batch<'py>(
 struct Cueing {
     cue: Cue,
     state: CueState,
+    time: coham_core::timecheck::TimeCheck,
+    time_state: coham_core::timecheck::TimeCheckState,
 }
 
 #[pymethods]
@@ -550,23 +552,50 @@ impl Cueing {
                 stick_pitch_lbf,
             },
         );
-        Ok(Cueing { cue, state })
+        Ok(Cueing {
+            time: coham_core::timecheck::TimeCheck::new(
+                cue.dt_s(),
+                coham_core::timecheck::DEFAULT_TOLERANCE,
+            ),
+            cue,
+            state,
+            time_state: Default::default(),
+        })
     }
 
     /// One sample; returns the output columns of `cue_columns` as floats, and `status_flags`.
+    /// With `t_s` the stamp is checked against `dt_s` (as the C ABI's `coham_cue_step_at`): a
+    /// time fault is handled as a bad input and flagged `time_fault`.
+    #[pyo3(signature = (nz_g, stick_pitch_lbf, t_s = None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         nz_g: f64,
         stick_pitch_lbf: f64,
+        t_s: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let o = self.cue.step(
-            &mut self.state,
+        let fault = match t_s {
+            Some(t) => self.time.check(&mut self.time_state, t, 1).fault,
+            None => {
+                self.time_state = Default::default(); // not checked: nothing to carry on
+                false
+            }
+        };
+        let input = if fault {
+            CueInput {
+                nz_g: f64::NAN,
+                stick_pitch_lbf: f64::NAN,
+            }
+        } else {
             CueInput {
                 nz_g,
                 stick_pitch_lbf,
-            },
-        );
+            }
+        };
+        let mut o = self.cue.step(&mut self.state, input);
+        if fault {
+            o.flags |= flags::TIME_FAULT;
+        }
         let d = PyDict::new(py);
         for c in columns_of(self.cue.filter()) {
             d.set_item(c.name, (c.get)(&o) * c.scale)?;
@@ -575,7 +604,7 @@ impl Cueing {
         Ok(d)
     }
 
-    /// Re-trim on a constant input.
+    /// Re-trim on a constant input (and forget the time check's reference and fault).
     #[pyo3(signature = (nz_g = 1.0, stick_pitch_lbf = 0.0))]
     fn reset(&mut self, nz_g: f64, stick_pitch_lbf: f64) {
         self.state = CueState::trimmed(
@@ -585,6 +614,7 @@ impl Cueing {
                 stick_pitch_lbf,
             },
         );
+        self.time_state = Default::default();
     }
 
     #[getter]
@@ -1040,6 +1070,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         COLUMNS.iter().map(|c| c.name).collect::<Vec<_>>(),
     )?;
     m.add("FLAG_NAMES", flags::NAMES.to_vec())?;
+    m.add("TIME_FAULT", flags::TIME_FAULT)?;
+    m.add("TIME_FAULT_NAME", flags::TIME_FAULT_NAME)?;
     m.add("PLATFORMS", PlatformConfig::PRESETS.to_vec())?;
     m.add("FILTERS", FilterKind::NAMES.to_vec())?;
     m.add("G0_M_S2", kin::G0_M_S2)?;
