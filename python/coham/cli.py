@@ -701,14 +701,34 @@ def serve_cmd(
         str, typer.Option("--clock", help="input (lockstep with the host) or internal (the server's clock).")
     ] = "input",
     rate_hz: Annotated[
-        float, typer.Option("--rate-hz", help="Cycle rate [Hz]; the core's dt = 1 / rate.")
-    ] = 100.0,
+        str,
+        typer.Option(
+            "--rate-hz",
+            help="Cycle rate [Hz]; the core's dt = 1 / rate; auto (lockstep): learnt from the host's t_s.",
+        ),
+    ] = "100",
+    time_tolerance_pct: Annotated[
+        float,
+        typer.Option(
+            "--time-tolerance-pct",
+            help="Lockstep: a t_s step more than this far off the sample time is a time fault [%].",
+        ),
+    ] = 1.0,
     watchdog_ms: Annotated[
         float,
         typer.Option(
             "--watchdog-ms", help="Internal clock: no valid input this long is an input fault [ms]."
         ),
     ] = 100.0,
+    ramp_s: Annotated[
+        float, typer.Option("--ramp-s", help="Soft stop, resume, start and fault ramps, 1 to 5 s.")
+    ] = 3.0,
+    start: Annotated[
+        str,
+        typer.Option(
+            "--start", help="The drive's state at the start: baseline, rest, or ARM_DEG_S,CABIN_DEG."
+        ),
+    ] = "baseline",
     filter: Annotated[
         str | None, typer.Option("--filter", help=f"One of: {', '.join(FILTERS)}, or rm.")
     ] = None,
@@ -727,17 +747,20 @@ def serve_cmd(
     realtime: Annotated[bool, typer.Option("--realtime", help="Try SCHED_FIFO and mlockall.")] = False,
 ) -> None:
     """Serve live cueing to a simulator host over UDP (wire format v1, docs/protocol.md): the
-    Rust server coham-serve, with a watchdog that brings the centrifuge to its safe state when
-    the host falls silent. Prints a line with `listening` once bound; Ctrl-C stops it."""
+    Rust server coham-serve. The host's time stamps are checked (lockstep), a watchdog (internal
+    clock) and a soft stop (the input's stop flag, a control packet, SIGUSR1; SIGUSR2 releases)
+    ramp the centrifuge to its safe state; it starts from the drive's state. Prints a line with
+    `listening` once bound; Ctrl-C stops it."""
     from coham.serve import binary
 
     try:
         exe = binary()
     except CohamError as e:
         raise _fail(e) from None
-    args = [str(exe), "--listen", listen, "--send", send, "--clock", clock, "--rate-hz", repr(rate_hz)]
+    args = [str(exe), "--listen", listen, "--send", send, "--clock", clock, "--rate-hz", rate_hz]
     args += ["--watchdog-ms", repr(watchdog_ms), "--record-flush-ms", repr(record_flush_ms)]
-    args += ["--report-s", repr(report_s)]
+    args += ["--report-s", repr(report_s), "--time-tolerance-pct", repr(time_tolerance_pct)]
+    args += ["--ramp-s", repr(ramp_s), "--start", start]
     for flag, value in (
         ("--filter", filter),
         ("--platform", platform),
@@ -765,9 +788,19 @@ def bridge_cmd(
         Path | None,
         typer.Option("--jsbsim-xml", help="Write the JSBSim output directive for --listen here, then run."),
     ] = None,
+    xplane: Annotated[
+        str | None,
+        typer.Option(
+            "--xplane",
+            help="HOST:PORT of X-Plane (its port 49000): subscribe there with RREF (else only DATA/RREF "
+            "it already sends to --listen is read).",
+        ),
+    ] = None,
+    rref_hz: Annotated[int, typer.Option("--rref-hz", help="RREF subscription rate [Hz].")] = 100,
 ) -> None:
     """Forward a flight simulator's own UDP output to `coham serve` as wire-format input
-    (mappings and their sign conventions: coham.serve.bridge). Ctrl-C stops it."""
+    (mappings and their sign conventions: coham.serve.bridge; X-Plane: use `coham serve --clock
+    internal`). Ctrl-C stops it."""
     from coham.serve.bridge import jsbsim_bridge, jsbsim_output_xml, xplane_bridge
 
     def hostport(flag: str, v: str) -> tuple[str, int]:
@@ -785,7 +818,11 @@ def bridge_cmd(
             console.print(
                 f"wrote {jsbsim_xml}: load it with FGFDMExec.set_output_directive or <output file=...>"
             )
-        bridge = (jsbsim_bridge if simulator == "jsbsim" else xplane_bridge)(src, dst)
+        if simulator == "jsbsim":
+            bridge = jsbsim_bridge(src, dst)
+        else:
+            xp = hostport("--xplane", xplane) if xplane is not None else None
+            bridge = xplane_bridge(src, dst, xplane=xp, freq_hz=rref_hz)
     except (CohamError, OSError) as e:
         raise _fail(e if isinstance(e, CohamError) else CohamError(f"--listen {listen}: {e}")) from None
     console.print(f"bridging {simulator} on {listen} to {server}")
@@ -794,6 +831,7 @@ def bridge_cmd(
     except KeyboardInterrupt:
         pass
     finally:
+        bridge.stop()
         console.print(f"forwarded {bridge.forwarded} samples")
 
 

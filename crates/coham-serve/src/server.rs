@@ -121,9 +121,16 @@ impl Options {
 const RECORD_QUEUE: usize = 10_000;
 
 /// Where the server tells the drive, or why it cannot: port 0, "any address" and broadcast are
-/// refused (a packet sent there reaches no drive, or every host), and so is an address the
+/// refused (a packet sent there reaches no drive, or every host), and so are an address of
+/// another family than `listen` (the commands leave from the listening socket) and one the
 /// system has no route to.
-pub fn check_send(addr: SocketAddr) -> Result<(), String> {
+pub fn check_send(listen: SocketAddr, addr: SocketAddr) -> Result<(), String> {
+    if listen.is_ipv4() != addr.is_ipv4() {
+        return Err(format!(
+            "--send {addr}: not the address family of --listen {listen} (the commands are sent \
+             from the listening socket)"
+        ));
+    }
     let what = match addr.ip() {
         _ if addr.port() == 0 => Some("port 0 is no port to send to"),
         ip if ip.is_unspecified() => {
@@ -225,7 +232,7 @@ fn send_row(tx: &Option<SyncSender<Row>>, row: Row, counters: &Counters) {
 }
 
 /// Send one output packet; a failure is counted (and said once), never fatal.
-fn send_packet(sock: &UdpSocket, p: &OutputPacket, to: SocketAddr, counters: &Counters) {
+pub(crate) fn send_packet(sock: &UdpSocket, p: &OutputPacket, to: SocketAddr, counters: &Counters) {
     let mut out = [0u8; OUTPUT_LEN];
     wire::encode_output(p, &mut out);
     if let Err(e) = sock.send_to(&out, to) {
@@ -311,7 +318,7 @@ pub fn check(o: &Options) -> Result<(), String> {
         ));
     }
     o.start.check(&o.config)?;
-    check_send(o.send)
+    check_send(o.listen, o.send)
 }
 
 /// Run until `stop` is set; returns the final counters. Prints a line containing `listening`
@@ -795,4 +802,36 @@ fn internal(
     clock
         .join()
         .map_err(|_| "the clock thread stopped unexpectedly".to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unusable_send_addresses_are_refused() {
+        let l: SocketAddr = "127.0.0.1:47800".parse().unwrap();
+        for (send, why) in [
+            ("127.0.0.1:0", "port 0"),
+            ("0.0.0.0:9", "any address"),
+            ("255.255.255.255:9", "broadcast"),
+            ("[::1]:9", "address family"),
+        ] {
+            let e = check_send(l, send.parse().unwrap()).unwrap_err();
+            assert!(e.contains(why) && e.starts_with("--send"), "{send}: {e}");
+        }
+        assert_eq!(check_send(l, "127.0.0.1:9".parse().unwrap()), Ok(()));
+    }
+
+    /// A send the system refuses is counted, said once, and does not stop the server.
+    #[test]
+    fn send_failures_are_counted() {
+        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let counters = Counters::default();
+        let to: SocketAddr = "[::1]:9".parse().unwrap(); // another family: every send fails
+        for _ in 0..3 {
+            send_packet(&sock, &OutputPacket::default(), to, &counters);
+        }
+        assert_eq!(counters.snapshot().send_failed, 3);
+    }
 }

@@ -4,10 +4,19 @@ output into wire-format v1 input packets.
 - :class:`JSBSimBridge`: JSBSim's socket output (``<output type="SOCKET" protocol="UDP">``):
   a ``<LABELS>`` line naming the columns, then one comma-separated line per output step
   (the first value is the simulation time). Properties are picked by their caption.
-- :class:`XPlaneBridge`: X-Plane's documented UDP output, ``DATA`` (records of an int32 index
-  and eight float32 values, little-endian, after a 5-byte header) and ``RREF`` (records of an
-  int32 id and one float32 value, after a 5-byte header, for the datarefs a client subscribed
-  to).
+- :func:`xplane_bridge`: X-Plane's native UDP (not a plugin). With ``xplane=(host, 49000)`` it
+  subscribes with ``RREF`` requests (413 bytes: ``"RREF\0"``, int32 frequency, int32 id, the
+  dataref's name in 400 bytes) to the datarefs of :data:`XPLANE_RREF_DATAREFS` and X-Plane
+  answers each frame with ``"RREF,"`` (``"RREFO"`` before X-Plane 11) and records of an int32 id
+  and one float32 value, little-endian; stopping the bridge unsubscribes (frequency 0). It also
+  reads ``DATA`` output (records of an int32 index and eight float32 values after a 5-byte
+  header) a facility has set up in X-Plane's Data Output screen.
+
+X-Plane's frame rate varies, so the X-Plane bridge is for ``coham serve --clock internal`` (the
+server's clock and zero-order hold); its samples carry X-Plane's own time (a float32: exact to
+about 1e-4 s after an hour, so not fit for the lockstep time check), and, while X-Plane is paused,
+the input's soft-stop flag: the platform ramps to the safe state and resumes with the ramp when
+X-Plane runs again.
 
 Each mapping gives, per input (``nz_g``, ``stick_pitch_lbf``), where the value is and a scale:
 ``value = scale * raw + offset``. The defaults are stated with their sign conventions (JSBSim's
@@ -25,7 +34,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from coham.errors import InputError
-from coham.serve.wire import pack_input
+from coham.serve.wire import INPUT_FLAG_STOP, pack_input
 
 
 @dataclass(frozen=True)
@@ -51,9 +60,24 @@ JSBSIM_PROPERTIES = {"nz_pilot": "accelerations/n-pilot-z-norm", "elevator_cmd":
 #: ("joystick aileron/elevator/rudder") slot 0 = yoke pitch ratio, + aft.
 XPLANE_DATA_DEFAULT = {"nz_g": Source((4, 4)), "stick_pitch_lbf": Source((8, 0), 32.0)}
 #: X-Plane RREF defaults: the ids a client subscribes with (see :func:`rref_request`).
-XPLANE_RREF_DEFAULT = {"nz_g": Source(0), "stick_pitch_lbf": Source(1, 32.0)}
-#: Datarefs for the RREF defaults, by id.
-XPLANE_RREF_DATAREFS = {0: "sim/flightmodel/forces/g_nrml", 1: "sim/joystick/yoke_pitch_ratio"}
+XPLANE_RREF_DEFAULT = {
+    "nz_g": Source(0),
+    "stick_pitch_lbf": Source(1, 32.0),
+    "t_s": Source(2),
+    "paused": Source(3),
+}
+#: The datarefs the RREF bridge subscribes to, by id, with their units and sign conventions
+#: (X-Plane's DataRefs.txt): ``g_nrml`` [G], the normal load factor, +1 in level flight and +
+#: when the seat pushes the pilot up (a pull); ``yoke_pitch_ratio`` [-1..1], the pilot's pitch
+#: input, -1 full down (push), +1 full up (pull), taken as -32..+32 lbf (+ aft, the default
+#: stick law's end: an assumption for the F-16 models, to be checked at each facility);
+#: ``total_running_time_sec`` [s], X-Plane's clock (float32); ``paused`` (0 or 1).
+XPLANE_RREF_DATAREFS = {
+    0: "sim/flightmodel/forces/g_nrml",
+    1: "sim/cockpit2/controls/yoke_pitch_ratio",
+    2: "sim/time/total_running_time_sec",
+    3: "sim/time/paused",
+}
 
 
 def jsbsim_output_xml(host: str, port: int, rate_hz: float) -> str:
@@ -102,16 +126,19 @@ class JSBSimParser:
 
 
 class XPlaneParser:
-    """Parses X-Plane ``DATA`` or ``RREF`` datagrams into ``(nz_g, stick_pitch_lbf)`` (each
-    None while not yet seen: X-Plane may send them in different packets)."""
+    """Parses X-Plane ``DATA`` or ``RREF`` datagrams into the values seen so far (``nz_g``,
+    ``stick_pitch_lbf``, and from RREF ``t_s`` and ``paused``; X-Plane may send them in
+    different packets). Datagrams of other kinds, and truncated records, are ignored."""
 
     def __init__(self, data: dict[str, Source] | None = None, rref: dict[str, Source] | None = None) -> None:
         self.data = data or XPLANE_DATA_DEFAULT
         self.rref = rref or XPLANE_RREF_DEFAULT
         self.values: dict[str, float] = {}
+        self.last_kind = b""
 
     def feed(self, datagram: bytes) -> dict[str, float]:
         head, body = datagram[:4], datagram[5:]
+        self.last_kind = head
         if head == b"DATA":
             for k in range(len(body) // 36):
                 index, *vals = struct.unpack_from("<i8f", body, 36 * k)
@@ -129,8 +156,11 @@ class XPlaneParser:
 
 def rref_request(ident: int, dataref: str, freq_hz: int) -> bytes:
     """The ``RREF`` subscription a client sends to X-Plane (port 49000): int32 frequency,
-    int32 id, the dataref's name in a 400-byte field."""
-    return b"RREF\0" + struct.pack("<ii", freq_hz, ident) + dataref.encode().ljust(400, b"\0")
+    int32 id, the dataref's name in a 400-byte field (frequency 0 unsubscribes)."""
+    name = dataref.encode()
+    if len(name) >= 400:
+        raise InputError(f"RREF dataref: expected a name under 400 bytes, got {len(name)}")
+    return b"RREF\0" + struct.pack("<ii", freq_hz, ident) + name.ljust(400, b"\0")
 
 
 class Bridge:
@@ -164,9 +194,9 @@ class Bridge:
             sample = self.parse(data)
             if sample is None:
                 continue
-            t_s, nz_g, stick = sample
+            t_s, nz_g, stick, *flags = sample
             self.seq += 1
-            self.sock.sendto(pack_input(self.seq, t_s, nz_g, stick), self.server)
+            self.sock.sendto(pack_input(self.seq, t_s, nz_g, stick, flags[0] if flags else 0), self.server)
             self.forwarded += 1
 
     def start(self) -> Bridge:
@@ -175,10 +205,16 @@ class Bridge:
         return self
 
     def stop(self) -> None:
+        """End the bridge (idempotent)."""
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=5)
-        self.sock.close()
+        if self.sock.fileno() != -1:
+            self.close_hook()
+            self.sock.close()
+
+    def close_hook(self) -> None:
+        """What a bridge does before its socket closes (an X-Plane bridge unsubscribes)."""
 
 
 def jsbsim_bridge(listen, server, mapping: dict[str, Source] | None = None) -> Bridge:
@@ -187,9 +223,33 @@ def jsbsim_bridge(listen, server, mapping: dict[str, Source] | None = None) -> B
     return Bridge(listen, server, p.feed)
 
 
-def xplane_bridge(listen, server, clock: Callable[[], float] | None = None) -> Bridge:
-    """A bridge from X-Plane's DATA or RREF output; a sample goes out once both inputs have
-    been seen, stamped by ``clock`` (default: monotonic seconds)."""
+def xplane_bridge(
+    listen,
+    server,
+    clock: Callable[[], float] | None = None,
+    xplane: tuple[str, int] | None = None,
+    freq_hz: int = 100,
+    stop_when_paused: bool = True,
+) -> Bridge:
+    """A bridge from X-Plane's native UDP output to ``coham serve --clock internal``.
+
+    Parameters
+    ----------
+    listen, server : (host, port)
+        Where the bridge receives, and the server's ``--listen``.
+    clock : callable, optional
+        Time stamps [s] for samples without X-Plane's clock (DATA output); default monotonic.
+    xplane : (host, port), optional
+        X-Plane's receiving address (port 49000): subscribe there with RREF to
+        :data:`XPLANE_RREF_DATAREFS` at ``freq_hz`` [Hz] (X-Plane sends at most once per
+        frame), and unsubscribe when the bridge stops. Without it the bridge only reads what
+        X-Plane is set up to send to ``listen``.
+    stop_when_paused : bool
+        While X-Plane reports itself paused, set the soft-stop flag (the platform ramps to the
+        safe state, and back when X-Plane runs again).
+
+    A sample goes out for each datagram once both inputs have been seen.
+    """
     import time
 
     p = XPlaneParser()
@@ -197,8 +257,21 @@ def xplane_bridge(listen, server, clock: Callable[[], float] | None = None) -> B
 
     def parse(data: bytes):
         v = p.feed(data)
-        if "nz_g" in v and "stick_pitch_lbf" in v:
-            return now(), v["nz_g"], v["stick_pitch_lbf"]
-        return None
+        if p.last_kind not in (b"DATA", b"RREF") or "nz_g" not in v or "stick_pitch_lbf" not in v:
+            return None
+        t_s = v["t_s"] if "t_s" in v else now()
+        stop = stop_when_paused and v.get("paused", 0.0) >= 0.5
+        return t_s, v["nz_g"], v["stick_pitch_lbf"], INPUT_FLAG_STOP if stop else 0
 
-    return Bridge(listen, server, parse)
+    bridge = Bridge(listen, server, parse)
+    if xplane is not None:
+        if not (1 <= int(freq_hz) <= 1000):
+            raise InputError(f"RREF frequency: expected 1 to 1000 Hz, got {freq_hz!r}")
+
+        def subscribe(freq: int) -> None:
+            for ident, dataref in XPLANE_RREF_DATAREFS.items():
+                bridge.sock.sendto(rref_request(ident, dataref, freq), xplane)
+
+        subscribe(int(freq_hz))
+        bridge.close_hook = lambda: subscribe(0)  # type: ignore[method-assign]
+    return bridge

@@ -14,8 +14,29 @@ _INPUT = struct.Struct("<4sHHIIdddI")
 #: magic, version, kind, seq, in_seq, status_flags, reserved, 8 x f64, reserved (then crc32).
 _OUTPUT = struct.Struct("<4sHHIIII8dI")
 _CRC = struct.Struct("<I")
-#: Server status bit: no valid input for the watchdog time (the core is fed a fault).
+#: Input ``flags`` bit 0: the host asks for a soft stop (held while set).
+INPUT_FLAG_STOP = 1 << 0
+#: Control packet (kind 3) commands.
+CONTROL_STOP, CONTROL_RELEASE, CONTROL_START_STATE = 1, 2, 3
+#: The server's status bits 16-23, in bit order (``docs/protocol.md``, "The state machine").
+SERVER_FLAG_NAMES = (
+    "watchdog",
+    "time_fault",
+    "stop_request",
+    "stopping",
+    "stopped",
+    "resuming",
+    "rate_learning",
+    "repeat",
+)
 FLAG_WATCHDOG = 1 << 16
+FLAG_TIME_FAULT = 1 << 17
+FLAG_STOP_REQUEST = 1 << 18
+FLAG_STOPPING = 1 << 19
+FLAG_STOPPED = 1 << 20
+FLAG_RESUMING = 1 << 21
+FLAG_RATE_LEARNING = 1 << 22
+FLAG_REPEAT = 1 << 23
 assert _INPUT.size + 4 == INPUT_LEN and _OUTPUT.size + 4 == OUTPUT_LEN
 
 
@@ -46,9 +67,20 @@ class OutputPacket:
     g_sim_g: float
 
 
-def pack_input(seq: int, t_s: float, nz_g: float, stick_pitch_lbf: float) -> bytes:
-    """An input packet, checksummed."""
-    body = _INPUT.pack(b"COHM", 1, 1, seq & 0xFFFFFFFF, 0, t_s, nz_g, stick_pitch_lbf, 0)
+def pack_input(seq: int, t_s: float, nz_g: float, stick_pitch_lbf: float, flags: int = 0) -> bytes:
+    """An input packet, checksummed (``flags``: :data:`INPUT_FLAG_STOP` or 0)."""
+    body = _INPUT.pack(b"COHM", 1, 1, seq & 0xFFFFFFFF, flags, t_s, nz_g, stick_pitch_lbf, 0)
+    return body + _CRC.pack(zlib.crc32(body))
+
+
+def pack_control(command: int, omega_centrifuge_rad_s: float = 0.0, theta_cabin_rad: float = 0.0) -> bytes:
+    """A control packet (kind 3): :data:`CONTROL_STOP`, :data:`CONTROL_RELEASE`, or
+    :data:`CONTROL_START_STATE` with the drive's arm rate [rad/s] and cabin angle [rad]."""
+    if command not in (CONTROL_STOP, CONTROL_RELEASE, CONTROL_START_STATE):
+        raise ValueError(
+            f"control command: expected 1 (stop), 2 (release) or 3 (start state), got {command!r}"
+        )
+    body = _INPUT.pack(b"COHM", 1, 3, 0, command, 0.0, omega_centrifuge_rad_s, theta_cabin_rad, 0)
     return body + _CRC.pack(zlib.crc32(body))
 
 
