@@ -25,7 +25,7 @@ from coham.experiment import scales
 from coham.experiment.csvio import export_dir, import_files
 from coham.experiment.objective import objective_measures
 from coham.experiment.schedule import make_schedule, schedule_table
-from coham.experiment.storage import ExperimentError, SaveError, Store
+from coham.experiment.storage import Conflict, ExperimentError, SaveError, Store
 from coham.experiment.tables import RENDERERS, compute_tables, to_rich
 from coham.io import write_text
 
@@ -287,12 +287,45 @@ def _commit(label: str, answer: str, save: Callable[[], object]) -> None:
                 ) from None
 
 
-def _ask(label: str, save, allowed: str) -> str:
-    """Prompt until ``save(answer)`` accepts it; the store validates and commits each entry."""
+def _settle(label: str, answer: str, save: Callable[..., object]) -> None:
+    """Save one answer without overwriting anything: ``save(only_new=True)``. If another
+    session or an import stored this answer meanwhile with another value (:class:`Conflict`),
+    show both and ask which to keep; replacing the stored one is said. Nothing is written
+    without the operator seeing it."""
+    try:
+        _commit(label, answer, lambda: save(only_new=True))
+    except Conflict as c:
+        err.print(
+            f"  [bold yellow]{escape(label)}: stored meanwhile (by another session or an import) as "
+            f"{escape(c.stored)}; you entered {escape(c.given)}[/]",
+            highlight=False,
+        )
+        while True:
+            try:
+                keep = typer.prompt(f"  keep the stored {c.stored} or yours {c.given}? [stored/mine]").strip()
+            except typer.Abort:
+                keep = "stored"
+            if keep in ("stored", "mine"):
+                break
+            err.print("  [red]expected stored or mine[/] — try again", highlight=False)
+        if keep == "mine":
+            _commit(label, answer, lambda: save(only_new=False))
+            err.print(f"  replaced {escape(label)}: {escape(c.stored)} -> {escape(c.given)}", highlight=False)
+        else:
+            err.print(f"  kept {escape(label)} = {escape(c.stored)}", highlight=False)
+
+
+def _ask(label: str, save, allowed: str, still_missing: Callable[[], bool] | None = None) -> str | None:
+    """Prompt until ``save(answer, only_new=...)`` accepts it; the store validates and commits
+    each entry, never over an answer stored meanwhile (:func:`_settle`). ``still_missing`` is
+    asked first: an answer another session or an import stored since is not asked again."""
+    if still_missing is not None and not still_missing():
+        console.print(f"  {escape(label)}: stored meanwhile by another session or an import, not asked")
+        return None
     while True:
         answer = typer.prompt(f"{label} [{allowed}]").strip()
         try:
-            _commit(label, answer, lambda a=answer: save(a))
+            _settle(label, answer, lambda only_new, a=answer: save(a, only_new=only_new))
             return answer
         except Unsaved:
             raise
@@ -309,30 +342,40 @@ def _missing(store: Store, table: str, sess: int, comp: str, **keys: str) -> boo
 
 
 def _questionnaire(store: Store, subject: str, day: str, sess: int, comp: str) -> None:
-    """The evaluation questionnaire of one comparison; asks only what is not recorded yet."""
+    """The evaluation questionnaire of one comparison; asks only what is not recorded yet
+    (looked up again before each question: another session may be answering too)."""
     order = store.comparison_order(sess, comp)
     console.print(f"comparison {comp}: first = {order[0]}, second = {order[1]}")
+
+    def missing(table: str, **keys: str) -> Callable[[], bool]:
+        return lambda: _missing(store, table, sess, comp, **keys)
+
     for cond in scales.CONDITIONS:
         for m in scales.AWS_METRICS:
             if _missing(store, "aws", sess, comp, condition=cond, metric=m):
                 _ask(
                     f"{comp} AWS {m} with {cond}",
-                    lambda a, c=cond, m=m: store.record_aws(subject, day, comp, c, m, a),
+                    lambda a, only_new, c=cond, m=m: store.record_aws(
+                        subject, day, comp, c, m, a, only_new=only_new
+                    ),
                     "0-5",
+                    missing("aws", condition=cond, metric=m),
                 )
     for cat in scales.PBWS_CATEGORIES:
         if _missing(store, "pbws", sess, comp, category=cat):
             _ask(
                 f"{comp} PBWS {cat}: preferred",
-                lambda a, c=cat: store.record_pbws(subject, day, comp, c, a),
+                lambda a, only_new, c=cat: store.record_pbws(subject, day, comp, c, a, only_new=only_new),
                 "first/second/neither",
+                missing("pbws", category=cat),
             )
     for cond in scales.CONDITIONS:
         if _missing(store, "alac", sess, comp, condition=cond):
             _ask(
                 f"{comp} ALAC with {cond}",
-                lambda a, c=cond: store.record_alac(subject, day, comp, c, a),
+                lambda a, only_new, c=cond: store.record_alac(subject, day, comp, c, a, only_new=only_new),
                 "0-5",
+                missing("alac", condition=cond),
             )
     if _missing(store, "ams", sess, comp):
         while True:
@@ -343,8 +386,12 @@ def _questionnaire(store: Store, subject: str, day: str, sess: int, comp: str) -
                     bands[d] = typer.prompt(f"{comp} AMS {d} [none/0-5/5-10/>10]", default="none").strip()
             shown = " ".join([exp, *(f"{d}={b}" for d, b in bands.items())])
             try:
-                _commit(
-                    f"{comp} AMS", shown, lambda e=exp, b=bands: store.record_ams(subject, day, comp, e, **b)
+                _settle(
+                    f"{comp} AMS",
+                    shown,
+                    lambda only_new, e=exp, b=bands: store.record_ams(
+                        subject, day, comp, e, only_new=only_new, **b
+                    ),
                 )
                 break
             except Unsaved:
@@ -354,8 +401,9 @@ def _questionnaire(store: Store, subject: str, day: str, sess: int, comp: str) -
     if _missing(store, "preference", sess, comp):
         _ask(
             f"{comp} overall preference",
-            lambda a: store.record_preference(subject, day, comp, a),
+            lambda a, only_new: store.record_preference(subject, day, comp, a, only_new=only_new),
             "first/second/none",
+            missing("preference"),
         )
 
 
@@ -381,24 +429,30 @@ def record(
 
 
 def _record(store: Store, subject: str, day: str, sess: int) -> None:
-    """The MISC ratings of every flown round, then the questionnaire of each comparison."""
+    """The MISC ratings of every flown round, then the questionnaire of each comparison. Each
+    answer is looked up again before it is asked and saved only where it is still missing, so
+    a second session or an import on the same subject and day loses nothing (a different value
+    stored meanwhile is shown beside the new one, and the operator chooses)."""
     rounds = store.query("SELECT * FROM round WHERE session_id = ? ORDER BY number", (sess,))
-    rated = store.query(
-        "SELECT m.round_id, m.point FROM misc m JOIN round r ON r.id = m.round_id WHERE r.session_id = ?",
-        (sess,),
-    )
-    have = {(r["round_id"], r["point"]) for r in rated}
+
+    def missing(round_id: int, point: str) -> bool:
+        return not store.query("SELECT 1 FROM misc WHERE round_id = ? AND point = ?", (round_id, point))
+
     for r in rounds:
-        if not r["flown"]:
-            continue
+        flown = store.query("SELECT flown FROM round WHERE id = ?", (r["id"],))
+        if not (flown and flown[0]["flown"]):
+            continue  # not flown, or no longer (an abort stored meanwhile)
         cond = scales.PAPER_LABEL.get(r["condition"], r["condition"])
         label = f"{subject}/{day} round {r['number']} ({cond})"
         for point in scales.MISC_POINTS:
-            if (r["id"], point) not in have:
+            if missing(r["id"], point):
                 _ask(
                     f"{label}: MISC at {point}",
-                    lambda a, n=r["number"], p=point: store.record_misc(subject, day, n, p, a),
+                    lambda a, only_new, n=r["number"], p=point: store.record_misc(
+                        subject, day, n, p, a, only_new=only_new
+                    ),
                     "0-10",
+                    lambda rid=r["id"], p=point: missing(rid, p),
                 )
         s = store.query("SELECT aborted, aborted_after_round FROM session WHERE id = ?", (sess,))[0]
         if s["aborted"]:

@@ -61,6 +61,16 @@ class SaveError(ExperimentError):
     full, damaged); the transaction was rolled back, so nothing of it was written."""
 
 
+class Conflict(ExperimentError):
+    """``only_new``: the answer is stored already, with another value (by another ``record``
+    session or an import since this one looked); nothing was written. ``stored`` and ``given``
+    show both, as the operator should see them."""
+
+    def __init__(self, what: str, stored: str, given: str) -> None:
+        super().__init__(f"{what}: already stored as {stored}, not {given}; nothing was written")
+        self.what, self.stored, self.given = what, stored, given
+
+
 def _check(field: str, value: Any, allowed) -> None:
     if value not in allowed:
         shown = ", ".join(str(a) for a in allowed)
@@ -555,12 +565,35 @@ class Store:
 
     # -- ratings ---------------------------------------------------------------------------
 
+    def _stored_differs(self, table: str, keys: dict[str, Any], values: dict[str, Any], what: str) -> bool:
+        """Inside a write transaction (so no other writer comes between): is a row with these
+        ``keys`` stored? The same ``values``: True (nothing to write). Other values:
+        :class:`Conflict`. None: False (insert it)."""
+        where = " AND ".join(f'"{k}" = ?' for k in keys)
+        cols = ", ".join(f'"{c}"' for c in values)
+        row = self._one(f"SELECT {cols} FROM {table} WHERE {where}", tuple(keys.values()))
+        if row is None:
+            return False
+        stored = {c: row[c] for c in values}
+        if stored == values:
+            return True
+        show = lambda d: " ".join(str(v) for v in d.values())  # noqa: E731
+        raise Conflict(what, show(stored), show(values))
+
     def record_misc(
-        self, subject: str, day: str, number: int, point: str, score: Any, simulator: str = "centrifuge"
+        self,
+        subject: str,
+        day: str,
+        number: int,
+        point: str,
+        score: Any,
+        simulator: str = "centrifuge",
+        only_new: bool = False,
     ) -> bool:
         """Record a MISC rating (0-10) at point A or B of a round. Returns True if this rating
         aborts the session (MISC >= 5): further rounds of the session are then refused, while
-        the round in progress may still get its remaining rating."""
+        the round in progress may still get its remaining rating. ``only_new``: a rating stored
+        meanwhile is never replaced (the same value: nothing to do; another: :class:`Conflict`)."""
         _check("point", point, scales.MISC_POINTS)
         v = _score("misc score", score, 0, 10)
         with self.transaction():
@@ -576,6 +609,11 @@ class Store:
                 raise ExperimentError(
                     f"round {number} of {subject}/{day} was not flown: no MISC rating", "round"
                 )
+            what = f"{subject}/{day} round {rnd['number']} MISC at {point}"
+            if only_new and self._stored_differs(
+                "misc", {"round_id": rnd["id"], "point": point}, {"score": v}, what
+            ):
+                return v >= scales.MISC_ABORT
             self.conn.execute(
                 "INSERT INTO misc (round_id, point, score) VALUES (?, ?, ?) "
                 "ON CONFLICT (round_id, point) DO UPDATE SET score = excluded.score",
@@ -597,36 +635,61 @@ class Store:
         return self.session_id(subject, day, "centrifuge", create=False)
 
     def record_aws(
-        self, subject: str, day: str, comparison: str, condition: str, metric: str, score: Any
+        self,
+        subject: str,
+        day: str,
+        comparison: str,
+        condition: str,
+        metric: str,
+        score: Any,
+        only_new: bool = False,
     ) -> None:
         _check("condition", condition, scales.CONDITIONS)
         _check("metric", metric, scales.AWS_METRICS)
         v = _score("aws score", score, 0, 5)
         with self.transaction():
             sess = self._comparison_session(subject, day, comparison)
+            keys = {"session_id": sess, "comparison": comparison, "condition": condition, "metric": metric}
+            what = f"{subject}/{day} {comparison} AWS {metric} with {condition}"
+            if only_new and self._stored_differs("aws", keys, {"score": v}, what):
+                return
             self.conn.execute(
                 "INSERT OR REPLACE INTO aws VALUES (?, ?, ?, ?, ?)", (sess, comparison, condition, metric, v)
             )
 
-    def record_pbws(self, subject: str, day: str, comparison: str, category: str, choice: str) -> None:
+    def record_pbws(
+        self, subject: str, day: str, comparison: str, category: str, choice: str, only_new: bool = False
+    ) -> None:
         _check("category", category, scales.PBWS_CATEGORIES)
         _check("choice", choice, scales.CHOICES)
         with self.transaction():
             sess = self._comparison_session(subject, day, comparison)
+            keys = {"session_id": sess, "comparison": comparison, "category": category}
+            what = f"{subject}/{day} {comparison} PBWS {category}"
+            if only_new and self._stored_differs("pbws", keys, {"choice": choice}, what):
+                return
             self.conn.execute(
                 "INSERT OR REPLACE INTO pbws VALUES (?, ?, ?, ?)", (sess, comparison, category, choice)
             )
 
-    def record_alac(self, subject: str, day: str, comparison: str, condition: str, score: Any) -> None:
+    def record_alac(
+        self, subject: str, day: str, comparison: str, condition: str, score: Any, only_new: bool = False
+    ) -> None:
         _check("condition", condition, scales.CONDITIONS)
         v = _score("alac score", score, 0, 5)
         with self.transaction():
             sess = self._comparison_session(subject, day, comparison)
+            keys = {"session_id": sess, "comparison": comparison, "condition": condition}
+            what = f"{subject}/{day} {comparison} ALAC with {condition}"
+            if only_new and self._stored_differs("alac", keys, {"score": v}, what):
+                return
             self.conn.execute(
                 "INSERT OR REPLACE INTO alac VALUES (?, ?, ?, ?)", (sess, comparison, condition, v)
             )
 
-    def record_ams(self, subject: str, day: str, comparison: str, experienced: str, **bands: str) -> None:
+    def record_ams(
+        self, subject: str, day: str, comparison: str, experienced: str, only_new: bool = False, **bands: str
+    ) -> None:
         _check("experienced", experienced, scales.AMS_EXPERIENCED)
         unknown = set(bands) - set(scales.AMS_DIRECTIONS)
         if unknown:
@@ -640,15 +703,28 @@ class Store:
             values.append(b)
         with self.transaction():
             sess = self._comparison_session(subject, day, comparison)
+            given = dict(zip(("experienced", *scales.AMS_DIRECTIONS), (experienced, *values), strict=True))
+            what = f"{subject}/{day} {comparison} AMS"
+            if only_new and self._stored_differs(
+                "ams", {"session_id": sess, "comparison": comparison}, given, what
+            ):
+                return
             self.conn.execute(
                 "INSERT OR REPLACE INTO ams VALUES (?, ?, ?, ?, ?, ?, ?)",
                 (sess, comparison, experienced, *values),
             )
 
-    def record_preference(self, subject: str, day: str, comparison: str, choice: str) -> None:
+    def record_preference(
+        self, subject: str, day: str, comparison: str, choice: str, only_new: bool = False
+    ) -> None:
         _check("preference", choice, scales.PREFERENCES)
         with self.transaction():
             sess = self._comparison_session(subject, day, comparison)
+            what = f"{subject}/{day} {comparison} overall preference"
+            if only_new and self._stored_differs(
+                "preference", {"session_id": sess, "comparison": comparison}, {"choice": choice}, what
+            ):
+                return
             self.conn.execute(
                 "INSERT OR REPLACE INTO preference VALUES (?, ?, ?)", (sess, comparison, choice)
             )
