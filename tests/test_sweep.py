@@ -415,3 +415,25 @@ def test_the_batched_task_gives_the_rows_of_one_run_at_a_time(tmp_path, monkeypa
     for row, (ref, _) in zip(rows, one, strict=True):
         assert row == ref
     assert onsets == [o for _, ons in one for o in ons] and len(onsets) > len(runs)
+
+
+def test_sweeps_it_cannot_hold_are_refused_with_their_size(tmp_path):
+    """Issue 21: a sweep's [random] n or grid was unbounded (the driver grew by ~93 MB/s with no
+    output). Sizes past MAX_RUNS are refused before any point is built, saying how many."""
+    from coham.sweep.spec import MAX_RUNS
+
+    base = {"sweep": {"scenarios": [{"name": "canyon", "seeds": [1, 2]}], "filters": ["coham", "rm"]}}
+    with pytest.raises(ConfigError, match=r"4,000,000,000,000 runs \(1,000,000,000,000 random samples"):
+        parse({**base, "random": {"n": 10**12, "caz.half_width_deg": [3.0, 6.0]}}, "s", tmp_path)
+    grid = {
+        "caz.half_width_deg": [3.0 + 0.001 * k for k in range(1000)],
+        "platform.tilt_acc_max_deg_s2": list(range(10, 210)),
+    }
+    with pytest.raises(
+        ConfigError, match=r"800,000 runs \(1000 x 200 grid points, 2 filter\(s\), 2 input\(s\)\)"
+    ):
+        parse({**base, "grid": grid}, "s", tmp_path)
+    with pytest.raises(ConfigError, match="optuna.trials"):
+        parse({**base, "optuna": {"trials": MAX_RUNS + 1, "caz.half_width_deg": [3.0, 6.0]}}, "s", tmp_path)
+    # At the limit's side: a sweep that fits is taken.
+    assert parse({**base, "grid": {"caz.half_width_deg": [3.0, 4.0]}}, "s", tmp_path).grid

@@ -30,6 +30,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -81,6 +82,29 @@ class Spec:
     #: Add the perception measures (canal, observer, SVC: ``coham.perception.METRIC_KEYS``)
     #: to every row.
     perception: bool = False
+
+
+#: The most runs one sweep expands to: the driver holds every run (its id, its point and its
+#: resolved config, about 4.9 KB each, measured) and validates every point (about 1.4 ms each)
+#: before anything flies, so 250 000 runs are about 1.2 GB and 6 min of checks. A larger sweep
+#: is refused, with its size, before any point is built.
+MAX_RUNS = 250_000
+
+
+def _size_check(source: str, grid: dict[str, tuple[float, ...]], n: int, filters: int, inputs: int) -> None:
+    """Refuse a sweep larger than :data:`MAX_RUNS`, saying how large it is and why."""
+    points = math.prod(len(v) for v in grid.values()) * max(n, 1)
+    runs = points * filters * inputs
+    if runs > MAX_RUNS:
+        parts = [" x ".join(str(len(v)) for v in grid.values()) + " grid points"] if grid else []
+        if n:
+            parts.append(f"{n:,} random samples")
+        parts += [f"{filters} filter(s)", f"{inputs} input(s)"]
+        raise ConfigError(
+            f"{source}: the sweep has {runs:,} runs ({', '.join(parts)}); this driver holds at most "
+            f"{MAX_RUNS:,} (about 4.9 KB each): split it into several sweeps, or sample the space "
+            "with [random] n"
+        )
 
 
 def _numbers(values: Any, where: str) -> tuple[float, ...]:
@@ -166,6 +190,7 @@ def parse(doc: dict[str, Any], source: str, base: Path) -> Spec:
         raise ConfigError(f"{source}: {both} in both [grid] and [random]: sweep each field one way")
     if ranges and n == 0:
         raise ConfigError(f"{source}: [random] has ranges but n = 0")
+    _size_check(source, grid, n if ranges else 0, len(filters), len(resolved) + len(scenarios))
     opt = dict(doc.get("optuna") or {})
     o_trials, o_seed, o_par = opt.pop("trials", 0), opt.pop("seed", 0), opt.pop("parallel", 0)
     o_obj = opt.pop("objectives", ["peak_cabin_rate_deg_s", "max_abs_mismatch_deg"])
@@ -179,6 +204,10 @@ def parse(doc: dict[str, Any], source: str, base: Path) -> Spec:
             _count(v, f"{source}: optuna.{name}")
         if o_trials == 0:
             raise ConfigError(f"{source}: optuna.trials: expected at least 1 trial")
+        if o_trials > MAX_RUNS:
+            raise ConfigError(
+                f"{source}: optuna.trials: {o_trials:,} trials; at most {MAX_RUNS:,} in one sweep"
+            )
         if not isinstance(o_obj, list) or not o_obj or any(k not in METRIC_KEYS for k in o_obj):
             raise ConfigError(
                 f"{source}: optuna.objectives: expected measures among {', '.join(METRIC_KEYS)}"
