@@ -17,11 +17,12 @@ from coham import __version__, provenance
 from coham.cli_common import console, echo, run_app
 from coham.cli_common import fail as _fail
 from coham.config import FILTERS, PLATFORMS, CueConfig, default_config, load_config, preset_of
-from coham.cueing import cue
+from coham.cueing import cue, cue_chunks
 from coham.errors import CohamError, InputError
-from coham.io import read_run, read_table, write_table, write_text
+from coham.io import read_run, read_table, write_csv_chunks, write_table, write_text
 from coham.metrics import METRIC_KEYS, METRIC_LABELS, json_safe, summarize
 from coham.metrics.comparison import compare_runs
+from coham.metrics.summary import REQUIRED as SUMMARY_REQUIRED
 from coham.runs import read_runs
 
 app = typer.Typer(
@@ -125,37 +126,48 @@ def cue_cmd(
         columns = column_mapping(map_, config)
         with console.status(f"reading {escape(str(input))}"):
             log = read_table(input)
+        options = dict(
+            config=cfg,
+            resample_hz=resample,
+            columns=columns,
+            nz_units=nz_units,
+            gaps=gaps,
+            nz_prefilter_hz=nz_prefilter_hz,
+            source=str(input),
+        )
         with (
             console.status(f"cueing {len(log):,} samples with {cfg.filter}"),
             warnings.catch_warnings(record=True) as caught,
         ):
             warnings.simplefilter("always")
-            out = cue(
-                log,
-                config=cfg,
-                resample_hz=resample,
-                columns=columns,
-                nz_units=nz_units,
-                gaps=gaps,
-                nz_prefilter_hz=nz_prefilter_hz,
-                source=str(input),
-            )
+            if output.suffix.lower() == ".csv":
+                # Streamed: the core cues a chunk while the last one is written (a 10^7-sample
+                # run never sits whole in memory); the same values and text as write_table.
+                names, chunks, samples, dt_s, input_options = cue_chunks(log, **options)
+                del log
+            else:
+                out = cue(log, **options)
+                samples, dt_s = len(out), float(out.t_s.iloc[1] - out.t_s.iloc[0])
+                input_options = out.attrs.get("input_options")
         for w in caught:
             err_console.print(f"[bold yellow]warning:[/] {escape(str(w.message))}", highlight=False)
-        dt_s = float(out.t_s.iloc[1] - out.t_s.iloc[0])
         meta = provenance.make(
             cfg.filter,
             platform_name,
             cfg.to_dict(),
             input,
             1.0 / dt_s,
-            input_options=out.attrs.get("input_options"),
+            input_options=input_options,
         )
-        write_table(out, output, meta)
+        with console.status(f"cueing and writing {samples:,} samples"):
+            if output.suffix.lower() == ".csv":
+                write_csv_chunks(output, names, chunks, meta)
+            else:
+                write_table(out, output, meta)
     except CohamError as e:
         raise _fail(e) from None
     console.print(
-        f"wrote {escape(str(output))} ({len(out):,} samples, filter {cfg.filter}, platform "
+        f"wrote {escape(str(output))} ({samples:,} samples, filter {cfg.filter}, platform "
         f"{platform_name}, dt {dt_s:g} s)"
     )
 
@@ -197,6 +209,21 @@ def _onset_table(onsets: list[dict[str, Any]]) -> Table:
     return table
 
 
+def summary_columns(name: str) -> bool:
+    """Is this a column `coham summary` reads (any filter's prefix in a simulate run): the
+    measures' columns and, of a `coham perceive` run, the perceived ones?"""
+    from coham.runs import MARKER, PREFIXES
+
+    base = name
+    for p in PREFIXES.values():
+        if name.startswith(p + "_"):
+            base = name[len(p) + 1 :]
+            break
+    wanted = {"t_s", MARKER, "caz_deg", "status_flags"}
+    perceived = base.startswith("perceived_") or base in ("msi_pct", "above_threshold")
+    return base in wanted or base in SUMMARY_REQUIRED or perceived
+
+
 @app.command("summary")
 def summary_cmd(
     output: Annotated[Path, typer.Argument(help="A run of `coham cue`, `coham bound` or `coham simulate`.")],
@@ -225,7 +252,9 @@ def summary_cmd(
     from coham.perception import perceive_run
 
     try:
-        runs = read_runs([output])
+        # Only the columns a summary reads (unless --perception runs the models on the head's
+        # motion): a 10^7-row run is then read in a fraction of its memory.
+        runs = read_runs([output], columns=None if perception else summary_columns)
         summaries = {
             r.label: summarize(
                 r.data, caz_deg=caz_deg, onset_threshold_g=onset_threshold_g, source=str(output)

@@ -6,7 +6,7 @@ converts units at the edge (rad -> deg) and names the columns.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -142,6 +142,74 @@ def cue(
     out = pd.DataFrame({**inputs, **cols}, copy=False)
     out.attrs["input_options"] = p.options
     return out
+
+
+def cue_chunks(
+    log: pd.DataFrame | Mapping[str, Any],
+    filter: str | None = None,
+    platform: str = "desdemona",
+    config: CueConfig | Mapping[str, Any] | None = None,
+    resample_hz: float | None = None,
+    columns: Mapping[str, str] | None = None,
+    nz_units: str | None = None,
+    gaps: str = "refuse",
+    nz_prefilter_hz: float | None = None,
+    source: str = "log",
+    chunk_rows: int = 100_000,
+) -> tuple[list[str], Iterator[list[np.ndarray]], int, float, dict[str, Any]]:
+    """:func:`cue` a chunk at a time, for outputs too large to hold (10^7 samples of COHAM are
+    2.4 GB as a frame): the same log checks and the same values, bit for bit, with the core's
+    state carried from chunk to chunk.
+
+    Parameters
+    ----------
+    log, filter, platform, config, resample_hz, columns, nz_units, gaps, nz_prefilter_hz, source
+        As for :func:`cue`.
+    chunk_rows : int
+        Samples per chunk.
+
+    Returns
+    -------
+    names : list of str
+        The column names, in :func:`cue`'s order.
+    chunks : iterator of lists of arrays
+        Each chunk's columns, in that order (cued as they are taken).
+    samples : int
+        Rows in all.
+    dt_s : float
+        Sample time [s].
+    input_options : dict
+        As :func:`cue`'s ``attrs["input_options"]``.
+    """
+    if not (isinstance(chunk_rows, int) and chunk_rows >= 1):
+        raise ConfigError(f"chunk_rows: expected a positive integer, got {chunk_rows!r}")
+    p = prepare_log(
+        as_frame(log),
+        source=source,
+        columns=columns,
+        nz_units=nz_units,
+        gaps=gaps,
+        nz_prefilter_hz=nz_prefilter_hz,
+        resample_hz=resample_hz,
+    )
+    cfg = resolve_config(filter, platform, config)
+    try:
+        core = _core.Cueing(cfg.to_dict(), p.dt_s, float(p.nz_g[0]), float(p.stick_pitch_lbf[0]))
+    except (KeyError, TypeError, ValueError) as e:
+        raise ConfigError(e.args[0] if e.args else str(e)) from None
+    inputs = [("t_s", p.t_s), ("nz_g", p.nz_g), ("stick_pitch_lbf", p.stick_pitch_lbf)]
+    if p.nz_raw_g is not None:
+        inputs.append(("nz_raw_g", p.nz_raw_g))
+    outputs = [*output_columns(cfg.filter), "status_flags"]
+    n = len(p.t_s)
+
+    def chunks() -> Iterator[list[np.ndarray]]:
+        for i in range(0, n, chunk_rows):
+            sl = slice(i, i + chunk_rows)
+            cols = core.block(p.nz_g[sl], p.stick_pitch_lbf[sl])
+            yield [a[sl] for _, a in inputs] + [cols[c] for c in outputs]
+
+    return [name for name, _ in inputs] + outputs, chunks(), n, float(p.dt_s), p.options
 
 
 #: The columns :func:`coham.metrics.summarize_runs` reads: the default of :func:`cue_batch`.

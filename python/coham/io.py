@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import csv
+import io
 import os
 import re
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -68,9 +69,11 @@ def sniff_csv(path: str | Path) -> dict[str, str]:
     return {"sep": sep, "decimal": decimal, "encoding": encoding}
 
 
-def read_table(path: str | Path) -> pd.DataFrame:
+def read_table(path: str | Path, columns: Callable[[str], bool] | None = None) -> pd.DataFrame:
     """Read a CSV (dialect from :func:`sniff_csv`, kept in ``df.attrs["csv"]``) or Parquet file
-    (by extension)."""
+    (by extension). ``columns``: read only the columns it keeps (a 10^7-row run's summary
+    needs 7 of its 30: a fifth of the memory, and the comma CSV a run file is is then parsed
+    by pyarrow's multi-threaded reader)."""
     path = Path(path)
     suffix = _suffix(path)
     if not path.exists():
@@ -78,12 +81,66 @@ def read_table(path: str | Path) -> pd.DataFrame:
     try:
         if suffix == ".csv":
             d = sniff_csv(path)
-            df = pd.read_csv(path, skipinitialspace=True, **d)
+            if columns is None:
+                df = pd.read_csv(path, skipinitialspace=True, **d)
+            else:
+                with open(path, encoding=d["encoding"], newline="") as f:
+                    header = next(csv.reader(f, delimiter=d["sep"]), [])
+                keep = [c for c in header if columns(c.strip())]
+                plain = d["sep"] == "," and d["decimal"] == "." and all(c == c.strip() for c in header)
+                df = None
+                if plain and d["encoding"].lower().replace("-", "") in ("utf8", "utf8sig", "ascii"):
+                    try:
+                        df = _read_numeric_columns(path, keep)
+                    except pa.ArrowInvalid:
+                        df = None  # a cell that is no number: pandas reads it, the check names it
+                if df is None:
+                    df = pd.read_csv(path, skipinitialspace=True, usecols=lambda c: columns(c.strip()), **d)
             df.attrs["csv"] = {"sep": d["sep"], "decimal": d["decimal"]}
             return df
+        if columns is not None:
+            names = pq.read_schema(path).names
+            return pd.read_parquet(path, columns=[c for c in names if columns(c)])
         return pd.read_parquet(path)
-    except (ValueError, OSError, pd.errors.ParserError) as e:
+    except (ValueError, OSError, pd.errors.ParserError, pa.ArrowException) as e:
         raise InputError(f"{path}: could not be read as {suffix[1:]}: {e}") from None
+
+
+def _count_lines(path: Path) -> int:
+    """Newline-ended lines in a file (a last line without a newline counts too)."""
+    n, last = 0, b"\n"
+    with open(path, "rb") as f:
+        while block := f.read(16 << 20):
+            n += block.count(b"\n")
+            last = block[-1:]
+    return n + (last != b"\n")
+
+
+def _read_numeric_columns(path: Path, keep: list[str]) -> pd.DataFrame:
+    """The ``keep`` columns of a plain comma CSV of numbers (a run file), as float64: the rows
+    counted first, the columns allocated once, then filled from pyarrow's streaming reader 16
+    MB at a time. The memory is the kept columns' and one block's, never the file's (a 10^7-row
+    run's summary: 8 of 30 columns, 0.64 GB). Empty fields read as NaN."""
+    import pyarrow.csv as pcsv
+
+    rows = max(_count_lines(path) - 1, 0)
+    cols = {c: np.empty(rows) for c in keep}
+    reader = pcsv.open_csv(
+        path,
+        read_options=pcsv.ReadOptions(block_size=4 << 20),
+        convert_options=pcsv.ConvertOptions(
+            include_columns=keep, column_types={c: pa.float64() for c in keep}
+        ),
+    )
+    at = 0
+    for batch in reader:
+        m = batch.num_rows
+        if at + m > rows:
+            raise InputError(f"{path}: more rows than lines (a quoted line break?); expected a run file")
+        for c in keep:
+            cols[c][at : at + m] = batch.column(c).to_numpy(zero_copy_only=False)
+        at += m
+    return pd.DataFrame({c: a[:at] for c, a in cols.items()}, copy=False)
 
 
 def _umask() -> int:
@@ -99,6 +156,85 @@ def replace_into(tmp: str | Path, path: Path) -> None:
     os.replace(tmp, path)
 
 
+#: Rows formatted per call of the native CSV writer (about 30 MB of text for a cue output).
+CSV_CHUNK_ROWS = 100_000
+
+
+def _native_columns(df: pd.DataFrame) -> list[np.ndarray] | None:
+    """The frame's columns as the native writer takes them (float64, uint32, int64), or None
+    when one is of another kind (text, booleans, ...: pandas writes those)."""
+    out = []
+    for c in df.columns:
+        a = df[c].to_numpy()
+        if a.dtype.kind == "f":
+            out.append(a.astype(np.float64, copy=False))
+        elif a.dtype == np.uint32:
+            out.append(a)
+        elif a.dtype.kind in "iu" and a.dtype != np.uint64:
+            out.append(a.astype(np.int64, copy=False))
+        else:
+            return None
+    return out
+
+
+def csv_header(names: Iterable[str]) -> str:
+    """A CSV header line as pandas writes it (a name quoted only where it has to be)."""
+    f = io.StringIO()
+    csv.writer(f, lineterminator="\n").writerow(list(names))
+    return f.getvalue()
+
+
+def write_csv_chunks(
+    path: str | Path,
+    names: list[str],
+    chunks: Iterable[list[np.ndarray]],
+    meta: dict[str, Any] | None = None,
+) -> Path:
+    """Write a CSV of numeric columns chunk by chunk (each chunk: one array per name, equal
+    lengths), as :func:`write_table` would write the whole frame (floats as ``%.10g``, NaN
+    empty; atomically, with the provenance sidecar): the rows are never all in memory."""
+    from coham import _core
+
+    def write(f) -> None:
+        f.write(csv_header(names).encode())
+        for arrays in chunks:
+            if len(arrays) != len(names):
+                raise ValueError(f"a chunk of {len(arrays)} columns for {len(names)} names")
+            f.write(_core.format_csv(list(arrays)))
+
+    return _write_atomic(Path(path), write, meta)
+
+
+def _write_atomic(path: Path, write: Callable[[Any], None], meta: dict[str, Any] | None) -> Path:
+    """``write(binary file)`` into a temporary file beside ``path``, renamed over it; the CSV
+    sidecar as :func:`write_table` does it."""
+    fd, tmp = _temp_beside(path)
+    side_tmp = None
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+        if meta is not None:
+            side_fd, side_tmp = _temp_beside(sidecar(path))
+            with os.fdopen(side_fd, "w") as f:
+                f.write(provenance.dumps(meta))
+        replace_into(tmp, path)
+        if side_tmp is not None:
+            try:
+                replace_into(side_tmp, sidecar(path))
+            except BaseException:
+                sidecar(path).unlink(missing_ok=True)
+                raise
+        else:
+            sidecar(path).unlink(missing_ok=True)
+    except OSError as e:
+        _unlink(tmp, side_tmp)
+        raise OutputError(f"{path}: could not write it: {e.strerror or e}") from None
+    except BaseException:
+        _unlink(tmp, side_tmp)
+        raise
+    return path
+
+
 def write_table(df: pd.DataFrame, path: str | Path, meta: dict[str, Any] | None = None) -> Path:
     """Write CSV or Parquet (by extension) to a temporary file beside ``path``, then rename it
     over ``path``: a failure leaves any earlier file untouched and no partial file behind.
@@ -111,6 +247,10 @@ def write_table(df: pd.DataFrame, path: str | Path, meta: dict[str, Any] | None 
     """
     path = Path(path)
     suffix = _suffix(path)
+    if suffix == ".csv" and (cols := _native_columns(df)) is not None:
+        n = len(df)
+        chunks = ([a[i : i + CSV_CHUNK_ROWS] for a in cols] for i in range(0, max(n, 1), CSV_CHUNK_ROWS))
+        return write_csv_chunks(path, [str(c) for c in df.columns], chunks if n else iter(()), meta)
     fd, tmp = _temp_beside(path)
     os.close(fd)
     side_tmp = None
@@ -184,9 +324,12 @@ def read_meta(path: str | Path) -> dict[str, Any] | None:
         raise InputError(f"{path}: could not read its provenance: {e}") from None
 
 
-def read_run(path: str | Path) -> tuple[pd.DataFrame, dict[str, Any] | None]:
-    """A run file and its provenance record (None for files written without one)."""
-    return read_table(path), read_meta(path)
+def read_run(
+    path: str | Path, columns: Callable[[str], bool] | None = None
+) -> tuple[pd.DataFrame, dict[str, Any] | None]:
+    """A run file (only the ``columns`` kept, see :func:`read_table`) and its provenance record
+    (None for files written without one)."""
+    return read_table(path, columns), read_meta(path)
 
 
 def write_text(text: str, path: str | Path) -> Path:

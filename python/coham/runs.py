@@ -17,7 +17,7 @@ are refused (their input's sha256, length or time stamps differ).
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -158,12 +158,15 @@ def label_uniquely(runs: list[Run]) -> list[Run]:
     return out
 
 
-def read_runs(paths: Iterable[str | Path], same_log: bool = True) -> list[Run]:
+def read_runs(
+    paths: Iterable[str | Path], same_log: bool = True, columns: Callable[[str], bool] | None = None
+) -> list[Run]:
     """Every filter run in ``paths`` (cue outputs, bounds, simulate runs, in any mix), labelled
-    uniquely; with ``same_log`` they must be runs of one log."""
+    uniquely; with ``same_log`` they must be runs of one log. ``columns``: read only the
+    columns it keeps (:func:`coham.io.read_table`)."""
     runs: list[Run] = []
     for p in paths:
-        df, meta = read_run(p)
+        df, meta = read_run(p, columns)
         runs += split(df, meta, p)
     if not runs:
         raise InputError("expected at least one run file")

@@ -16,7 +16,9 @@ use coham_core::{
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyKeyError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBytes, PyDict, PyList};
+
+mod csv;
 
 fn config_error(e: ConfigError) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -604,6 +606,52 @@ impl Cueing {
         Ok(d)
     }
 
+    /// Samples `nz_g`, `stick_pitch_lbf` (equal lengths) in one call, from the state the last
+    /// call left: the columns of `cue_columns` for them (as arrays) and `status_flags`. A log
+    /// cued block by block gives `cue_columns`' values bit for bit (a run of 10^7 samples can
+    /// then be written chunk by chunk instead of held whole).
+    fn block<'py>(
+        &mut self,
+        py: Python<'py>,
+        nz_g: PyReadonlyArray1<'py, f64>,
+        stick_pitch_lbf: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (nz, stick) = log_inputs(&nz_g, &stick_pitch_lbf)?;
+        let n = nz.len();
+        let cols: Vec<(usize, &coham_core::Column)> = COLUMNS
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.produced_by(self.cue.filter()))
+            .collect();
+        self.time_state = Default::default(); // no stamps: not checked
+        let (cue, st) = (&self.cue, &mut self.state);
+        let (data, fl) = py.detach(|| {
+            let mut data: Vec<Vec<f64>> = cols.iter().map(|_| Vec::with_capacity(n)).collect();
+            let mut fl = Vec::with_capacity(n);
+            for (&nz_g, &stick_pitch_lbf) in nz.iter().zip(stick) {
+                let o = cue.step(
+                    st,
+                    CueInput {
+                        nz_g,
+                        stick_pitch_lbf,
+                    },
+                );
+                let v = o.values();
+                for (d, &(j, c)) in data.iter_mut().zip(&cols) {
+                    d.push(v[j] * c.scale);
+                }
+                fl.push(o.flags);
+            }
+            (data, fl)
+        });
+        let d = PyDict::new(py);
+        for (v, (_, c)) in data.into_iter().zip(&cols) {
+            d.set_item(c.name, v.into_pyarray(py))?;
+        }
+        d.set_item(columns::STATUS_COLUMN, fl.into_pyarray(py))?;
+        Ok(d)
+    }
+
     /// Re-trim on a constant input (and forget the time check's reference and fault).
     #[pyo3(signature = (nz_g = 1.0, stick_pitch_lbf = 0.0))]
     fn reset(&mut self, nz_g: f64, stick_pitch_lbf: f64) {
@@ -1049,8 +1097,60 @@ fn svc_block<'py>(
     Ok(d)
 }
 
+/// CSV rows of numeric columns (equal lengths): floats exactly as `%.10g` prints them (NaN
+/// empty, as pandas' `to_csv(float_format="%.10g")`), integers as integers; comma-separated,
+/// one row per line, formatted on up to `threads` threads without the GIL.
+#[pyfunction]
+#[pyo3(signature = (columns, threads = 2))]
+fn format_csv<'py>(
+    py: Python<'py>,
+    columns: &Bound<'py, PyList>,
+    threads: usize,
+) -> PyResult<Bound<'py, PyBytes>> {
+    enum Owned<'py> {
+        F(PyReadonlyArray1<'py, f64>),
+        U(PyReadonlyArray1<'py, u32>),
+        I(PyReadonlyArray1<'py, i64>),
+    }
+    let mut owned = Vec::with_capacity(columns.len());
+    for (k, c) in columns.iter().enumerate() {
+        owned.push(if let Ok(a) = c.extract::<PyReadonlyArray1<f64>>() {
+            Owned::F(a)
+        } else if let Ok(a) = c.extract::<PyReadonlyArray1<u32>>() {
+            Owned::U(a)
+        } else if let Ok(a) = c.extract::<PyReadonlyArray1<i64>>() {
+            Owned::I(a)
+        } else {
+            return Err(PyTypeError::new_err(format!(
+                "format_csv: column {k}: expected a 1-D float64, uint32 or int64 array"
+            )));
+        });
+    }
+    let cols: Vec<csv::Col<'_>> = owned
+        .iter()
+        .map(|o| {
+            Ok(match o {
+                Owned::F(a) => csv::Col::F64(a.as_slice()?),
+                Owned::U(a) => csv::Col::U32(a.as_slice()?),
+                Owned::I(a) => csv::Col::I64(a.as_slice()?),
+            })
+        })
+        .collect::<PyResult<_>>()?;
+    if let Some(n) = cols.first().map(csv::Col::len) {
+        if let Some(k) = cols.iter().position(|c| c.len() != n) {
+            return Err(PyValueError::new_err(format!(
+                "format_csv: column {k} has {} rows, column 0 has {n}",
+                cols[k].len()
+            )));
+        }
+    }
+    let bytes = py.detach(|| csv::all_rows(&cols, threads));
+    Ok(PyBytes::new(py, &bytes))
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(format_csv, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(validate_config, m)?)?;
     m.add_function(wrap_pyfunction!(config_schema, m)?)?;

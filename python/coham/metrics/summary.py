@@ -79,7 +79,8 @@ def band_limited_acc_deg_s2(rate_deg_s: np.ndarray, dt_s: float) -> np.ndarray:
     The corner is lowered to 0.4 x the sample rate when the log is sampled too slowly for it.
     """
     rate = np.asarray(rate_deg_s, dtype=float)
-    acc = np.diff(rate, prepend=0.0, axis=-1) / dt_s
+    acc = np.diff(rate, prepend=0.0, axis=-1)
+    acc /= dt_s  # in place: one array fewer for a 10^7-sample run
     fc = min(ACC_BANDWIDTH_HZ, 0.4 / dt_s)
     a = math.exp(-2.0 * math.pi * fc * dt_s)
     if acc.shape[-1] <= 9:
@@ -97,7 +98,7 @@ class _Samples:
     ) -> None:
         mism = np.abs(mism)
         self.abs_rate, self.rate_sq = np.abs(rate), rate**2
-        self.abs_acc = np.abs(acc_bl)
+        self.abs_acc = np.abs(acc_bl, out=acc_bl)  # acc_bl is this call's own array
         # |rate[k] - rate[k-1]|; the first sample's step (to itself) is 0 and is left out.
         self.step = np.abs(np.diff(rate, axis=-1))
         self.abs_cor, self.cor_sq = np.abs(cor), cor**2
