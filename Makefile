@@ -9,7 +9,7 @@ RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml C
 CC ?= cc
 SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
 
-.PHONY: all install install-capi capi-install-check browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve bench-sweep bench-batch golden header clean
+.PHONY: all install install-capi capi-install-check browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve bench-ramp bench-sweep bench-batch golden header clean
 
 all: test
 
@@ -115,9 +115,14 @@ bench-batch: install
 bench-sweep: install
 	$(BIN)/python benchmarks/bench_sweep.py --runs $(BENCH_SWEEP_RUNS)
 
-# The live server on loopback: round-trip latency, output-period jitter at 100 Hz and 1 kHz.
+# The live server on loopback, UDP in to command out: every filter at 100 Hz and 1 kHz, idle
+# and with the other core loaded by another process (BENCHMARKS.md); the ramp's evidence.
 bench-serve:
-	cargo run --release -q -p coham-serve --example latency -- --seconds 10
+	cargo build --release -q -p coham-serve --bins --examples
+	target/release/examples/latency
+
+bench-ramp:
+	cargo run --release -q -p coham-serve --example ramp_evidence
 
 # Per-step latency percentiles of every filter, core and C ABI, at 100 Hz and 1 kHz.
 bench-latency:

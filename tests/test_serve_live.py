@@ -38,16 +38,18 @@ BASE_OMEGA = coham.Cueing(0.01).step(1.0, 0.0)["omega_centrifuge_rad_s"]
 SLACK = 1 + 1e-9  # the followers clip in radians, the limits are given in degrees
 
 
-def check_limits(outs, cycles_per_answer: int = 1, dt: float = 0.01) -> None:
+def check_limits(outs, cycles_per_answer: int | None = 1, dt: float = 0.01) -> None:
     """Every drive limit in every answer, and between consecutive answers no step in any rate:
-    each rate moves by at most one cycle of its acceleration limit per cycle between them."""
+    each rate moves by at most one cycle of its acceleration limit per cycle between them
+    (``None``: as many cycles as the answers' server times say)."""
     for k, o in enumerate(outs):
         assert abs(o.cabin_rate_rad_s) <= TILT_RATE * SLACK, (k, o)
         assert abs(o.cabin_acc_rad_s2) <= TILT_ACC * SLACK, (k, o)
         assert 0 <= o.omega_centrifuge_rad_s <= YAW_RATE * SLACK, (k, o)
         assert abs(o.omega_dot_centrifuge_rad_s2) <= YAW_ACC * SLACK, (k, o)
         if k:
-            p, n = outs[k - 1], cycles_per_answer
+            p = outs[k - 1]
+            n = round((o.t_s - p.t_s) / dt) if cycles_per_answer is None else cycles_per_answer
             assert abs(o.cabin_rate_rad_s - p.cabin_rate_rad_s) <= n * TILT_ACC * dt * SLACK, (k, p, o)
             assert abs(o.omega_centrifuge_rad_s - p.omega_centrifuge_rad_s) <= n * YAW_ACC * dt * SLACK, (
                 k,
@@ -89,10 +91,41 @@ def test_a_50_hz_host_against_a_100_hz_server_is_flagged_counted_and_ramped_safe
     end = faulty[-1]
     assert end.status_flags & FLAG_STOPPED and abs(end.g_sim_g - 1.4) < 0.01, end
     assert abs(end.omega_centrifuge_rad_s - BASE_OMEGA) < 1e-3
-    # Every limit held; between answers at most two cycles (two per 50 Hz sample), or none.
+    # Every limit held; between answers as many cycles as the server's clock ran (two per 50 Hz
+    # sample, more when the host was late on this shared machine), each within the limits.
     cycles = [o for o in faulty if not o.status_flags & FLAG_REPEAT]
     check_limits(outs, 1)
-    check_limits(cycles, 3)
+    check_limits(cycles, None)
+
+
+def test_a_jump_a_clock_going_back_and_a_restarted_host_are_each_defined():
+    """Each a defined behaviour: a jump and a clock that goes back are time faults lasting until
+    1 s (100 samples) of correct stamps, then the resume ramp; lost samples (the host's seq
+    says so) are not; a host restarting its counter and clock together is followed afresh."""
+    proc, listen, send = serve("--clock", "input")
+    with Client(("127.0.0.1", listen), ("127.0.0.1", send)) as c:
+        ok = [c.step(0.01 * k, 1.0, 0.0) for k in range(100)]
+        c.seq += 2  # two samples lost on the way: stamps 0.03 s on, seq 3 on: fine
+        ok.append(c.step(1.02, 1.0, 0.0))
+        jump = [c.step(6.02 + 0.01 * k, 1.0, 0.0) for k in range(150)]  # 5 s skipped
+        back = [c.step(0.01 * k, 1.0, 0.0) for k in range(150)]  # the clock back at 0
+        c.seq = 0  # the host restarts: counter and clock from the start; its first 7 samples
+        for k in range(7):  # are old by the last counter (dropped, unanswered) ...
+            c.send(0.01 * k, 1.0, 0.0)
+        restart = [c.step(0.01 * k, 1.0, 0.0) for k in range(7, 27)]  # ... the 8th resyncs
+    err = stop(proc)
+    assert not any(o.status_flags & FLAG_TIME_FAULT for o in ok)
+    fault = [bool(o.status_flags & FLAG_TIME_FAULT) for o in jump]
+    assert all(fault[:100]) and not any(fault[100:]), fault.index(False)
+    assert jump[100].status_flags & FLAG_RESUMING or jump[100].status_flags & 0xFF0000 == 0
+    fault = [bool(o.status_flags & FLAG_TIME_FAULT) for o in back]
+    assert all(fault[:100]) and not any(fault[100:])
+    assert "did not advance" in err and err.count("time fault at") == 2, err
+    # The restart: 8 far-behind consecutive samples resync the gate (7 dropped), the stamps
+    # start a new reference: no time fault.
+    assert [o.in_seq for o in restart[:3]] == [8, 9, 10]
+    assert not any(o.status_flags & FLAG_TIME_FAULT for o in restart), [hex(o.status_flags) for o in restart]
+    assert "resyncs 1" in err, err
 
 
 def test_stop_and_resume_by_signal_input_flag_and_control_packet():

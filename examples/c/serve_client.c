@@ -62,6 +62,12 @@ int main(int argc, char **argv) {
         CohamWireInput in = {{'C', 'O', 'H', 'M'}, COHAM_WIRE_VERSION, COHAM_WIRE_KIND_INPUT, (uint32_t)(i + 1), 0,
                              t, 1.0 + 2.0 * (1.0 - cos(t * 0.6)), 0.0, 0, 0};
         in.crc32 = crc32(&in, offsetof(CohamWireInput, crc32));
+        if (i == n / 4) { /* a control packet (release: nothing to release): never answered */
+            CohamWireControl ctl = {{'C', 'O', 'H', 'M'}, COHAM_WIRE_VERSION, COHAM_WIRE_KIND_CONTROL, 0,
+                                    COHAM_WIRE_CONTROL_RELEASE, 0.0, 0.0, 0.0, 0, 0};
+            ctl.crc32 = crc32(&ctl, offsetof(CohamWireControl, crc32));
+            sendto(fd, &ctl, sizeof ctl, 0, (struct sockaddr *)&srv, sizeof srv);
+        }
         if (i == n / 2) { /* a corrupted copy first: it must get no answer */
             CohamWireInput bad = in;
             bad.nz_g += 1.0;
@@ -77,6 +83,8 @@ int main(int argc, char **argv) {
         check(out.in_seq == in.seq, "answers the sample just sent (the corrupted one got none)");
         check(isfinite(out.theta_cabin_rad) && isfinite(out.omega_centrifuge_rad_s) && isfinite(out.g_sim_g),
               "finite commands");
+        check((out.status_flags & (COHAM_WIRE_FLAG_TIME_FAULT | COHAM_WIRE_FLAG_STOPPING)) == 0,
+              "the host's time stamps pass the server's check; no stop");
         if (out.g_sim_g > peak_g) peak_g = out.g_sim_g;
     }
     check(peak_g > 1.8, "the profile's G reached the simulator");

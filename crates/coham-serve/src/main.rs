@@ -35,7 +35,7 @@ Options (defaults in brackets):
   --record FILE.csv      every cycle in the run format, provenance in FILE.csv.json
   --record-flush-ms MS   record flush interval [200]
   --report-s S           counters on stderr every S seconds, 0 for exit only [10]
-  --realtime             try SCHED_FIFO and mlockall for the clock thread
+  --realtime             try SCHED_FIFO and mlockall for the thread that steps the core
   -h, --help             this text
 Signals: SIGINT/SIGTERM end the server; SIGUSR1 requests a soft stop (the platform ramps to
 the safe state and holds), SIGUSR2 releases it (ramps back into cueing).

@@ -86,7 +86,8 @@ pub struct Options {
     pub record_flush: Duration,
     /// Counters on stderr every this often (`None`: only at exit).
     pub report_every: Option<Duration>,
-    /// Try SCHED_FIFO and mlockall for the clock thread (internal clock).
+    /// Try SCHED_FIFO and mlockall for the thread that steps the core (the clock thread, or
+    /// the receiving thread in lockstep).
     pub realtime: bool,
     /// The command line, for the provenance record.
     pub command: String,
@@ -537,6 +538,9 @@ fn lockstep(
     start: Instant,
     mut report: impl FnMut(&mut Instant),
 ) -> Result<(Option<f64>, LatencySummary), String> {
+    if o.realtime {
+        eprintln!("coham-serve: {}", make_realtime()); // this thread is the lockstep's clock
+    }
     let mut gate = Gate::default();
     let mut stepper = Stepper::new(cue, &o.config, o.start, o.ramp_s);
     let mut learner = o.rate_auto.then(|| RateLearner::new(o.time_tolerance));
