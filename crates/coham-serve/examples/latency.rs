@@ -11,7 +11,8 @@
 //! the server as `late`, and by the host). The load average is read before each case.
 //!
 //! Usage: `cargo build --release -p coham-serve --bins --examples && target/release/examples/latency
-//! [--seconds-100 S] [--seconds-1000 S] [--filters a,b] [--markdown]`.
+//! [--seconds-100 S] [--seconds-1000 S] [--filters a,b] [--load idle|loaded|both]
+//! [--no-realtime]` (the last: the server without `--realtime`, the host still SCHED_FIFO).
 
 use std::io::Read;
 use std::net::{SocketAddr, UdpSocket};
@@ -64,6 +65,7 @@ struct Case {
     rate_hz: f64,
     loaded: bool,
     seconds: f64,
+    realtime: bool,
 }
 
 struct Result {
@@ -97,8 +99,8 @@ fn run(case: &Case, exe: &std::path::Path) -> Result {
         case.filter.name(),
         "--report-s",
         "0",
-        "--realtime",
     ])
+    .args(case.realtime.then_some("--realtime"))
     .stderr(Stdio::piped());
     // SAFETY: as in `burner`.
     unsafe { cmd.pre_exec(pin_to(0)) };
@@ -233,6 +235,7 @@ fn main() {
                     rate_hz,
                     loaded,
                     seconds,
+                    realtime: !args.iter().any(|a| a == "--no-realtime"),
                 };
                 let r = run(&c, &exe);
                 let v = &r.rtt_us;
