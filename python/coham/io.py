@@ -163,6 +163,8 @@ CSV_CHUNK_ROWS = 100_000
 def _native_columns(df: pd.DataFrame) -> list[np.ndarray] | None:
     """The frame's columns as the native writer takes them (float64, uint32, int64), or None
     when one is of another kind (text, booleans, ...: pandas writes those)."""
+    if not df.columns.is_unique or df.columns.nlevels != 1:
+        return None
     out = []
     for c in df.columns:
         a = df[c].to_numpy()

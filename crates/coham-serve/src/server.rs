@@ -486,6 +486,7 @@ fn take_control(c: Control, stepper: &mut Stepper, config: &CueConfig, hold: &At
 struct TimeSaid {
     mismatch: bool,
     backwards: bool,
+    rate_range: bool,
 }
 
 fn say_time_fault(said: &mut TimeSaid, step: TimeStep, p: &InputPacket, step_s: f64, dt_s: f64) {
@@ -592,11 +593,14 @@ fn lockstep(
                     );
                 }
                 Learned::OutOfRange(hz) => {
-                    eprintln!(
-                        "coham-serve: --rate-hz auto: the host's stamps say {} Hz, outside 1 to \
-                         100000 Hz; still holding the start state",
-                        short(hz)
-                    );
+                    if !said.rate_range {
+                        said.rate_range = true;
+                        eprintln!(
+                            "coham-serve: --rate-hz auto: the host's stamps say {} Hz, outside 1 \
+                             to 100000 Hz; still holding the start state",
+                            short(hz)
+                        );
+                    }
                     let stop_req = operator_stop || p.flags & INPUT_FLAG_STOP != 0;
                     send_packet(sock, &stepper.holding(p.seq, stop_req), o.send, counters);
                     continue;
