@@ -293,7 +293,9 @@ def test_cue_nz_units_gaps_and_prefilter_options(tmp_path, pull_log):
     r = run("cue", high, "-o", out)
     assert r.exit_code == 0 and "warning:" in r.output and "--nz-units" in r.output, r.output
     r = run("cue", high, "-o", out, "--nz-units", "g")
-    assert r.exit_code == 0 and "warning" not in r.output, r.output
+    # The unit warning is gone (the log's peaks above input_limits.nz_max_g are still reported).
+    assert r.exit_code == 0 and "--nz-units" not in r.output and "m/s" not in r.output, r.output
+    assert "have Nz above input_limits.nz_max_g" in " ".join(r.output.split())
     r = run(
         "cue",
         write(tmp_path, pull_log.assign(nz_g=pull_log.nz_g * 9.80665), "ms2.csv"),

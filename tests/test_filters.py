@@ -193,8 +193,9 @@ def test_return_to_true_alignment_in_steady_flight():
         log, filter="coham-smooth", platform="desdemona", config={"coham_smooth": {"return_after_s": 10.0}}
     )
     u = out.u_cmd_deg.to_numpy()
-    assert u[int(9.9 / 0.01)] == pytest.approx(4.6, abs=1e-9), "full lead before the return starts"
-    # 4.6 deg at 0.3 deg/s: back at alignment ~15.3 s later.
+    margin = coham.default_config().coham_smooth.nominal_margin_deg
+    assert u[int(9.9 / 0.01)] == pytest.approx(5.0 - margin, abs=1e-9), "full lead before the return starts"
+    # 4.7 deg at 0.3 deg/s: back at alignment ~15.7 s later.
     assert abs(u[int(30 / 0.01)]) < 1e-9
     assert np.abs(np.diff(u)).max() / 0.01 <= 0.3 * (1 + 1e-9), "at the return rate, 0.3 deg/s"
 

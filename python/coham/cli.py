@@ -17,11 +17,12 @@ from coham import __version__, provenance
 from coham.cli_common import console, echo, run_app
 from coham.cli_common import fail as _fail
 from coham.config import FILTERS, PLATFORMS, CueConfig, default_config, load_config, preset_of
-from coham.cueing import cue
+from coham.cueing import cue, cue_chunks
 from coham.errors import CohamError, InputError
-from coham.io import read_run, read_table, write_table, write_text
+from coham.io import read_run, read_table, write_csv_chunks, write_table, write_text
 from coham.metrics import METRIC_KEYS, METRIC_LABELS, json_safe, summarize
 from coham.metrics.comparison import compare_runs
+from coham.metrics.summary import REQUIRED as SUMMARY_REQUIRED
 from coham.runs import read_runs
 
 app = typer.Typer(
@@ -105,30 +106,24 @@ def _with_conditioning(cfg: CueConfig, mode: str | None) -> CueConfig:
 
 
 def _print_run_report(r: Any) -> None:
-    """:func:`_print_input_report` for a run read from a file (its provenance's config)."""
-    from coham.cli_common import err_console
-    from coham.metrics.inputs import input_report, report_lines, warnings_of
+    """:func:`_print_report` for a run read from a file (its provenance's config)."""
+    from coham.metrics.inputs import input_report
 
     if "mismatch_deg" not in r.data or "t_s" not in r.data:
         return
     config = (r.meta or {}).get("config")
-    rep = input_report(r.data, config if isinstance(config, dict) else None)
-    for line in report_lines(rep, r.filter):
-        console.print(escape(line), highlight=False, soft_wrap=True)
-    for w in warnings_of(rep, r.filter):
-        err_console.print(f"[bold yellow]warning:[/] {escape(w)}", highlight=False, soft_wrap=True)
+    _print_report(input_report(r.data, config if isinstance(config, dict) else None), r.filter)
 
 
-def _print_input_report(out: Any, cfg: CueConfig) -> None:
-    """What happened to the log (faults, noise, conditioning, drive limits, CAZ) and the
-    warnings with their fix."""
+def _print_report(rep: dict[str, Any], filter: str | None) -> None:
+    """What happened to the log (faults, noise, conditioning, drive limits, CAZ), one sentence
+    per line, and the warnings with their fix on standard error."""
     from coham.cli_common import err_console
-    from coham.metrics.inputs import input_report, report_lines, warnings_of
+    from coham.metrics.inputs import report_lines, warnings_of
 
-    rep = input_report(out, cfg.to_dict())
-    for line in report_lines(rep, cfg.filter):
+    for line in report_lines(rep, filter):
         console.print(escape(line), highlight=False, soft_wrap=True)
-    for w in warnings_of(rep, cfg.filter):
+    for w in warnings_of(rep, filter):
         err_console.print(f"[bold yellow]warning:[/] {escape(w)}", highlight=False, soft_wrap=True)
 
 
@@ -177,6 +172,7 @@ def cue_cmd(
 
     from coham.cli_common import err_console
     from coham.logs import column_mapping
+    from coham.metrics.inputs import InputReport
 
     try:
         if output.resolve() == input.resolve():
@@ -186,41 +182,60 @@ def cue_cmd(
         columns = column_mapping(map_, config)
         with console.status(f"reading {escape(str(input))}"):
             log = read_table(input)
+        options = dict(
+            config=cfg,
+            resample_hz=resample,
+            columns=columns,
+            nz_units=nz_units,
+            gaps=gaps,
+            nz_prefilter_hz=nz_prefilter_hz,
+            source=str(input),
+        )
         with (
             console.status(f"cueing {len(log):,} samples with {cfg.filter}"),
             warnings.catch_warnings(record=True) as caught,
         ):
             warnings.simplefilter("always")
-            out = cue(
-                log,
-                config=cfg,
-                resample_hz=resample,
-                columns=columns,
-                nz_units=nz_units,
-                gaps=gaps,
-                nz_prefilter_hz=nz_prefilter_hz,
-                source=str(input),
-            )
+            if output.suffix.lower() == ".csv":
+                # Streamed: the core cues a chunk while the last one is written (a 10^7-sample
+                # run never sits whole in memory); the same values and text as write_table.
+                names, chunks, samples, dt_s, input_options = cue_chunks(log, **options)
+                del log
+            else:
+                out = cue(log, **options)
+                samples, dt_s = len(out), float(out.t_s.iloc[1] - out.t_s.iloc[0])
+                input_options = out.attrs.get("input_options")
         for w in caught:
             err_console.print(f"[bold yellow]warning:[/] {escape(str(w.message))}", highlight=False)
-        dt_s = float(out.t_s.iloc[1] - out.t_s.iloc[0])
         meta = provenance.make(
             cfg.filter,
             platform_name,
             cfg.to_dict(),
             input,
             1.0 / dt_s,
-            input_options=out.attrs.get("input_options"),
+            input_options=input_options,
         )
-        write_table(out, output, meta)
+        report = InputReport(dt_s, cfg.to_dict())
+        with console.status(f"cueing and writing {samples:,} samples"):
+            if output.suffix.lower() == ".csv":
+
+                def reported(chunks=chunks):
+                    for arrays in chunks:
+                        report.update(dict(zip(names, arrays, strict=True)))
+                        yield arrays
+
+                write_csv_chunks(output, names, reported(), meta)
+            else:
+                report.update({c: out[c].to_numpy() for c in out.columns})
+                write_table(out, output, meta)
     except CohamError as e:
         raise _fail(e) from None
     console.print(
-        f"wrote {escape(str(output))} ({len(out):,} samples, filter {cfg.filter}, platform "
+        f"wrote {escape(str(output))} ({samples:,} samples, filter {cfg.filter}, platform "
         f"{platform_name}, dt {dt_s:g} s)",
         soft_wrap=True,
     )
-    _print_input_report(out, cfg)
+    _print_report(report.result(), cfg.filter)
 
 
 def _summary_table(title: str, s: dict[str, Any]) -> Table:
@@ -260,6 +275,32 @@ def _onset_table(onsets: list[dict[str, Any]]) -> Table:
     return table
 
 
+def summary_columns(name: str) -> bool:
+    """Is this a column `coham summary` reads (any filter's prefix in a simulate run): the
+    measures' columns and, of a `coham perceive` run, the perceived ones?"""
+    from coham.runs import MARKER, PREFIXES
+
+    base = name
+    for p in PREFIXES.values():
+        if name.startswith(p + "_"):
+            base = name[len(p) + 1 :]
+            break
+    # The input report's: the log's nz and stick (noise, plausibility) and the cabin's
+    # acceleration (chatter at the drive's limit).
+    wanted = {
+        "t_s",
+        MARKER,
+        "caz_deg",
+        "status_flags",
+        "nz_g",
+        "nz_raw_g",
+        "stick_pitch_lbf",
+        "cabin_acc_deg_s2",
+    }
+    perceived = base.startswith("perceived_") or base in ("msi_pct", "above_threshold")
+    return base in wanted or base in SUMMARY_REQUIRED or perceived
+
+
 @app.command("summary")
 def summary_cmd(
     output: Annotated[Path, typer.Argument(help="A run of `coham cue`, `coham bound` or `coham simulate`.")],
@@ -288,7 +329,9 @@ def summary_cmd(
     from coham.perception import perceive_run
 
     try:
-        runs = read_runs([output])
+        # Only the columns a summary reads (unless --perception runs the models on the head's
+        # motion): a 10^7-row run is then read in a fraction of its memory.
+        runs = read_runs([output], columns=None if perception else summary_columns)
         summaries = {
             r.label: summarize(
                 r.data, caz_deg=caz_deg, onset_threshold_g=onset_threshold_g, source=str(output)
@@ -808,14 +851,34 @@ def serve_cmd(
         str, typer.Option("--clock", help="input (lockstep with the host) or internal (the server's clock).")
     ] = "input",
     rate_hz: Annotated[
-        float, typer.Option("--rate-hz", help="Cycle rate [Hz]; the core's dt = 1 / rate.")
-    ] = 100.0,
+        str,
+        typer.Option(
+            "--rate-hz",
+            help="Cycle rate [Hz]; the core's dt = 1 / rate; auto (lockstep): learnt from the host's t_s.",
+        ),
+    ] = "100",
+    time_tolerance_pct: Annotated[
+        float,
+        typer.Option(
+            "--time-tolerance-pct",
+            help="Lockstep: a t_s step more than this far off the sample time is a time fault [%].",
+        ),
+    ] = 1.0,
     watchdog_ms: Annotated[
         float,
         typer.Option(
             "--watchdog-ms", help="Internal clock: no valid input this long is an input fault [ms]."
         ),
     ] = 100.0,
+    ramp_s: Annotated[
+        float, typer.Option("--ramp-s", help="Soft stop, resume, start and fault ramps, 1 to 5 s.")
+    ] = 3.0,
+    start: Annotated[
+        str,
+        typer.Option(
+            "--start", help="The drive's state at the start: baseline, rest, or ARM_DEG_S,CABIN_DEG."
+        ),
+    ] = "baseline",
     filter: Annotated[
         str | None, typer.Option("--filter", help=f"One of: {', '.join(FILTERS)}, or rm.")
     ] = None,
@@ -834,17 +897,20 @@ def serve_cmd(
     realtime: Annotated[bool, typer.Option("--realtime", help="Try SCHED_FIFO and mlockall.")] = False,
 ) -> None:
     """Serve live cueing to a simulator host over UDP (wire format v1, docs/protocol.md): the
-    Rust server coham-serve, with a watchdog that brings the centrifuge to its safe state when
-    the host falls silent. Prints a line with `listening` once bound; Ctrl-C stops it."""
+    Rust server coham-serve. The host's time stamps are checked (lockstep), a watchdog (internal
+    clock) and a soft stop (the input's stop flag, a control packet, SIGUSR1; SIGUSR2 releases)
+    ramp the centrifuge to its safe state; it starts from the drive's state. Prints a line with
+    `listening` once bound; Ctrl-C stops it."""
     from coham.serve import binary
 
     try:
         exe = binary()
     except CohamError as e:
         raise _fail(e) from None
-    args = [str(exe), "--listen", listen, "--send", send, "--clock", clock, "--rate-hz", repr(rate_hz)]
+    args = [str(exe), "--listen", listen, "--send", send, "--clock", clock, "--rate-hz", rate_hz]
     args += ["--watchdog-ms", repr(watchdog_ms), "--record-flush-ms", repr(record_flush_ms)]
-    args += ["--report-s", repr(report_s)]
+    args += ["--report-s", repr(report_s), "--time-tolerance-pct", repr(time_tolerance_pct)]
+    args += ["--ramp-s", repr(ramp_s), "--start", start]
     for flag, value in (
         ("--filter", filter),
         ("--platform", platform),
@@ -872,9 +938,19 @@ def bridge_cmd(
         Path | None,
         typer.Option("--jsbsim-xml", help="Write the JSBSim output directive for --listen here, then run."),
     ] = None,
+    xplane: Annotated[
+        str | None,
+        typer.Option(
+            "--xplane",
+            help="HOST:PORT of X-Plane (its port 49000): subscribe there with RREF (else only DATA/RREF "
+            "it already sends to --listen is read).",
+        ),
+    ] = None,
+    rref_hz: Annotated[int, typer.Option("--rref-hz", help="RREF subscription rate [Hz].")] = 100,
 ) -> None:
     """Forward a flight simulator's own UDP output to `coham serve` as wire-format input
-    (mappings and their sign conventions: coham.serve.bridge). Ctrl-C stops it."""
+    (mappings and their sign conventions: coham.serve.bridge; X-Plane: use `coham serve --clock
+    internal`). Ctrl-C stops it."""
     from coham.serve.bridge import jsbsim_bridge, jsbsim_output_xml, xplane_bridge
 
     def hostport(flag: str, v: str) -> tuple[str, int]:
@@ -892,7 +968,11 @@ def bridge_cmd(
             console.print(
                 f"wrote {jsbsim_xml}: load it with FGFDMExec.set_output_directive or <output file=...>"
             )
-        bridge = (jsbsim_bridge if simulator == "jsbsim" else xplane_bridge)(src, dst)
+        if simulator == "jsbsim":
+            bridge = jsbsim_bridge(src, dst)
+        else:
+            xp = hostport("--xplane", xplane) if xplane is not None else None
+            bridge = xplane_bridge(src, dst, xplane=xp, freq_hz=rref_hz)
     except (CohamError, OSError) as e:
         raise _fail(e if isinstance(e, CohamError) else CohamError(f"--listen {listen}: {e}")) from None
     console.print(f"bridging {simulator} on {listen} to {server}")
@@ -901,6 +981,7 @@ def bridge_cmd(
     except KeyboardInterrupt:
         pass
     finally:
+        bridge.stop()
         console.print(f"forwarded {bridge.forwarded} samples")
 
 

@@ -6,7 +6,7 @@ converts units at the edge (rad -> deg) and names the columns.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -24,6 +24,9 @@ from coham.logs import CheckedLog, prepare_log
 OUTPUT_COLUMNS: tuple[str, ...] = tuple(_core.OUTPUT_COLUMNS)
 #: Flag bit names, bit 0 first (``status_flags`` column).
 FLAG_NAMES: tuple[str, ...] = tuple(_core.FLAG_NAMES)
+#: ``status_flags`` bit of a time stamp that did not advance by the sample time
+#: (:meth:`Cueing.step` with ``t_s``).
+TIME_FAULT: int = _core.TIME_FAULT
 
 
 def output_columns(filter: str) -> tuple[str, ...]:
@@ -139,6 +142,74 @@ def cue(
     out = pd.DataFrame({**inputs, **cols}, copy=False)
     out.attrs["input_options"] = p.options
     return out
+
+
+def cue_chunks(
+    log: pd.DataFrame | Mapping[str, Any],
+    filter: str | None = None,
+    platform: str = "desdemona",
+    config: CueConfig | Mapping[str, Any] | None = None,
+    resample_hz: float | None = None,
+    columns: Mapping[str, str] | None = None,
+    nz_units: str | None = None,
+    gaps: str = "refuse",
+    nz_prefilter_hz: float | None = None,
+    source: str = "log",
+    chunk_rows: int = 100_000,
+) -> tuple[list[str], Iterator[list[np.ndarray]], int, float, dict[str, Any]]:
+    """:func:`cue` a chunk at a time, for outputs too large to hold (10^7 samples of COHAM are
+    2.4 GB as a frame): the same log checks and the same values, bit for bit, with the core's
+    state carried from chunk to chunk.
+
+    Parameters
+    ----------
+    log, filter, platform, config, resample_hz, columns, nz_units, gaps, nz_prefilter_hz, source
+        As for :func:`cue`.
+    chunk_rows : int
+        Samples per chunk.
+
+    Returns
+    -------
+    names : list of str
+        The column names, in :func:`cue`'s order.
+    chunks : iterator of lists of arrays
+        Each chunk's columns, in that order (cued as they are taken).
+    samples : int
+        Rows in all.
+    dt_s : float
+        Sample time [s].
+    input_options : dict
+        As :func:`cue`'s ``attrs["input_options"]``.
+    """
+    if not (isinstance(chunk_rows, int) and chunk_rows >= 1):
+        raise ConfigError(f"chunk_rows: expected a positive integer, got {chunk_rows!r}")
+    p = prepare_log(
+        as_frame(log),
+        source=source,
+        columns=columns,
+        nz_units=nz_units,
+        gaps=gaps,
+        nz_prefilter_hz=nz_prefilter_hz,
+        resample_hz=resample_hz,
+    )
+    cfg = resolve_config(filter, platform, config)
+    try:
+        core = _core.Cueing(cfg.to_dict(), p.dt_s, float(p.nz_g[0]), float(p.stick_pitch_lbf[0]))
+    except (KeyError, TypeError, ValueError) as e:
+        raise ConfigError(e.args[0] if e.args else str(e)) from None
+    inputs = [("t_s", p.t_s), ("nz_g", p.nz_g), ("stick_pitch_lbf", p.stick_pitch_lbf)]
+    if p.nz_raw_g is not None:
+        inputs.append(("nz_raw_g", p.nz_raw_g))
+    outputs = [*output_columns(cfg.filter), "status_flags"]
+    n = len(p.t_s)
+
+    def chunks() -> Iterator[list[np.ndarray]]:
+        for i in range(0, n, chunk_rows):
+            sl = slice(i, i + chunk_rows)
+            cols = core.block(p.nz_g[sl], p.stick_pitch_lbf[sl])
+            yield [a[sl] for _, a in inputs] + [cols[c] for c in outputs]
+
+    return [name for name, _ in inputs] + outputs, chunks(), n, float(p.dt_s), p.options
 
 
 #: The columns :func:`coham.metrics.summarize_runs` reads: the default of :func:`cue_batch`.
@@ -301,12 +372,28 @@ class Cueing:
         """Sample time [s]."""
         return self._core.dt_s
 
-    def step(self, nz_g: float, stick_pitch_lbf: float) -> dict[str, float]:
+    def step(self, nz_g: float, stick_pitch_lbf: float, t_s: float | None = None) -> dict[str, float]:
         """One sample; returns the output columns of :func:`cue` as floats (and ``status_flags``).
 
         Bad samples (NaN, implausible) are held and flagged (``status_flags & 1``), never raised.
+
+        Parameters
+        ----------
+        nz_g : float
+            Normal load factor [G].
+        stick_pitch_lbf : float
+            Pitch stick force [lbf], + aft.
+        t_s : float, optional
+            The sample's time stamp [s]. Given, it must advance by :attr:`dt_s` (within 1 %)
+            from the last stamped sample: one that does not (another rate, a jump, a stamp that
+            does not advance) is a time fault, handled as a bad sample (held, then the ramp to
+            the safe state) and flagged ``time_fault`` (:data:`TIME_FAULT`) until the stamps
+            have advanced correctly for 1 s. Without it nothing is checked (a time fault is
+            forgotten), and the next stamped sample only sets the reference.
         """
-        return self._core.step(float(nz_g), float(stick_pitch_lbf))
+        if t_s is None:
+            return self._core.step(float(nz_g), float(stick_pitch_lbf))
+        return self._core.step(float(nz_g), float(stick_pitch_lbf), float(t_s))
 
     def reset(self, nz_g: float = 1.0, stick_pitch_lbf: float = 0.0) -> None:
         """Re-trim on a constant input."""
@@ -314,5 +401,11 @@ class Cueing:
 
 
 def decode_flags(flags: int) -> list[str]:
-    """Names of the bits set in a ``status_flags`` value."""
-    return [name for bit, name in enumerate(FLAG_NAMES) if int(flags) >> bit & 1]
+    """Names of the bits set in a ``status_flags`` value (the core's bits, ``time_fault`` and
+    the live server's bits 16-23, ``docs/protocol.md``)."""
+    names = dict(enumerate(FLAG_NAMES))
+    names[TIME_FAULT.bit_length() - 1] = _core.TIME_FAULT_NAME
+    from coham.serve.wire import SERVER_FLAG_NAMES
+
+    names.update({16 + k: n for k, n in enumerate(SERVER_FLAG_NAMES)})
+    return [names.get(bit, f"bit_{bit}") for bit in range(32) if int(flags) >> bit & 1]

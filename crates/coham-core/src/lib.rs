@@ -48,6 +48,7 @@ pub mod platform;
 pub mod schema;
 pub mod stick;
 pub mod table;
+pub mod timecheck;
 
 pub use columns::{Column, CueOutput, COLUMNS};
 pub use conditioning::{ConditioningConfig, ConditioningMode};

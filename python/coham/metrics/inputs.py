@@ -36,29 +36,55 @@ AT_LIMIT_REL = 1e-3
 _BIT = {name: 1 << i for i, name in enumerate(FLAG_NAMES)}
 
 
+class _HighPassRms:
+    """RMS of a signal above ``band_hz`` (fourth-order Butterworth high-pass, started settled on
+    the first finite sample, its first second left out), fed chunk by chunk; None when the log
+    is too slow to hold the band or shorter than two seconds."""
+
+    def __init__(self, dt_s: float, band_hz: float = NOISE_BAND_HZ):
+        from scipy import signal
+
+        self.fs = 1.0 / dt_s
+        self.sos = (
+            signal.butter(4, band_hz, btype="highpass", fs=self.fs, output="sos")
+            if band_hz < 0.45 * self.fs
+            else None
+        )
+        self.zi = None
+        self.x0 = 0.0
+        self.seen = 0
+        self.sum_sq = 0.0
+        self.count = 0
+
+    def update(self, x: np.ndarray) -> None:
+        from scipy import signal
+
+        x = np.asarray(x, dtype=float)
+        x = x[np.isfinite(x)]
+        if self.sos is None or x.size == 0:
+            return
+        if self.zi is None:
+            self.x0 = float(x[0])
+            self.zi = np.zeros((self.sos.shape[0], 2))
+        y, self.zi = signal.sosfilt(self.sos, x - self.x0, zi=self.zi)
+        skip = max(int(self.fs) - self.seen, 0)
+        self.seen += x.size
+        y = y[skip:]
+        self.sum_sq += float(np.dot(y, y))
+        self.count += y.size
+
+    def result(self) -> float | None:
+        if self.sos is None or self.seen < int(2 * self.fs) or self.count == 0:
+            return None
+        return float(np.sqrt(self.sum_sq / self.count))
+
+
 def hf_rms(x: np.ndarray, dt_s: float, band_hz: float = NOISE_BAND_HZ) -> float | None:
     """RMS of ``x`` above ``band_hz`` (fourth-order Butterworth high-pass, settled on the first
     sample); None when the log is too slow to hold that band or too short."""
-    from scipy import signal
-
-    fs = 1.0 / dt_s
-    x = np.asarray(x, dtype=float)
-    x = x[np.isfinite(x)]
-    if band_hz >= 0.45 * fs or x.size < int(2 * fs):
-        return None
-    sos = signal.butter(4, band_hz, btype="highpass", fs=fs, output="sos")
-    y = signal.sosfilt(sos, x - x[0])
-    skip = int(fs)  # the filter's start-up
-    return float(np.sqrt(np.mean(y[skip:] ** 2)))
-
-
-def _share(mask: np.ndarray) -> float:
-    return float(np.mean(mask)) if mask.size else 0.0
-
-
-def _first_time(t: np.ndarray, mask: np.ndarray) -> float | None:
-    idx = np.flatnonzero(mask)
-    return float(t[idx[0]]) if idx.size else None
+    acc = _HighPassRms(dt_s, band_hz)
+    acc.update(x)
+    return acc.result()
 
 
 def _numbers(x: Any) -> Any:
@@ -73,66 +99,123 @@ def _numbers(x: Any) -> Any:
     return x
 
 
+#: (label, column, the config's limit field, scale from the column to the limit's unit).
+_LIMITS = (
+    ("tilt acceleration", "cabin_acc_deg_s2", "tilt_acc_max_deg_s2", 1.0),
+    ("tilt rate", "cabin_rate_deg_s", "tilt_rate_max_deg_s", 1.0),
+    ("yaw acceleration", "omega_dot_centrifuge_rad_s2", "yaw_acc_max_deg_s2", 180 / math.pi),
+    ("yaw rate", "omega_centrifuge_rad_s", "yaw_rate_max_deg_s", 180 / math.pi),
+)
+
+
+class InputReport:
+    """:func:`input_report` fed a run's columns chunk by chunk (``update`` with a mapping of
+    column name to array), so a run too large to hold is reported as it is written."""
+
+    def __init__(self, dt_s: float, config: Mapping[str, Any] | None = None):
+        self.dt = float(dt_s)
+        self.config = _numbers(dict(config)) if config is not None else None
+        self.n = 0
+        self.nz_hf, self.stick_hf = _HighPassRms(dt_s), _HighPassRms(dt_s)
+        self.counts = dict.fromkeys(("fault", "ramp", "fallback", "beyond", "high", "low"), 0)
+        self.first: dict[str, float | None] = {"fault": None, "high": None}
+        self.max_mismatch = 0.0
+        self.nz_peak = -math.inf
+        self.at = {}
+        if self.config is not None:
+            p = self.config.get("platform", {})
+            self.at = {
+                label: [col, float(p[field]), scale, 0]
+                for label, col, field, scale in _LIMITS
+                if field in p and math.isfinite(float(p[field]))
+            }
+
+    def _first(self, key: str, t: np.ndarray, mask: np.ndarray) -> None:
+        if self.first[key] is None and mask.any():
+            self.first[key] = float(t[np.flatnonzero(mask)[0]])
+
+    def update(self, cols: Mapping[str, np.ndarray]) -> None:
+        t = np.asarray(cols["t_s"], dtype=float)
+        self.n += t.size
+        nz = cols.get("nz_raw_g", cols.get("nz_g"))
+        if nz is not None:
+            self.nz_hf.update(nz)
+        if cols.get("stick_pitch_lbf") is not None:
+            self.stick_hf.update(cols["stick_pitch_lbf"])
+        flags = (
+            np.asarray(cols["status_flags"]).astype(np.uint32)
+            if "status_flags" in cols
+            else np.zeros(t.size, np.uint32)
+        )
+        fault = (flags & _BIT["input_fault"]) != 0
+        self.counts["fault"] += int(fault.sum())
+        self._first("fault", t, fault)
+        self.counts["ramp"] += int(((flags & _BIT["safe_ramp"]) != 0).sum())
+        self.counts["fallback"] += int(((flags & _BIT["filter_fallback"]) != 0).sum())
+        mism = np.abs(np.asarray(cols["mismatch_deg"], dtype=float))
+        caz = np.asarray(cols["caz_deg"], dtype=float) if "caz_deg" in cols else np.full(t.size, 5.0)
+        self.max_mismatch = max(self.max_mismatch, float(mism.max()) if mism.size else 0.0)
+        self.counts["beyond"] += int((mism > caz + 0.01).sum())
+        if self.config is not None and nz is not None:
+            il = self.config.get("input_limits", {})
+            v = np.asarray(nz, dtype=float)
+            if il and v.size:
+                high, low = v > il["nz_max_g"], v < il["nz_min_g"]
+                self.counts["high"] += int(high.sum())
+                self.counts["low"] += int(low.sum())
+                self._first("high", t, high)
+                if np.isfinite(v).any():
+                    self.nz_peak = max(self.nz_peak, float(np.nanmax(v)))
+        for entry in self.at.values():
+            col, lim, scale, _ = entry
+            if col in cols:
+                x = np.abs(np.asarray(cols[col], dtype=float)) * scale
+                entry[3] += int((x >= (1 - AT_LIMIT_REL) * lim).sum())
+
+    def result(self) -> dict[str, Any]:
+        n = max(self.n, 1)
+        rep: dict[str, Any] = {
+            "samples": self.n,
+            "rate_hz": 1.0 / self.dt if self.dt > 0 else None,
+            "nz_noise_g": self.nz_hf.result(),
+            "stick_noise_lbf": self.stick_hf.result(),
+            "fault_samples": self.counts["fault"],
+            "safe_ramp_samples": self.counts["ramp"],
+            "first_fault_s": self.first["fault"],
+            "filter_fallback_samples": self.counts["fallback"],
+            "max_abs_mismatch_deg": self.max_mismatch,
+            "time_beyond_caz_s": self.counts["beyond"] * self.dt,
+            "at_limit_share": {label: e[3] / n for label, e in self.at.items()},
+        }
+        if self.config is None:
+            return rep
+        il = self.config.get("input_limits", {})
+        if il:
+            rep.update(
+                nz_above_max_samples=self.counts["high"],
+                nz_below_min_samples=self.counts["low"],
+                first_nz_above_max_s=self.first["high"],
+                nz_max_g=float(il["nz_max_g"]),
+                nz_min_g=float(il["nz_min_g"]),
+                nz_peak_g=self.nz_peak,
+            )
+        import coham._core as core
+
+        try:
+            rep["conditioning"] = dict(core.conditioning_info(self.config, self.dt))
+        except (KeyError, TypeError, ValueError):
+            rep["conditioning"] = None
+        return rep
+
+
 def input_report(run: pd.DataFrame, config: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The report of one run; ``config`` (the run's config dict, as its provenance keeps it)
     gives the drive limits, the input limits and the conditioning; without it those parts are
     left out."""
-    import coham._core as core
-
     t = run["t_s"].to_numpy(dtype=float)
-    dt = float((t[-1] - t[0]) / max(t.size - 1, 1))
-    flags = (
-        run["status_flags"].to_numpy().astype(np.uint32)
-        if "status_flags" in run
-        else np.zeros(t.size, np.uint32)
-    )
-    rep: dict[str, Any] = {"samples": int(t.size), "rate_hz": 1.0 / dt if dt > 0 else None}
-    nz = run["nz_raw_g"] if "nz_raw_g" in run else run.get("nz_g")
-    rep["nz_noise_g"] = hf_rms(nz.to_numpy(dtype=float), dt) if nz is not None else None
-    stick = run.get("stick_pitch_lbf")
-    rep["stick_noise_lbf"] = hf_rms(stick.to_numpy(dtype=float), dt) if stick is not None else None
-    fault = (flags & _BIT["input_fault"]) != 0
-    ramp = (flags & _BIT["safe_ramp"]) != 0
-    rep["fault_samples"] = int(fault.sum())
-    rep["safe_ramp_samples"] = int(ramp.sum())
-    rep["first_fault_s"] = _first_time(t, fault)
-    rep["filter_fallback_samples"] = int(((flags & _BIT["filter_fallback"]) != 0).sum())
-    mism = run["mismatch_deg"].to_numpy(dtype=float)
-    caz = run["caz_deg"].to_numpy(dtype=float) if "caz_deg" in run else np.full(t.size, 5.0)
-    beyond = np.abs(mism) > caz + 0.01
-    rep["max_abs_mismatch_deg"] = float(np.max(np.abs(mism)))
-    rep["time_beyond_caz_s"] = float(beyond.sum() * dt)
-    rep["at_limit_share"] = {}
-    if config is None:
-        return rep
-    config = _numbers(dict(config))
-    il = config.get("input_limits", {})
-    if nz is not None and il:
-        v = nz.to_numpy(dtype=float)
-        high = v > il["nz_max_g"]
-        low = v < il["nz_min_g"]
-        rep["nz_above_max_samples"] = int(high.sum())
-        rep["nz_below_min_samples"] = int(low.sum())
-        rep["first_nz_above_max_s"] = _first_time(t, high)
-        rep["nz_max_g"], rep["nz_min_g"] = float(il["nz_max_g"]), float(il["nz_min_g"])
-        rep["nz_peak_g"] = float(np.nanmax(v))
-    try:
-        rep["conditioning"] = dict(core.conditioning_info(dict(config), dt))
-    except (KeyError, TypeError, ValueError):
-        rep["conditioning"] = None
-    p = config.get("platform", {})
-    at = rep["at_limit_share"]
-    pairs = (
-        ("tilt acceleration", "cabin_acc_deg_s2", p.get("tilt_acc_max_deg_s2"), 1.0),
-        ("tilt rate", "cabin_rate_deg_s", p.get("tilt_rate_max_deg_s"), 1.0),
-        ("yaw acceleration", "omega_dot_centrifuge_rad_s2", p.get("yaw_acc_max_deg_s2"), 180 / math.pi),
-        ("yaw rate", "omega_centrifuge_rad_s", p.get("yaw_rate_max_deg_s"), 180 / math.pi),
-    )
-    for label, col, lim, scale in pairs:
-        if col in run and lim is not None and math.isfinite(lim):
-            x = np.abs(run[col].to_numpy(dtype=float)) * scale
-            at[label] = _share(x >= (1 - AT_LIMIT_REL) * lim)
-    return rep
+    rep = InputReport(float((t[-1] - t[0]) / max(t.size - 1, 1)), config)
+    rep.update({c: run[c].to_numpy() for c in run.columns})
+    return rep.result()
 
 
 def warnings_of(rep: Mapping[str, Any], filter: str | None = None) -> list[str]:
