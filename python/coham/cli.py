@@ -9,11 +9,12 @@ from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any
 
+import numpy as np
 import typer
 from rich.markup import escape
 from rich.table import Table
 
-from coham import __version__, provenance
+from coham import __version__, _core, provenance
 from coham.cli_common import console, echo, run_app
 from coham.cli_common import fail as _fail
 from coham.config import FILTERS, PLATFORMS, CueConfig, default_config, load_config, preset_of
@@ -154,10 +155,27 @@ def cue_cmd(
         write_table(out, output, meta)
     except CohamError as e:
         raise _fail(e) from None
+    fell_back = _fallback_samples(out)
+    if fell_back:
+        err_console.print(
+            f"[bold yellow]warning:[/] {cfg.filter} fell back on {fell_back:,} of {len(out):,} samples "
+            f"(status_flags bit {_FALLBACK_BIT}, filter_fallback): its own command was not used there "
+            "(predictive: its solver did not converge; any filter: a non-finite command, the cabin held)",
+            highlight=False,
+        )
     console.print(
         f"wrote {escape(str(output))} ({len(out):,} samples, filter {cfg.filter}, platform "
         f"{platform_name}, dt {dt_s:g} s)"
     )
+
+
+_FALLBACK_BIT = _core.FLAG_NAMES.index("filter_fallback")
+
+
+def _fallback_samples(out: Any) -> int:
+    """How many samples of a cue output have the filter-fallback bit set."""
+    flags = out["status_flags"].to_numpy().astype(np.uint64)
+    return int(((flags >> np.uint64(_FALLBACK_BIT)) & np.uint64(1)).sum())
 
 
 def _summary_table(title: str, s: dict[str, Any]) -> Table:

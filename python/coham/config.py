@@ -284,6 +284,7 @@ def config_reference() -> str:
     COHAM) and meaning, generated from the core's schema (``tools/gen_config_doc.py``; a test
     keeps the committed file current)."""
     defaults = default_config("desdemona", "coham").to_dict()
+    dt_range = next(r["text"] for r in _core.config_ranges() if r["field"] == "dt_s")
 
     def default(dotted: str) -> str:
         section, _, name = dotted.partition(".")
@@ -302,9 +303,15 @@ def config_reference() -> str:
         "checks it is current). Every field can be set in a TOML file (`[section]` then `name = value`),",
         "from Python (`coham.default_config(...).replace(section={...})`) and from C",
         '(`coham_config_set(cfg, "section.name", value)`). A value outside its accepted range is refused',
-        "with the field named and the range stated; the ranges keep every output finite. Defaults are",
-        "those of the `desdemona` preset running `coham`; the sample time `dt_s` must lie in",
-        "1e-5 to 1 s.",
+        "with the field named and the range stated. Defaults are those of the `desdemona` preset",
+        f"running `coham`; the sample time `dt_s` must lie in {dt_range}.",
+        "",
+        "Each range is declared once, as data, in `crates/coham-core/src/ranges.rs` (bounds, open or",
+        "closed, what `inf` means, whole numbers, relations to other fields); validation, the error",
+        "text, `coham._core.config_schema()` and this table read it. `crates/coham-core/tests/ranges.rs`",
+        "tests every bound on both sides (the value at it accepted with every output column of every",
+        "filter finite, its neighbour one ulp outside refused naming the field) and edge values",
+        "(1e-300, subnormals, the largest double, inf); `make fuzz` draws them through the C ABI.",
         "",
         "| field | unit | accepted | default | meaning |",
         "|---|---|---|---|---|",

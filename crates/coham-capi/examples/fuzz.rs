@@ -3,7 +3,8 @@
 //! default, limits sometimes `inf`, any sample time the core accepts), random G profiles with
 //! faults (NaN, inf, huge values, bursts), and after every step the checks a drive would make:
 //! every output finite, tilt inside its range, tilt rate and acceleration, arm rate,
-//! acceleration and jerk inside their limits. Any violation prints the seed, configuration and
+//! acceleration and jerk inside their limits. One configuration in four also has a field at an
+//! edge value: a declared bound, its neighbours, 1e-300, a subnormal, the largest double, inf. Any violation prints the seed, configuration and
 //! sample, and the run exits 1.
 //!
 //! `make fuzz` runs 10^8 steps; `make test` runs 10^6. Usage:
@@ -105,6 +106,44 @@ fn redraw(rng: &mut Rng, name: &str, default: f64, wild: bool) -> f64 {
     } else {
         v
     }
+}
+
+/// The next double above `x` (IEEE nextafter towards +inf).
+fn next_up(x: f64) -> f64 {
+    if x.is_nan() || x == f64::INFINITY {
+        return x;
+    }
+    if x == 0.0 {
+        return f64::from_bits(1);
+    }
+    let b = x.to_bits();
+    f64::from_bits(if x > 0.0 { b + 1 } else { b - 1 })
+}
+
+/// An edge value of field `name`: one of its declared bounds (`coham_core::ranges::RANGES`),
+/// a neighbour one ulp either side, or a value a careless config may hold (1e-300, subnormals,
+/// 1e-155, where an LP2's `wn^2` underflows, the largest double, +-0, +-inf).
+fn edge(rng: &mut Rng, name: &str) -> f64 {
+    let r = coham_core::ranges::find(name);
+    let (lo, hi) = r.map_or((0.0, 1.0), |r| (r.min, r.max));
+    let values = [
+        lo,
+        next_up(lo),
+        -next_up(-lo),
+        hi,
+        next_up(hi),
+        -next_up(-hi),
+        1e-300,
+        5e-324,
+        f64::MIN_POSITIVE / 2.0,
+        1e-155,
+        f64::MAX,
+        0.0,
+        -0.0,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    values[rng.below(values.len())]
 }
 
 /// A random table of `n` points with increasing x (the core validates the rest).
@@ -279,6 +318,13 @@ fn campaign(seed: u64, steps: u64) -> Tally {
             if rng.chance(0.35) {
                 let v = redraw(&mut rng, name.to_str().unwrap(), get(&cfg, name), wild);
                 set(&mut cfg, name, v);
+            }
+        }
+        // One configuration in four has one or two fields at an edge value.
+        if rng.chance(0.25) {
+            for _ in 0..1 + rng.below(2) {
+                let name = &fields[rng.below(fields.len())];
+                set(&mut cfg, name, edge(&mut rng, name.to_str().unwrap()));
             }
         }
         if rng.chance(0.3) {

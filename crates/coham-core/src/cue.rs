@@ -128,6 +128,9 @@ impl Cue {
         if !(DT_MIN_S..=DT_MAX_S).contains(&dt_s) {
             return Err(ConfigError::OutOfRange("dt_s"));
         }
+        // Every field inside its declared range first (`ranges::RANGES`); the checks below and
+        // the blocks' own are the relations between fields.
+        crate::ranges::validate(config)?;
         let p = &config.platform;
         if !(p.arm_radius_m >= 0.1 && p.arm_radius_m <= 100.0) {
             return Err(if p.arm_radius_m > 0.0 {

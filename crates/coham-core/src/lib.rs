@@ -44,6 +44,7 @@ pub mod lookup;
 pub mod lowpass;
 pub mod perception;
 pub mod platform;
+pub mod ranges;
 pub mod schema;
 pub mod stick;
 pub mod table;

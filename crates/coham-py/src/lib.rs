@@ -275,6 +275,32 @@ fn validate_config<'py>(
     config_to_dict(py, &cfg)
 }
 
+/// A declared range as a dict (`field`, `unit`, `min`, `min_inclusive`, `max`, `max_inclusive`,
+/// `inf_means`, `whole`, `and`, `text`).
+fn range_dict<'py>(py: Python<'py>, r: &coham_core::ranges::Range) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("field", r.field)?;
+    d.set_item("unit", r.unit)?;
+    d.set_item("min", r.min)?;
+    d.set_item("min_inclusive", r.min_inclusive)?;
+    d.set_item("max", r.max)?;
+    d.set_item("max_inclusive", r.max_inclusive)?;
+    d.set_item("inf_means", r.inf_means)?;
+    d.set_item("whole", r.whole)?;
+    d.set_item("and", r.and)?;
+    d.set_item("text", r.to_string())?;
+    Ok(d)
+}
+
+/// Every declared range (`ranges::RANGES`, the sample time's included), as dicts.
+#[pyfunction]
+fn config_ranges<'py>(py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    coham_core::ranges::RANGES
+        .iter()
+        .map(|r| range_dict(py, r))
+        .collect()
+}
+
 /// The config schema: one dict per field, in TOML order (`section`, `name`, `kind` = `number`
 /// | `table` | `choice`, and `unit`, `doc`, `x_name`/`y_name`, `options` as they apply).
 #[pyfunction]
@@ -292,7 +318,9 @@ fn config_schema<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
                     d.set_item("unit", n.unit)?;
                     d.set_item("doc", n.doc)?;
                     let dotted = format!("{}.{}", n.section, n.name);
-                    d.set_item("range", coham_core::error::accepted_range(&dotted))?;
+                    let r = coham_core::ranges::find(&dotted);
+                    d.set_item("range", r.map(|r| r.to_string()))?;
+                    d.set_item("bounds", r.map(|r| range_dict(py, r)).transpose()?)?;
                 }
                 Field::Table(t) => {
                     d.set_item("kind", "table")?;
@@ -301,7 +329,14 @@ fn config_schema<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
                     d.set_item("x_name", t.x_name)?;
                     d.set_item("y_name", t.y_name)?;
                     d.set_item("doc", t.doc)?;
-                    d.set_item("range", coham_core::error::accepted_range(t.section))?;
+                    let r = coham_core::ranges::table(t.section);
+                    d.set_item("range", r.map(|r| r.to_string()))?;
+                    for (key, list) in [
+                        ("x_bounds", r.and_then(|r| r.x)),
+                        ("y_bounds", r.and_then(|r| r.y)),
+                    ] {
+                        d.set_item(key, list.map(|r| range_dict(py, r)).transpose()?)?;
+                    }
                 }
                 Field::Choice(c) => {
                     d.set_item("kind", "choice")?;
@@ -1024,6 +1059,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(validate_config, m)?)?;
     m.add_function(wrap_pyfunction!(config_schema, m)?)?;
+    m.add_function(wrap_pyfunction!(config_ranges, m)?)?;
     m.add_function(wrap_pyfunction!(output_columns, m)?)?;
     m.add_function(wrap_pyfunction!(column_table, m)?)?;
     m.add_function(wrap_pyfunction!(cue_columns, m)?)?;
