@@ -19,6 +19,20 @@ def run(*args):
     return runner.invoke(app, [str(a) for a in args])
 
 
+def run_wide(*args):
+    """For a test that reads a table's cells: the console width fixed at 200 (tables adapt to the
+    terminal's width or $COLUMNS, read when the console is made, which differs between machines;
+    messages never wrap)."""
+    from coham.cli_common import console
+
+    saved = console._width  # None: the terminal's or $COLUMNS
+    console.width = 200
+    try:
+        return run(*args)
+    finally:
+        console._width = saved
+
+
 @pytest.fixture()
 def log_csv(tmp_path, pull_log):
     p = tmp_path / "log.csv"
@@ -183,7 +197,7 @@ def test_every_filter_bound_and_compare_with_gap_closed(tmp_path, log_csv):
     assert peak["bound-peak-rate"] <= min(peak.values()) + 1e-6
     g = c["gap_closed"]["predictive"]["whole_run"]["peak_cabin_rate_deg_s"]
     assert 0.0 < g < 1.0
-    table = run("compare", *paths, b)
+    table = run_wide("compare", *paths, b)
     words = table.output.replace("│", " ").split()
     assert table.exit_code == 0 and "closed," in words and "[deg/s]" in words, "units in brackets survive"
 

@@ -17,8 +17,21 @@ from coham.errors import CohamError
 
 
 class _Console(Console):
-    """rich's console, but a closed pipe (``coham summary RUN | head``) ends the command with
-    exit status 0, as for any Unix filter (rich exits 1)."""
+    """rich's console, with two changes for scripts:
+
+    - a message (a plain string) is never hard-wrapped: rich breaks text at the console's width,
+      which without a terminal is 80 columns or ``$COLUMNS`` whatever the text, so a path in a
+      message moved the line break and a script's ``grep "from schema version 1 to 3"`` failed
+      on one machine and passed on another. A sentence is one line; a terminal wraps it for the
+      eye. Tables and other renderables still adapt to the width.
+    - a closed pipe (``coham summary RUN | head``) ends the command with exit status 0, as for
+      any Unix filter (rich exits 1).
+    """
+
+    def print(self, *objects: typing.Any, soft_wrap: bool | None = None, **kwargs: typing.Any) -> None:
+        if soft_wrap is None and all(isinstance(o, str) for o in objects):
+            soft_wrap = True
+        super().print(*objects, soft_wrap=soft_wrap, **kwargs)
 
     def on_broken_pipe(self) -> None:
         _silence_stdout()
