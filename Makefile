@@ -9,7 +9,7 @@ RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml C
 CC ?= cc
 SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
 
-.PHONY: all install install-capi capi-install-check browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve bench-sweep bench-batch golden header clean
+.PHONY: all install install-capi capi-install-check browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve bench-sweep bench-batch golden header snapshots test-env fuzz-py clean
 
 all: test
 
@@ -151,6 +151,18 @@ bench-py: install
 
 golden: install
 	$(BIN)/python tools/gen_golden.py
+
+# Bless a change of the numbers: rewrite testdata/golden/snapshots.csv (the hash of every output
+# column of the golden cases) from the core; commit it with the reason. The Rust, C ABI, server
+# and Python tests check the file.
+snapshots:
+	COHAM_BLESS=1 cargo test -q -p coham-core --test snapshots
+	@git diff --stat -- testdata/golden/snapshots.csv
+
+# The Python tests again where machines differ: long TMPDIR, COLUMNS unset/40/200, then the whole
+# suite as another user with a read-only home, C locale, no network (needs root; .ci/run runs it).
+test-env: install
+	tools/ci_environments.sh
 
 header:
 	COHAM_BLESS=1 cargo test -p coham-capi --test header

@@ -1,12 +1,15 @@
 /*
  * A minimal simulator host: links the coham core through its C ABI, replays the golden
  * Rocket Man and COHAM cases (testdata/golden/cue_pulls_*.csv) and compares every sample with
- * the independent numpy/scipy reference. Also exercises the ABI's error paths.
+ * the independent numpy/scipy reference, checks every output field bit for bit against the committed
+ * snapshots (testdata/golden/snapshots.csv). Also exercises the ABI's error paths.
  *
  * Build and run: `make c-example` (compiled with -fsanitize=address,undefined).
  * Usage: replay GOLDEN_DIR        exit status 0 when every check passes.
  */
 #include <math.h>
+#include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -145,6 +148,148 @@ static void replay(const char *dir, const char *file, const char *filter, const 
     free(csv.data);
 }
 
+/* ---- Bit-exact snapshots (testdata/golden/snapshots.csv, written by `make snapshots` from the
+ * core): the FNV-1a 64 hash of every output field's little-endian bytes per case and filter,
+ * through the C ABI. A field of CohamOutput missing from this table fails the check (add its
+ * line). ---- */
+
+static const struct {
+    const char *name;
+    size_t offset;
+} FIELDS[] = {
+    {"g_demand_g", offsetof(CohamOutput, g_demand_g)},
+    {"g_act_g", offsetof(CohamOutput, g_act_g)},
+    {"g_sim_g", offsetof(CohamOutput, g_sim_g)},
+    {"omega_centrifuge_rad_s", offsetof(CohamOutput, omega_centrifuge_rad_s)},
+    {"omega_dot_centrifuge_rad_s2", offsetof(CohamOutput, omega_dot_centrifuge_rad_s2)},
+    {"theta_true_rad", offsetof(CohamOutput, theta_true_rad)},
+    {"theta_cmd_rad", offsetof(CohamOutput, theta_cmd_rad)},
+    {"theta_cabin_rad", offsetof(CohamOutput, theta_cabin_rad)},
+    {"mismatch_rad", offsetof(CohamOutput, mismatch_rad)},
+    {"cabin_rate_rad_s", offsetof(CohamOutput, cabin_rate_rad_s)},
+    {"cabin_acc_rad_s2", offsetof(CohamOutput, cabin_acc_rad_s2)},
+    {"a_t_misalignment_rad", offsetof(CohamOutput, a_t_misalignment_rad)},
+    {"alpha_x_rad_s2", offsetof(CohamOutput, alpha_x_rad_s2)},
+    {"alpha_y_rad_s2", offsetof(CohamOutput, alpha_y_rad_s2)},
+    {"alpha_z_rad_s2", offsetof(CohamOutput, alpha_z_rad_s2)},
+    {"coriolis_rad_s2", offsetof(CohamOutput, coriolis_rad_s2)},
+    {"g_lead_g", offsetof(CohamOutput, g_lead_g)},
+    {"g_max_unf_g", offsetof(CohamOutput, g_max_unf_g)},
+    {"g_max_filt_g", offsetof(CohamOutput, g_max_filt_g)},
+    {"u_cmd_rad", offsetof(CohamOutput, u_cmd_rad)},
+    {"caz_rad", offsetof(CohamOutput, caz_rad)},
+    {"omega_head_x_rad_s", offsetof(CohamOutput, omega_head_x_rad_s)},
+    {"omega_head_y_rad_s", offsetof(CohamOutput, omega_head_y_rad_s)},
+    {"omega_head_z_rad_s", offsetof(CohamOutput, omega_head_z_rad_s)},
+    {"f_head_x_m_s2", offsetof(CohamOutput, f_head_x_m_s2)},
+    {"f_head_y_m_s2", offsetof(CohamOutput, f_head_y_m_s2)},
+    {"f_head_z_m_s2", offsetof(CohamOutput, f_head_z_m_s2)},
+};
+
+static uint64_t fnv1a(uint64_t h, const unsigned char *p, size_t n) {
+    for (size_t i = 0; i < n; i++) {
+        h ^= p[i];
+        h *= 0x100000001b3ULL;
+    }
+    return h;
+}
+
+/* The little-endian bytes of a double (the host's order may be either). */
+static void le_bytes(double v, unsigned char out[8]) {
+    uint64_t u;
+    memcpy(&u, &v, sizeof u);
+    for (int i = 0; i < 8; i++) out[i] = (unsigned char)(u >> (8 * i));
+}
+
+static uint64_t field_hash(const CohamOutput *out, int n, const char *field) {
+    uint64_t h = 0xcbf29ce484222325ULL;
+    if (strcmp(field, "flags") == 0) {
+        for (int i = 0; i < n; i++) {
+            unsigned char b[4];
+            for (int k = 0; k < 4; k++) b[k] = (unsigned char)(out[i].flags >> (8 * k));
+            h = fnv1a(h, b, 4);
+        }
+        return h;
+    }
+    for (size_t j = 0; j < sizeof FIELDS / sizeof FIELDS[0]; j++) {
+        if (strcmp(FIELDS[j].name, field) != 0) continue;
+        for (int i = 0; i < n; i++) {
+            double v;
+            memcpy(&v, (const char *)&out[i] + FIELDS[j].offset, sizeof v);
+            unsigned char b[8];
+            le_bytes(v, b);
+            h = fnv1a(h, b, 8);
+        }
+        return h;
+    }
+    fprintf(stderr, "snapshots: no field %s in replay.c's table\n", field);
+    failures++;
+    return 0;
+}
+
+static void snapshots(const char *dir) {
+    char path[1024];
+    snprintf(path, sizeof path, "%s/%s", dir, "cue_pulls_rocketman.csv");
+    Csv csv;
+    if (csv_read(path, &csv) != 0) {
+        failures++;
+        return;
+    }
+    int c_nz = csv_col(&csv, "nz_g"), c_st = csv_col(&csv, "stick_pitch_lbf");
+    snprintf(path, sizeof path, "%s/%s", dir, "snapshots.csv");
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        fprintf(stderr, "cannot open %s (make snapshots writes it)\n", path);
+        failures++;
+        free(csv.data);
+        return;
+    }
+    CohamOutput *out = malloc(sizeof(CohamOutput) * (size_t)csv.nrows);
+    char line[512], group[128] = "";
+    int rows = 0, differ = 0;
+    while (fgets(line, sizeof line, f)) {
+        if (line[0] == '#' || strncmp(line, "case,", 5) == 0) continue;
+        char cas[64], filter[32], column[64], field[64], si[32], edge[32];
+        int samples;
+        if (sscanf(line, "%63[^,],%31[^,],%63[^,],%63[^,],%d,%31[^,],%31s", cas, filter, column, field, &samples,
+                   si, edge) != 7) {
+            fprintf(stderr, "snapshots.csv: cannot read %s", line);
+            failures++;
+            break;
+        }
+        char key[128];
+        snprintf(key, sizeof key, "%s %s", cas, filter);
+        if (strcmp(key, group) != 0) { /* a new case and filter: cue it */
+            snprintf(group, sizeof group, "%s", key);
+            const char *platform = cas + strlen("cue_pulls_");
+            static CohamConfig cfg;
+            static CohamCue cue;
+            char err[256] = "";
+            check(coham_config_default(&cfg, sizeof cfg, platform, filter) == COHAM_OK, "snapshot config");
+            check(coham_cue_init(&cue, sizeof cue, &cfg, 0.02, csv.data[c_nz], csv.data[c_st], err, sizeof err) ==
+                      COHAM_OK,
+                  "snapshot init");
+            for (int i = 0; i < csv.nrows; i++) {
+                const double *row = &csv.data[i * csv.ncols];
+                check(coham_cue_step(&cue, row[c_nz], row[c_st], &out[i]) == COHAM_OK, "snapshot step");
+            }
+        }
+        check(samples == csv.nrows, "snapshot sample count");
+        char got[32];
+        snprintf(got, sizeof got, "%016llx", (unsigned long long)field_hash(out, csv.nrows, field));
+        if (strcmp(got, si) != 0) {
+            fprintf(stderr, "snapshot: %s %s %s: %s, committed %s\n", cas, filter, column, got, si);
+            differ++;
+        }
+        rows++;
+    }
+    fclose(f);
+    free(out);
+    free(csv.data);
+    printf("snapshots: %d columns of the golden cases through the C ABI, %d differ\n", rows, differ);
+    check(rows > 100 && differ == 0, "bit-identical to testdata/golden/snapshots.csv");
+}
+
 static void error_paths(void) {
     static CohamConfig cfg;
     static CohamCue cue;
@@ -215,6 +360,7 @@ int main(int argc, char **argv) {
     replay(dir, "cue_pulls_desdemona_coham-smooth.csv", "coham-smooth", "desdemona", sm, sm_s);
     /* predictive: two different solvers for its horizon problems. */
     replay(dir, "cue_pulls_desdemona_predictive.csv", "predictive", "desdemona", pr, pr_s);
+    snapshots(dir);
     error_paths();
     if (failures) {
         fprintf(stderr, "%d check(s) failed\n", failures);
