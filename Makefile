@@ -82,8 +82,15 @@ c-serve-example:
 # the drive's limits (crates/coham-capi/examples/fuzz.rs). `make fuzz`: 10^8 steps (1-2.5 min on
 # 2 cores); `make test` runs 10^6.
 FUZZ_STEPS ?= 1e8
-fuzz:
+fuzz: install
 	cargo run --release -q -p coham-capi --example fuzz -- --steps $(FUZZ_STEPS)
+	$(MAKE) -s fuzz-py
+
+# The Python property tests with random draws and 25x the examples (Hypothesis profile "fuzz";
+# `make test` runs the derandomised profile "ci", the same examples on every machine).
+fuzz-py: install
+	HYPOTHESIS_PROFILE=fuzz $(BIN)/pytest -q -p no:cacheprovider tests/test_cueing.py tests/test_filters.py \
+		-k "any_sample_stream or never_beyond_caz or drive_limits_on_every_preset or inside_the_caz_where"
 
 fuzz-ci:
 	cargo run --release -q -p coham-capi --example fuzz -- --steps 1e6 --seed 7
@@ -96,6 +103,7 @@ lint: install
 	cargo clippy --workspace --all-targets -- -D warnings
 	$(BIN)/ruff check python tests tools benchmarks
 	$(BIN)/ruff format --check python tests tools benchmarks
+	$(BIN)/python -m mypy.stubtest coham._core --mypy-config-file pyproject.toml
 
 fmt: install
 	cargo fmt --all

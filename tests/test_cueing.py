@@ -10,6 +10,8 @@ from coham.cueing import FLAG_NAMES
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from tests.conftest import examples
+
 
 def level(seconds: float = 10.0, dt: float = 0.01) -> pd.DataFrame:
     t = np.arange(0, seconds, dt)
@@ -72,7 +74,7 @@ def test_streaming_holds_and_flags_bad_samples():
     assert FLAG_NAMES[0] == "input_fault"
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples(40))
 @given(
     st.lists(
         st.tuples(st.floats(allow_nan=True, allow_infinity=True), st.floats(-200, 200)),
@@ -91,7 +93,7 @@ def test_any_sample_stream_gives_finite_in_limit_commands(samples):
         assert abs(o["u_cmd_deg"]) <= 5.0 + 1e-12
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25))
 @given(
     st.lists(st.floats(-3.0, 6.0), min_size=2, max_size=400),
     st.lists(st.floats(-30, 45), min_size=2, max_size=400),

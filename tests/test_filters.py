@@ -15,7 +15,7 @@ from coham.config import PLATFORMS
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import GOLDEN, ROOT, golden
+from tests.conftest import GOLDEN, ROOT, examples, golden
 
 sys.path.insert(0, str(ROOT / "tools"))
 import reference_predictive  # noqa: E402
@@ -106,7 +106,7 @@ def flight_like_log(seed: int, dt: float, n_pulls: int, onset_s: tuple[float, fl
     return {"t_s": t, "nz_g": nz, "stick_pitch_lbf": stick}
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(12), suppress_health_check=[HealthCheck.too_slow])
 @given(
     seed=st.integers(0, 2**31 - 1), platform=st.sampled_from(PLATFORMS), dt=st.sampled_from([0.01, 1 / 120])
 )
@@ -123,7 +123,7 @@ def test_every_filter_stays_within_the_drive_limits_on_every_preset(seed, platfo
         assert np.degrees(out.omega_dot_centrifuge_rad_s2.abs().max()) <= p.yaw_acc_max_deg_s2 * (1 + 1e-9), f
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(12), suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**31 - 1), platform=st.sampled_from(PLATFORMS))
 def test_new_filters_stay_inside_the_caz_where_the_arm_can_be_followed(seed, platform):
     """Pulls with onsets of 1-2 s (an F-16's ordinary onsets, scaled to the simulator's G): the
