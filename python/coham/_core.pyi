@@ -1,13 +1,42 @@
-"""Typed stubs of the Rust extension ``coham._core`` (crates/coham-py)."""
+"""Typed stubs of the Rust extension ``coham._core`` (crates/coham-py), kept true by
+``mypy.stubtest`` in ``make lint``: every name the module exports is here, with its signature."""
 
-from typing import Any
+from typing import Any, final
 
 import numpy as np
 import numpy.typing as npt
 
+__all__ = [
+    "default_config",
+    "validate_config",
+    "config_schema",
+    "config_ranges",
+    "output_columns",
+    "column_table",
+    "cue_columns",
+    "cue_batch",
+    "predictive_trace",
+    "solve_horizon",
+    "omega_for_g_rad_s",
+    "theta_true_from_g_rad",
+    "observer_block",
+    "svc_block",
+    "Cueing",
+    "OUTPUT_COLUMNS",
+    "FLAG_NAMES",
+    "PLATFORMS",
+    "FILTERS",
+    "G0_M_S2",
+    "DT_MIN_S",
+    "DT_MAX_S",
+]
+
 FLAG_NAMES: list[str]
 PLATFORMS: list[str]
+FILTERS: list[str]
 G0_M_S2: float
+DT_MIN_S: float
+DT_MAX_S: float
 
 def default_config(platform: str = "desdemona", filter: str = "coham") -> dict[str, Any]:
     """Default nested config dict of a platform preset and filter."""
@@ -15,7 +44,22 @@ def default_config(platform: str = "desdemona", filter: str = "coham") -> dict[s
 def validate_config(config: dict[str, Any], dt_s: float) -> dict[str, Any]:
     """Validate (raises ValueError/TypeError/KeyError naming the field); returns it completed."""
 
+def config_schema() -> list[dict[str, Any]]:
+    """One dict per config field in TOML order: ``kind`` (number, table, choice), ``section``,
+    ``name``, ``doc``; numbers ``unit``, ``range`` (text) and ``bounds``; tables ``x_name``,
+    ``y_name``, ``range``, ``x_bounds``, ``y_bounds``; choices ``options``."""
+
+def config_ranges() -> list[dict[str, Any]]:
+    """Every declared range (``ranges::RANGES``, ``dt_s`` included): ``field``, ``unit``, ``min``,
+    ``min_inclusive``, ``max``, ``max_inclusive``, ``inf_means``, ``whole``, ``and``, ``text``."""
+
 OUTPUT_COLUMNS: list[str]
+
+def output_columns(filter: str) -> list[str]:
+    """Output columns of ``filter`` in file order (no input columns, no ``status_flags``)."""
+
+def column_table() -> list[dict[str, Any]]:
+    """The core's column table: ``name``, ``unit``, ``doc``, ``filters``."""
 
 def cue_columns(
     config: dict[str, Any],
@@ -37,12 +81,13 @@ def cue_batch(
     """Many configurations over arrays (each trimmed on the first sample): the ``columns`` asked
     for, shape (configurations, samples), and each configuration's arm group."""
 
+@final
 class Cueing:
     """Streaming cueing (one sample per call)."""
 
-    def __init__(
-        self, config: dict[str, Any], dt_s: float, nz_g: float = 1.0, stick_pitch_lbf: float = 0.0
-    ) -> None: ...
+    def __new__(
+        cls, config: dict[str, Any], dt_s: float, nz_g: float = 1.0, stick_pitch_lbf: float = 0.0
+    ) -> Cueing: ...
     def step(self, nz_g: float, stick_pitch_lbf: float) -> dict[str, float]:
         """One sample: the columns of ``cue_columns`` as floats, and ``status_flags``."""
     def reset(self, nz_g: float = 1.0, stick_pitch_lbf: float = 0.0) -> None: ...
@@ -56,3 +101,45 @@ def omega_for_g_rad_s(g_level_g: float, radius_m: float) -> float:
 
 def theta_true_from_g_rad(g_level_g: float) -> float:
     """Alignment angle arccos(1/G) [rad]."""
+
+def predictive_trace(
+    config: dict[str, Any],
+    dt_s: float,
+    nz_g: npt.NDArray[np.float64],
+    stick_pitch_lbf: npt.NDArray[np.float64],
+    every: int = 1,
+) -> list[dict[str, Any]]:
+    """Cue a log with ``predictive``; every ``every``-th horizon problem it solved, with the core
+    solver's plan and outcome."""
+
+def solve_horizon(
+    problem: dict[str, Any], max_iterations: int = 40, tolerance: float = 1e-9
+) -> dict[str, Any]:
+    """Solve one horizon problem (a dict as ``predictive_trace`` gives) with the core's solver."""
+
+def observer_block(
+    dt_s: float,
+    wx: npt.NDArray[np.float64],
+    wy: npt.NDArray[np.float64],
+    wz: npt.NDArray[np.float64],
+    fx: npt.NDArray[np.float64],
+    fy: npt.NDArray[np.float64],
+    fz: npt.NDArray[np.float64],
+    params: dict[str, float] | None = None,
+) -> dict[str, npt.NDArray[np.float64]]:
+    """The observer model of spatial orientation over whole arrays (head axes: angular velocity
+    [rad/s], specific force [m/s^2]), settled on the first sample."""
+
+def svc_block(
+    dt_s: float,
+    wx: npt.NDArray[np.float64],
+    wy: npt.NDArray[np.float64],
+    wz: npt.NDArray[np.float64],
+    fx: npt.NDArray[np.float64],
+    fy: npt.NDArray[np.float64],
+    fz: npt.NDArray[np.float64],
+    params: dict[str, float] | None = None,
+    up0: tuple[float, float, float] | None = None,
+) -> dict[str, npt.NDArray[np.float64]]:
+    """The 6-DoF SVC (IN1) sickness model over whole arrays, settled on the first sample (``up0``:
+    the true "up" in head axes there; the direction of ``f`` if not given)."""
