@@ -256,3 +256,22 @@ def test_help_keeps_units_and_has_readable_placeholders():
     assert "<str>" not in r.stdout
     r = coham("summary", "--help")
     assert "CAZ half-width [deg]" in r.stdout and "--caz-deg NUMBER" in r.stdout
+
+
+def test_a_read_only_home_caches_the_model_in_the_temporary_directory(tmp_path, monkeypatch):
+    """Without $COHAM_CACHE and with a home that cannot be written (a service account, a locked
+    CI runner: `make test-env` runs the suite so), the derived model goes to this user's folder in
+    the temporary directory. (Root may write a mode-555 folder, so the home's check is made to
+    answer as it does for another user.)"""
+    import os
+
+    home = tmp_path / "home"
+    home.mkdir()
+    monkeypatch.delenv("COHAM_CACHE", raising=False)
+    monkeypatch.setenv("HOME", str(home))
+    monkeypatch.setattr("tempfile.tempdir", str(tmp_path / "tmp"))
+    assert jsbsim_f16.cache_dir() == home / ".cache" / "coham"  # writable: the usual place
+    monkeypatch.setattr(jsbsim_f16.os, "access", lambda path, mode: False)
+    assert jsbsim_f16.cache_dir() == tmp_path / "tmp" / f"coham-cache-{os.getuid()}"
+    monkeypatch.setenv("COHAM_CACHE", str(tmp_path / "mine"))
+    assert jsbsim_f16.cache_dir() == tmp_path / "mine"

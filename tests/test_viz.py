@@ -294,7 +294,11 @@ def load_in_chromium(url: str, profile, screenshot=None, width_px: int = 1300) -
     ]
     cmd += [f"--screenshot={screenshot}"] if screenshot else ["--dump-dom"]
     proc = subprocess.run([*cmd, url], capture_output=True, text=True, timeout=120)
-    return [line for line in proc.stderr.splitlines() if ":CONSOLE" in line]
+    # The page's own console, not Chromium's internal pages (chrome://...: offline, they log
+    # "Slow network is detected" about their own fonts).
+    return [
+        line for line in proc.stderr.splitlines() if ":CONSOLE" in line and "source: chrome://" not in line
+    ]
 
 
 def test_console_check_catches_errors(tmp_path):

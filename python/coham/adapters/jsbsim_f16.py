@@ -106,8 +106,19 @@ def _jsbsim():
 
 
 def cache_dir() -> Path:
-    """Where derived models live: ``$COHAM_CACHE`` or ``~/.cache/coham``."""
-    return Path(os.environ.get("COHAM_CACHE", Path.home() / ".cache" / "coham"))
+    """Where derived models live: ``$COHAM_CACHE``, else ``~/.cache/coham``, else (a read-only
+    or missing home, as for a service account or a locked-down CI runner) a folder of this user's
+    in the temporary directory, ``$TMPDIR/coham-cache-UID``."""
+    if "COHAM_CACHE" in os.environ:
+        return Path(os.environ["COHAM_CACHE"])
+    home = Path.home() / ".cache" / "coham"
+    try:
+        home.mkdir(parents=True, exist_ok=True)
+        if os.access(home, os.W_OK | os.X_OK):
+            return home
+    except OSError:
+        pass
+    return Path(tempfile.gettempdir()) / f"coham-cache-{os.getuid()}"
 
 
 #: The manifest of a derived model folder: every file's path and sha256.
