@@ -126,8 +126,11 @@ def test_same_seed_same_flight_other_seed_other_flight():
 
 
 def test_tremor_draws_are_the_pilots():
-    """The engine gets rng.standard_normal(n) and forms the tremor as Pilot does: Pilot's own
-    tremor state, stepped, equals the AR(1) of those draws."""
+    """The engine gets rng.standard_normal(n), one draw per step, and the tremor is what
+    PilotGains documents, an RMS of ``tremor_lbf``: Pilot's tremor is exactly a first-order
+    autoregression of those draws, ``x[k] = a x[k-1] + b z[k]`` (fitted here, not restated), with
+    0 < a < 1 and the stationary variance of such a process, ``b^2 / (1 - a^2)``, equal to
+    ``tremor_lbf^2``; 20 000 steps have that RMS within their sampling error."""
     gains = flight.pilot_gains(9)
     assert gains.tremor_lbf > 0
     cfg = default_config("desdemona")
@@ -140,15 +143,22 @@ def test_tremor_draws_are_the_pilots():
         "nz_cg_g": 1.0,
         "airspeed_true_kt": 400.0,
     }
+    n = 20_000
     got = []
-    for _ in range(500):
+    for _ in range(n):
         pilot.step(1.0, 1.0, s)
         got.append(pilot._tremor)
-    x, expected = 0.0, []
-    for z in np.random.default_rng(9).standard_normal(500):  # the engine's draws
-        x = 0.95 * x + gains.tremor_lbf * math.sqrt(1 - 0.95**2) * z
-        expected.append(x)
-    np.testing.assert_array_equal(got, expected)
+    x = np.array(got)
+    z = np.random.default_rng(9).standard_normal(n)  # the engine's draws
+    design = np.column_stack([np.r_[0.0, x[:-1]], z])  # the tremor starts at rest
+    (a, b), *_ = np.linalg.lstsq(design, x, rcond=None)
+    np.testing.assert_allclose(design @ [a, b], x, rtol=0, atol=1e-12)  # exactly these draws
+    assert 0 < a < 1 and b > 0
+    assert b**2 / (1 - a**2) == pytest.approx(gains.tremor_lbf**2, rel=1e-9)
+    # RMS of n correlated samples: its relative standard error is about
+    # sqrt((1 + a^2) / (2 n (1 - a^2))) (Bartlett), 2.2 % here; 4 standard errors.
+    se = math.sqrt((1 + a * a) / (2 * n * (1 - a * a)))
+    assert np.sqrt(np.mean(x[1000:] ** 2)) == pytest.approx(gains.tremor_lbf, rel=4 * se)
 
 
 @pytest.mark.parametrize("breakout", [True, False])

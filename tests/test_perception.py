@@ -224,11 +224,44 @@ def test_svc_equals_the_in1_reference_step_by_step():
     assert msi[-1] > 0
 
 
+def _vertical_in1_msi(fz: np.ndarray, dt: float, g: float = 9.81, p: dict = REF_PARAMS) -> np.ndarray:
+    """A second implementation of `sixdofSVC_IN1_public.m` for motion along the vertical only,
+    written from the reference's equations (MIT, (c) 2025 Takahiro Wada), not from the core.
+
+    Without rotation the canal states, the cross products and the gravity update vanish and the
+    model is linear up to the conflict's saturation: the felt velocity ``v`` and its estimate
+    ``hv`` with the integral ``x_vc`` (three Euler-stepped states driven by ``f_z``, here a
+    transfer function from the rest state ``v = hv = g``, ``x_vc = g / Kvc``), the conflict
+    ``e = v - hv``, ``x_h = (e/b)^2 / (1 + (e/b)^2)``, and the MSI as the Euler-stepped critically
+    damped second order of time constant ``tauI`` on ``P x_h``: a double pole at ``1 - dt/tauI``,
+    two first-order sections. Returns the MSI [%] before each step."""
+    from scipy import signal
+
+    tau, k = p["tau"], 1 / (1 + p["Kac"])
+    a = np.eye(3) + dt * np.array(
+        [[-1 / tau, 0, 0], [-k * p["Kac"] / tau, (k * p["Kac"] - 1) / tau, k * p["Kvc"] / tau], [1, -1, 0]]
+    )
+    b = dt * np.array([[1 / tau], [k * (p["Ka"] + p["Kac"]) / tau], [0.0]])
+    num, den = signal.ss2tf(a, b, np.array([[1.0, -1.0, 0.0]]), np.zeros((1, 1)))
+    e = signal.lfilter(num[0], den, fz - g)
+    d = (e / p["b"]) ** 2
+    pole = 1 - dt / p["tauI"]
+    once = signal.lfilter([0.0, 1.0], [1.0, -pole], d / (1 + d))
+    return signal.lfilter([0.0, dt * dt * p["P"] / p["tauI"] ** 2], [1.0, -pole], once)
+
+
 def test_svc_reproduces_the_in1_reference_test_case():
-    # test6dofSVC_IN1_public.m: 0.234 G rms vertical at 0.2 Hz for 7200 s, Dt = 0.01 s, state
-    # initialised at rest. The repository prints MSI(end) but publishes no value; this is ours
-    # (the step-by-step test above ties the model to the reference's equations).
-    assert _msi(0.2, 0.234) == pytest.approx(70.99, abs=0.01)
+    """test6dofSVC_IN1_public.m: 0.234 G rms vertical at 0.2 Hz for 7200 s, Dt = 0.01 s, at rest
+    first. The repository prints MSI(end) but publishes no value, so the expectation is a second
+    implementation of the reference's equations for this case (above), over all 720 001 samples;
+    the core's output at sample k is the state after it (one sample ahead)."""
+    t, u = _vertical(0.2, 0.234)
+    got = _core.svc_block(0.01, *u, {"gravity_m_s2": 9.81})["msi_pct"]
+    want = _vertical_in1_msi(u[5], 0.01)
+    # The same Euler recurrence in another order of operations (a transfer function in
+    # direct form II): its rounding over 720 000 steps is ~1e-11 relative here; 1e-9 allows it.
+    np.testing.assert_allclose(got[:-1], want[1:], rtol=1e-9, atol=1e-12)
+    assert 60.0 < got[-1] < REF_PARAMS["P"], "two hours near the worst frequency: high, below P"
 
 
 def test_svc_and_observer_refuse_bad_input_by_name():
@@ -250,7 +283,10 @@ def test_perceive_run_mismatch_follows_the_true_mismatch_when_slow():
     # Rocket Man keeps the cabin aligned: the perceived mismatch stays small...
     assert np.abs(p.perceived_mismatch_deg).max() < 5.0
     m = metrics(p)
-    assert m["peak_perceived_cross_coupled_deg_s"] > 1.0 and m["final_msi_pct"] >= 0
+    # The MSI is P x (a saturating conflict) through a critically damped filter from 0: it lies
+    # in (0, P) (P = 85 %, the model's ceiling) and is the run's last MSI sample.
+    assert m["peak_perceived_cross_coupled_deg_s"] > 1.0 and 0 < m["final_msi_pct"] < 85.0
+    assert m["final_msi_pct"] == pytest.approx(p["msi_pct"].iloc[-1], rel=1e-12)
     # ...and the illusion is about the axes that are not tilting (pitch cabin: not about y).
     assert set(metrics(p)) == {
         "peak_perceived_cross_coupled_deg_s",
@@ -283,7 +319,10 @@ def test_cli_perceive_and_summary(tmp_path):
     assert meta["perception"]["head_motion"] == {"coham": "core columns"}
     r = CliRunner().invoke(app, ["summary", str(tmp_path / "p.parquet"), "--json"])
     assert r.exit_code == 0, r.output
-    assert json.loads(r.output)["perception"]["final_msi_pct"] >= 0
+    # The summary's final MSI is the file's last MSI sample (JSON rounds nothing away).
+    assert json.loads(r.output)["perception"]["final_msi_pct"] == pytest.approx(
+        df["msi_pct"].iloc[-1], rel=1e-12
+    )
     r = CliRunner().invoke(app, ["summary", str(run), "--json", "--perception"])
     assert "peak_perceived_cross_coupled_deg_s" in json.loads(r.output)["perception"]
     # A generic head-motion file; a missing column is named.
@@ -321,5 +360,21 @@ def test_predicted_msi_beside_the_papers_misc():
     for _, g in rounds.groupby(["subject", "day"]):
         msi = g.sort_values("round")["predicted_msi_pct"].to_numpy()
         assert (np.diff(msi) > 0).all(), "a later round of a session predicts more sickness"
-    assert r["spearman_rho"] is not None and -1 <= r["spearman_rho"] <= 1
+    # The rank correlation by a second computation (Pearson of the ranks, ties averaged), and
+    # the README's numbers: Spearman 0.29, p = 0.08, mean MSI 17.41 (RM) / 17.45 % (COHAM), mean
+    # MISC 1.90 / 1.89, within their last digit's rounding (docs/claims.md).
+    from scipy.stats import pearsonr, rankdata
+
+    rated = rounds[rounds["misc"].notna()]
+    rho = pearsonr(rankdata(rated["predicted_msi_pct"]), rankdata(rated["misc"]))[0]
+    assert r["spearman_rho"] == pytest.approx(rho, abs=1e-12)
+    assert r["spearman_rho"] == pytest.approx(0.29, abs=0.005)
+    assert r["spearman_p"] == pytest.approx(0.08, abs=0.005)
+    by = r["by_condition"]
+    assert by["rm"]["mean_predicted_msi_pct"] == pytest.approx(17.41, abs=0.005)
+    assert by["coham"]["mean_predicted_msi_pct"] == pytest.approx(17.45, abs=0.005)
+    assert (by["rm"]["mean_misc"], by["coham"]["mean_misc"]) == (
+        pytest.approx(1.90, abs=0.005),
+        pytest.approx(1.89, abs=0.005),
+    )
     assert "not the pilots' flights" in r["note"]

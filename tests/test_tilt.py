@@ -392,12 +392,39 @@ def test_protocol_is_seeded_and_balanced():
 # -- planning -----------------------------------------------------------------------------
 
 
-def test_power_rises_with_subjects():
-    a = tilt_power.Assumptions(g_effect_deg_per_g=-3.0, slope_sd_deg_per_g=1.0)
-    res = tilt_power.power_curve([3, 12], [10], a, n_studies=30, method="median", seed=1)
-    p = {r["n_subjects"]: r["power"] for r in res["power"]}
-    assert p[12] > p[3] and p[12] >= 0.7
-    assert res["required_subjects"] == {"10": 12 if p[12] >= 0.8 else None}
+def test_power_agrees_with_the_noncentral_t_where_thresholds_are_measured_exactly():
+    """With a near-perfect observer (spread 0.01 deg, no lapses, no false alarms) every subject's
+    measured slope is its true one, drawn N(effect, slope_sd): the t-test of the slopes then has
+    the textbook power of a one-sample t-test, P(|T| > t_crit) with T noncentral t with n - 1
+    degrees of freedom and noncentrality effect / slope_sd x sqrt(n) (e.g. Cohen 1988, ch. 2).
+    The simulated power must contain it in its 99 % Wilson interval (150 studies), and the
+    subjects needed for 80 % are the fewest whose textbook power reaches 80 %."""
+    from scipy import stats
+
+    effect, sd, studies = -1.5, 2.0, 150
+    a = tilt_power.Assumptions(
+        g_effect_deg_per_g=effect, slope_sd_deg_per_g=sd, spread_deg=0.01, lapse=0.0, false_alarm=0.0
+    )
+    res = tilt_power.power_curve([4, 12, 20], [10], a, n_studies=studies, method="median", seed=1)
+    textbook = {}
+    for row in res["power"]:
+        n = row["n_subjects"]
+        nc, t_crit = abs(effect) / sd * math.sqrt(n), stats.t.ppf(0.975, n - 1)
+        textbook[n] = stats.nct.sf(t_crit, n - 1, nc) + stats.nct.cdf(-t_crit, n - 1, nc)
+        lo, hi = tilt_power.wilson(round(row["power"] * studies), studies, z=2.576)
+        assert lo <= textbook[n] <= hi, (n, row["power"], textbook[n])
+    assert res["required_subjects"] == {"10": min(n for n, p in textbook.items() if p >= 0.8)}
+
+
+def test_power_is_the_tests_size_without_an_effect():
+    """No G effect: a study detects one only by chance, at the test's size alpha = 0.05 (its
+    99 % Wilson interval over 200 studies contains it), and no subject count reaches 80 %."""
+    a = tilt_power.Assumptions(g_effect_deg_per_g=0.0, slope_sd_deg_per_g=1.0)
+    res = tilt_power.power_curve([3, 12], [10], a, n_studies=200, method="median", seed=1)
+    for row in res["power"]:
+        lo, hi = tilt_power.wilson(round(row["power"] * 200), 200, z=2.576)
+        assert lo <= 0.05 <= hi, row
+    assert res["required_subjects"] == {"10": None}
 
 
 def test_power_interval_ends_and_a_figure_with_full_power(tmp_path):
