@@ -26,6 +26,10 @@ from coham.cueing import SUMMARY_COLUMNS
 EXAMPLE = Path(__file__).parents[1] / "python" / "coham" / "data" / "example_pulls.csv"
 
 
+#: Configuration-samples per second of cue_batch against a loop of coham.cue (the floor).
+FLOOR_X = 3.0
+
+
 def configs(n: int, filter: str) -> list[coham.CueConfig]:
     rng = np.random.default_rng(1)
     base = coham.default_config("desdemona", filter)
@@ -87,6 +91,14 @@ def main() -> None:
     for name, s in best.items():
         base = summarised if name.endswith(("+ summarize", "+ summarize_runs")) else cueing
         print(f"| {name} | {s / len(cfgs) * 1e3:.3f} | {samples / s / 1e6:.2f} | {base / s:.2f}x |")
+    # The floor of the issue that asked for the batch, printed with its verdict (BENCHMARKS.md).
+    ratio = cueing / best["cue_batch, the summary's 6 columns"]
+    task = summarised / best["cue_batch + summarize_runs"]
+    print(
+        f"floor: cue_batch (the summary's columns) >= {FLOOR_X:g}x the configuration-samples/s of a loop "
+        f"of cue: {ratio:.2f}x, {'met' if ratio >= FLOOR_X else 'NOT MET'}; "
+        f"a sweep task (cue_batch + summarize_runs against cue + summarize): {task:.2f}x (no floor)"
+    )
     print(
         f"machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}; "
         f"date {date.today().isoformat()}"

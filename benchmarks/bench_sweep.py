@@ -18,6 +18,10 @@ from coham.sweep.spec import parse
 EXAMPLE = Path(__file__).parents[1] / "python" / "coham" / "data" / "example_pulls.csv"
 
 
+#: Runs per second of this benchmark before the batch (2026-12-14, this VM; BENCHMARKS.md).
+BEFORE_THE_BATCH_RUNS_PER_S = {1: 164.0, 2: 304.0}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=10_000)
@@ -50,6 +54,13 @@ def main() -> None:
             f"(batch {r['batch_size']})"
         )
     print(f"scaling 1 -> 2 workers: {out[2]['runs_per_s'] / out[1]['runs_per_s']:.2f}x")
+    # The speed-up the batch gave, against the rate recorded before it (BENCHMARKS.md, same
+    # machine); there is no floor for the sweep itself.
+    for w, before in BEFORE_THE_BATCH_RUNS_PER_S.items():
+        print(
+            f"{w} worker(s): {out[w]['runs_per_s'] / before:.2f}x the {before:g} runs/s recorded before the "
+            "batch (2026-12-14; no floor)"
+        )
     print(json.dumps(out))
 
 

@@ -33,8 +33,10 @@ def doublet_nz_range(patched: bool) -> float:
 
 
 def test_flaperon_fix_decouples_roll_from_nz():
-    assert doublet_nz_range(patched=False) > 2.0, "the stock model shows the bug (docs/physics.md §4)"
-    assert doublet_nz_range(patched=True) < 0.1
+    # README: the stock model swings Nz from -1.25 to +3.97 G (5.22 G), the fixed one by less
+    # than 0.05 G (0.048 measured): both as stated, to their printed digits.
+    assert doublet_nz_range(patched=False) == pytest.approx(3.97 + 1.25, abs=0.01), "the bug (physics.md §4)"
+    assert doublet_nz_range(patched=True) < 0.05
 
 
 def test_trim_and_unit_table():
