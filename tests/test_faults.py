@@ -269,9 +269,14 @@ def test_a_read_only_home_caches_the_model_in_the_temporary_directory(tmp_path, 
     home.mkdir()
     monkeypatch.delenv("COHAM_CACHE", raising=False)
     monkeypatch.setenv("HOME", str(home))
+    (tmp_path / "tmp").mkdir()
     monkeypatch.setattr("tempfile.tempdir", str(tmp_path / "tmp"))
     assert jsbsim_f16.cache_dir() == home / ".cache" / "coham"  # writable: the usual place
     monkeypatch.setattr(jsbsim_f16.os, "access", lambda path, mode: False)
-    assert jsbsim_f16.cache_dir() == tmp_path / "tmp" / f"coham-cache-{os.getuid()}"
+    mine = tmp_path / "tmp" / f"coham-cache-{os.getuid()}"
+    assert jsbsim_f16.cache_dir() == mine and mine.stat().st_mode & 0o777 == 0o700
+    mine.chmod(0o777)  # another user could write into it: not used
+    other = jsbsim_f16.cache_dir()
+    assert other != mine and other.parent == tmp_path / "tmp" and other.stat().st_mode & 0o077 == 0
     monkeypatch.setenv("COHAM_CACHE", str(tmp_path / "mine"))
     assert jsbsim_f16.cache_dir() == tmp_path / "mine"

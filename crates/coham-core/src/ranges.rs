@@ -7,11 +7,13 @@
 //!
 //! - [`validate`], called first by [`Cue::try_build`](crate::Cue::try_build), refuses a value
 //!   outside its range naming the field ([`ConfigError::OutOfRange`] or
-//!   [`ConfigError::NonFinite`]); the filters' own checks then test only the relations;
+//!   [`ConfigError::NonFinite`]); the blocks' own `try_build` checks come after it: the
+//!   relations between fields, and their older single-field checks, now a second line that is
+//!   never looser than the declaration (the generated test would find it);
 //! - the error text (`(accepted: 0.1 to 100 m)`) is this table's [`Range`] printed;
 //! - `coham._core.config_schema()` gives each field's bounds and text, from which Python's
 //!   `schema_table()` and `docs/configuration.md` (`tools/gen_config_doc.py`) are made;
-//! - `tests/physics.rs` generates the both-sides test from it (every bound: the value at it
+//! - `tests/ranges.rs` generates the both-sides test from it (every bound: the value at it
 //!   accepted with every output finite, its neighbour by one ulp outside refused naming the field),
 //!   and the C ABI fuzz draws each bound, its neighbours, 1e-300 and subnormals.
 //!

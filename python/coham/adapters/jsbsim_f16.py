@@ -23,6 +23,7 @@ import json
 import math
 import os
 import shutil
+import stat
 import tempfile
 from pathlib import Path
 
@@ -107,8 +108,9 @@ def _jsbsim():
 
 def cache_dir() -> Path:
     """Where derived models live: ``$COHAM_CACHE``, else ``~/.cache/coham``, else (a read-only
-    or missing home, as for a service account or a locked-down CI runner) a folder of this user's
-    in the temporary directory, ``$TMPDIR/coham-cache-UID``."""
+    or missing home, as for a service account or a locked-down CI runner) this user's private
+    folder in the temporary directory, ``$TMPDIR/coham-cache-UID`` (mode 700; one that another
+    user made or can write is not used: a fresh temporary folder is, for this process)."""
     if "COHAM_CACHE" in os.environ:
         return Path(os.environ["COHAM_CACHE"])
     home = Path.home() / ".cache" / "coham"
@@ -118,7 +120,15 @@ def cache_dir() -> Path:
             return home
     except OSError:
         pass
-    return Path(tempfile.gettempdir()) / f"coham-cache-{os.getuid()}"
+    mine = Path(tempfile.gettempdir()) / f"coham-cache-{os.getuid()}"
+    try:
+        mine.mkdir(mode=0o700, exist_ok=True)
+        st = mine.lstat()
+        if stat.S_ISDIR(st.st_mode) and st.st_uid == os.getuid() and not st.st_mode & 0o022:
+            return mine
+    except OSError:
+        pass
+    return Path(tempfile.mkdtemp(prefix="coham-cache-"))
 
 
 #: The manifest of a derived model folder: every file's path and sha256.
