@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
+import tempfile
 from pathlib import Path
 
 import coham
@@ -293,7 +295,15 @@ def load_in_chromium(url: str, profile, screenshot=None, width_px: int = 1300) -
         "--virtual-time-budget=8000",
     ]
     cmd += [f"--screenshot={screenshot}"] if screenshot else ["--dump-dom"]
-    proc = subprocess.run([*cmd, url], capture_output=True, text=True, timeout=120)
+    # Chromium's singleton socket lives in $TMPDIR, and a Unix socket's path has at most 107
+    # bytes: under a long TMPDIR (a CI runner's) Chromium cannot start. It gets a short one.
+    short = tempfile.mkdtemp(prefix="chr", dir="/tmp" if os.path.isdir("/tmp") else None)
+    try:
+        env = {**os.environ, "TMPDIR": short}
+        proc = subprocess.run([*cmd, url], capture_output=True, text=True, timeout=120, env=env)
+    finally:
+        shutil.rmtree(short, ignore_errors=True)
+    assert proc.returncode == 0, f"Chromium failed ({proc.returncode}): {proc.stderr[-2000:]}"
     # The page's own console, not Chromium's internal pages (chrome://...: offline, they log
     # "Slow network is detected" about their own fonts).
     return [
