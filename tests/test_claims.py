@@ -4,6 +4,9 @@ BENCHMARKS.md to the test or benchmark line that checks it is docs/claims.md."""
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
@@ -212,3 +215,51 @@ def test_the_perception_table_of_benchmarks_md():
             assert _printed(value, want[column]), (
                 f"{run.filter}: {column} {value:.4g}, BENCHMARKS.md {want[column]}"
             )
+
+
+def test_provenance_says_everything_the_readme_lists(tmp_path):
+    """README "Provenance": filter, platform (name and every field), the full resolved config,
+    the input's name and content SHA-256, sample rate, coham version and git revision, command
+    line and UTC time, beside a CSV output as OUT.csv.json (in Parquet: metadata key `coham`)."""
+    import hashlib
+    import json
+    from datetime import datetime
+
+    import coham
+    from coham.cli import app
+    from coham.io import read_run
+
+    log = ROOT / "python" / "coham" / "data" / "example_pulls.csv"
+    out = tmp_path / "rm.csv"
+    # The installed command in a child process, so that its command line is a real one.
+    exe = str(Path(sys.executable).with_name("coham"))
+    p = subprocess.run(
+        [exe, "cue", str(log), "-o", str(out), "--filter", "rm", "--platform", "nastar"],
+        capture_output=True,
+        text=True,
+    )
+    assert p.returncode == 0, p.stderr
+    meta = json.loads((tmp_path / "rm.csv.json").read_text())
+    assert meta["filter"] == "rocketman"
+
+    def strict(x):  # strict JSON: an infinite limit is written "inf"
+        if isinstance(x, dict):
+            return {k: strict(v) for k, v in x.items()}
+        if isinstance(x, list):
+            return [strict(v) for v in x]
+        return "inf" if x == float("inf") else x
+
+    config = strict(coham.default_config("nastar", "rocketman").to_dict())
+    assert meta["platform"] == {"name": "nastar", **config["platform"]}
+    assert meta["config"] == config
+    assert meta["input"]["path"].endswith("example_pulls.csv")
+    assert meta["input"]["sha256"] == hashlib.sha256(log.read_bytes()).hexdigest()
+    assert meta["sample_rate_hz"] == pytest.approx(100.0)
+    assert meta["version"] == coham.__version__
+    rev = meta["git_revision"]  # None outside a git checkout (or one git will not read)
+    assert rev is None or re.fullmatch(r"[0-9a-f]{40}", rev), rev
+    assert meta["command"] == f"{exe} cue {log} -o {out} --filter rm --platform nastar"
+    assert datetime.fromisoformat(meta["created_utc"]).utcoffset().total_seconds() == 0
+    r = CliRunner().invoke(app, ["cue", str(log), "-o", str(tmp_path / "rm.parquet"), "--filter", "rm"])
+    assert r.exit_code == 0, r.output
+    assert read_run(tmp_path / "rm.parquet")[1]["input"]["sha256"] == meta["input"]["sha256"]
