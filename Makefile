@@ -9,7 +9,7 @@ RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml C
 CC ?= cc
 SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
 
-.PHONY: all install install-capi capi-install-check browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve bench-ramp bench-sweep bench-batch bench-corpus corpus golden header clean
+.PHONY: all install install-capi capi-install-check browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve bench-ramp bench-sweep bench-batch bench-corpus corpus golden header snapshots test-env fuzz-py clean
 
 all: test
 
@@ -82,8 +82,15 @@ c-serve-example:
 # the drive's limits (crates/coham-capi/examples/fuzz.rs). `make fuzz`: 10^8 steps (1-2.5 min on
 # 2 cores); `make test` runs 10^6.
 FUZZ_STEPS ?= 1e8
-fuzz:
+fuzz: install
 	cargo run --release -q -p coham-capi --example fuzz -- --steps $(FUZZ_STEPS)
+	$(MAKE) -s fuzz-py
+
+# The Python property tests with random draws and 25x the examples (Hypothesis profile "fuzz";
+# `make test` runs the derandomised profile "ci", the same examples on every machine).
+fuzz-py: install
+	HYPOTHESIS_PROFILE=fuzz $(BIN)/pytest -q -p no:cacheprovider tests/test_cueing.py tests/test_filters.py \
+		-k "any_sample_stream or never_beyond_caz or drive_limits_on_every_preset or inside_the_caz_where"
 
 fuzz-ci:
 	cargo run --release -q -p coham-capi --example fuzz -- --steps 1e6 --seed 7
@@ -96,6 +103,7 @@ lint: install
 	cargo clippy --workspace --all-targets -- -D warnings
 	$(BIN)/ruff check python tests tools benchmarks
 	$(BIN)/ruff format --check python tests tools benchmarks
+	$(BIN)/python -m mypy.stubtest coham._core --mypy-config-file pyproject.toml
 
 fmt: install
 	cargo fmt --all
@@ -164,6 +172,18 @@ bench-py: install
 
 golden: install
 	$(BIN)/python tools/gen_golden.py
+
+# Bless a change of the numbers: rewrite testdata/golden/snapshots.csv (the hash of every output
+# column of the golden cases) from the core; commit it with the reason. The Rust, C ABI, server
+# and Python tests check the file.
+snapshots:
+	COHAM_BLESS=1 cargo test -q -p coham-core --test snapshots
+	@git diff --stat -- testdata/golden/snapshots.csv
+
+# The Python tests again where machines differ: long TMPDIR, COLUMNS unset/40/200, then the whole
+# suite as another user with a read-only home, C locale, no network (needs root; .ci/run runs it).
+test-env: install
+	tools/ci_environments.sh
 
 header:
 	COHAM_BLESS=1 cargo test -p coham-capi --test header

@@ -109,7 +109,7 @@ def test_conditioning_removes_the_chatter_a_noisy_log_causes():
 
 
 def test_config_refuses_cutoffs_out_of_range_naming_the_field():
-    with pytest.raises(coham.ConfigError, match=r"conditioning\.nz_cutoff_hz.*0\.5 to 200 Hz"):
+    with pytest.raises(coham.ConfigError, match=r"conditioning\.nz_cutoff_hz.*0\.5 Hz"):
         merge(coham.default_config(), {"conditioning": {"nz_cutoff_hz": 0.1}})
     with pytest.raises(coham.ConfigError, match=r"conditioning\.mode"):
         merge(coham.default_config(), {"conditioning": {"mode": "sometimes"}})

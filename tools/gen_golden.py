@@ -180,19 +180,28 @@ def cue_pulls_new_filters() -> None:
     """coham-smooth (ideal and Desdemona) and predictive (Desdemona) on the same pulls, from
     their independent references (tools/reference_smooth.py, tools/reference_predictive.py)."""
     dt = 0.02
-    t, nz, stick = synthetic.pull_sequence([3.0, 7.0, 5.0], dt)
+    # The very inputs of the paper's cases (the same pulls; read back so that every case shares
+    # them to the last bit whatever numpy regenerates them to).
+    shared = np.loadtxt(OUT / "cue_pulls_rocketman.csv", delimiter=",", skiprows=1, usecols=(0, 1, 2))
+    t, nz, stick = shared[:, 0], shared[:, 1], shared[:, 2]
+    assert np.allclose(nz, synthetic.pull_sequence([3.0, 7.0, 5.0], dt)[1], rtol=0, atol=1e-12)
     base = {"t_s": t, "nz_g": nz, "stick_pitch_lbf": stick}
     # The default conditioning (mode auto) applies to these filters: the references get the
     # input conditioned by scipy's Butterworth (tools/reference.py: condition).
     nz_c, stick_c = ref.condition(nz, stick, dt)
-    write_csv("cue_pulls_coham-smooth.csv", {**base, **reference_smooth.cue_smooth(nz_c, stick_c, dt, None)})
+    # A 3 deg CAZ, so that the tube guard acts in every case (predictive's plan keeps a 5 deg
+    # tube on these pulls by itself).
+    caz = 3.0
+    write_csv(
+        "cue_pulls_coham-smooth.csv", {**base, **reference_smooth.cue_smooth(nz_c, stick_c, dt, None, caz)}
+    )
     write_csv(
         "cue_pulls_desdemona_coham-smooth.csv",
-        {**base, **reference_smooth.cue_smooth(nz_c, stick_c, dt, ref.DESDEMONA)},
+        {**base, **reference_smooth.cue_smooth(nz_c, stick_c, dt, ref.DESDEMONA, caz)},
     )
     write_csv(
         "cue_pulls_desdemona_predictive.csv",
-        {**base, **reference_predictive.cue_predictive(nz_c, stick_c, dt, ref.DESDEMONA)},
+        {**base, **reference_predictive.cue_predictive(nz_c, stick_c, dt, ref.DESDEMONA, caz)},
     )
     write_toml(
         "cue_pulls_new_filters.toml",
@@ -208,10 +217,16 @@ smooth_tolerance_deg = 1e-9
 smooth_tolerance_deg_s = 1e-7
 smooth_tolerance_deg_s2 = 1e-4
 # predictive: two solvers (interior-point tolerances 1e-9 and 1e-10) give commands that differ
-# by at most 1.0e-7 deg, 1.1e-6 deg/s and 2.1e-5 deg/s^2 on this case (measured); 10x that.
-predictive_tolerance_deg = 1e-6
-predictive_tolerance_deg_s = 1e-5
-predictive_tolerance_deg_s2 = 1e-3
+# by at most 2.6e-6 deg, 2.7e-5 deg/s and 5.2e-4 deg/s^2 on this case (measured with the
+# default weights; the plans are flatter near their optimum than with the earlier ones); 10x.
+predictive_tolerance_deg = 3e-5
+predictive_tolerance_deg_s = 3e-4
+predictive_tolerance_deg_s2 = 6e-3
+
+# The case's CAZ: 3 deg at every G (narrower than the default 5, so that the guard acts).
+[caz]
+g_sim_g = [1.0, 3.0]
+half_width_deg = [3.0, 3.0]
 """,
     )
 

@@ -25,15 +25,15 @@ PREDICTIVE = {
     "aircraft_natural_freq_rad_s": 4.0,
     "aircraft_damping": 0.8,
     "stick_lead_s": 0.5,
-    "stick_rate_tau_s": 0.1,
+    "stick_rate_tau_s": 0.2,
     "nz_rate_tau_s": 0.05,
-    "rate_weight": 1.0,
-    "peak_weight": 50.0,
-    "acc_weight": 0.01,
-    "deviation_weight": 0.05,
-    "terminal_weight": 0.5,
-    "tube_margin_deg": 0.1,
-    "acc_reserve_norm": 0.1,
+    "rate_weight": 0.4,
+    "peak_weight": 1.2,
+    "acc_weight": 0.0002,
+    "deviation_weight": 13.0,
+    "terminal_weight": 24.0,
+    "tube_margin_deg": 0.25,
+    "acc_reserve_norm": 0.06,
 }
 TUBE_LINEAR, TUBE_QUADRATIC = 5e4, 1e4
 

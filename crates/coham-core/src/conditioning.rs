@@ -99,9 +99,8 @@ impl Default for ConditioningConfig {
 }
 
 /// Lowest accepted cut-off [Hz]: below it the stage would delay the G cue by more than 0.8 s.
+/// (No highest: a cut-off above 40 % of the sample rate is lowered to it.)
 pub const CUTOFF_MIN_HZ: f64 = 0.5;
-/// Highest accepted finite cut-off [Hz].
-pub const CUTOFF_MAX_HZ: f64 = 200.0;
 /// A cut-off is lowered to this fraction of the sample rate.
 pub const CUTOFF_MAX_FRACTION_OF_RATE: f64 = 0.4;
 /// Damping of the two sections of a fourth-order Butterworth low-pass: `sin(pi / 8)` and
@@ -290,7 +289,7 @@ fn check_cutoff(hz: f64, field: &'static str) -> Result<f64, ConfigError> {
     if hz.is_nan() {
         return Err(ConfigError::NonFinite(field));
     }
-    if hz == f64::INFINITY || (CUTOFF_MIN_HZ..=CUTOFF_MAX_HZ).contains(&hz) {
+    if hz >= CUTOFF_MIN_HZ {
         Ok(hz)
     } else {
         Err(ConfigError::OutOfRange(field))
@@ -483,7 +482,6 @@ mod tests {
     fn refuses_cutoffs_outside_the_range_naming_the_field() {
         for (hz, err) in [
             (0.49, ConfigError::OutOfRange("conditioning.nz_cutoff_hz")),
-            (200.1, ConfigError::OutOfRange("conditioning.nz_cutoff_hz")),
             (-1.0, ConfigError::OutOfRange("conditioning.nz_cutoff_hz")),
             (
                 f64::NEG_INFINITY,
@@ -503,7 +501,7 @@ mod tests {
                 err
             );
         }
-        for hz in [CUTOFF_MIN_HZ, CUTOFF_MAX_HZ, f64::INFINITY] {
+        for hz in [CUTOFF_MIN_HZ, 200.0, 1e300, f64::INFINITY] {
             let c = ConditioningConfig {
                 stick_cutoff_hz: hz,
                 ..ConditioningConfig::default()

@@ -266,9 +266,10 @@ def warnings_of(rep: Mapping[str, Any], filter: str | None = None) -> list[str]:
         )
     if rep.get("filter_fallback_samples"):
         out.append(
-            f"the filter fell back on {rep['filter_fallback_samples']:,} sample(s) (status bit "
-            "filter_fallback: predictive's solver did not converge, or a non-finite command was "
-            "replaced by holding the cabin)"
+            f"{filter or 'the filter'} fell back on {rep['filter_fallback_samples']:,} of "
+            f"{rep['samples']:,} samples (status_flags bit {_BIT['filter_fallback'].bit_length() - 1}, "
+            "filter_fallback): its own command was not used there (predictive: its solver did not "
+            "converge; any filter: a non-finite command, the cabin held)"
         )
     return out
 
