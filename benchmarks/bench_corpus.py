@@ -31,6 +31,27 @@ from coham.corpus.score import CAZ_TOL_DEG, find_logs, score_log
 from coham.metrics import json_safe
 
 FILTERS = ("coham", "coham-smooth", "predictive")
+#: The logs each filter's default parameters were searched on (docs/filters.md, "How the
+#: defaults were chosen"): the rest of the corpus is data the search did not see.
+TUNED_ON = {
+    "coham-smooth": {
+        "dogfight-100hz",
+        "dogfight-60hz-facility",
+        "gentle-50hz-facility",
+        "gentle-60hz-facility-ms",
+        "gentle-120hz-noisy-dropouts",
+        "hard-100hz",
+        "hard-500hz-buffet",
+        "jsbsim-canyon",
+        "jsbsim-dogfight",
+        "pushovers-120hz",
+        "slow-aircraft-100hz",
+        "rapid-onset-500hz",
+        "mixed-50hz",
+        "gradual-onset-100hz",
+    },
+}
+TUNED_ON["predictive"] = TUNED_ON["coham-smooth"] - {"gentle-60hz-facility-ms", "gradual-onset-100hz"}
 FLOORS = {"predictive": 0.6, "coham-smooth": 0.4}
 AIM = 0.85
 
@@ -102,8 +123,8 @@ def floors(df: pd.DataFrame) -> list[tuple[str, str, str]]:
 def markdown(df: pd.DataFrame) -> str:
     lines = [
         "| log | filter | gap closed, rate | gap closed, \\|Ω·θ̇\\| | onset peak rate ÷ RM "
-        "| max \\|mismatch\\| [deg] | beyond CAZ where followable [deg] | at acc limit [%] |",
-        "|---|---|---|---|---|---|---|---|",
+        "| max \\|mismatch\\| [deg] | beyond CAZ where followable [deg] | at acc limit [%] | searched on |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in df.itertuples():
         if r.filter == "rocketman":
@@ -112,7 +133,8 @@ def markdown(df: pd.DataFrame) -> str:
             f"| {r.log} | {r.filter} | {fmt(r.gap_closed_rate)} | {fmt(r.gap_closed_coriolis)} | "
             f"{fmt(r.onset_peak_rate_ratio)} | {fmt(r.max_abs_mismatch_deg)} | "
             f"{fmt(getattr(r, 'caz_excess_followable_deg', None), 3) if r.filter != 'bound' else '–'} | "
-            f"{fmt(100 * r.at_acc_limit_share, 1) if r.filter != 'bound' else '–'} |"
+            f"{fmt(100 * r.at_acc_limit_share, 1) if r.filter != 'bound' else '–'} | "
+            f"{'yes' if r.log in TUNED_ON.get(r.filter, ()) else ''} |"
         )
     lines += ["", "| floor | where | verdict |", "|---|---|---|"]
     lines += [f"| {a} | {b} | {c} |" for a, b, c in floors(df)]

@@ -211,3 +211,26 @@ def test_bound_takes_the_input_options_of_cue_and_records_them(tmp_path):
     # Without the mapping the error names the header it could not place.
     r = runner.invoke(app, ["bound", str(src), "-o", str(tmp_path / "b3.parquet")])
     assert r.exit_code == 2 and "Nz pilot" in one_line(r.output) or "nz_g" in one_line(r.output)
+
+
+def test_compare_and_the_report_show_each_runs_input_and_drives(tmp_path):
+    src = tmp_path / "noisy.csv"
+    write_log(src, noisy_log(noise_g=0.03))
+    for f in ("rocketman", "predictive"):
+        assert (
+            runner.invoke(
+                app, ["cue", str(src), "-o", str(tmp_path / f"{f}.parquet"), "--filter", f]
+            ).exit_code
+            == 0
+        )
+    runs = [str(tmp_path / "rocketman.parquet"), str(tmp_path / "predictive.parquet")]
+    r = runner.invoke(app, ["compare", *runs])
+    assert r.exit_code == 0, r.output
+    text = one_line(r.output)
+    assert "rocketman: input:" in text and "not conditioned (paper mode)" in text
+    assert "predictive: input:" in text and "conditioned (Nz 5 Hz" in text
+    assert "rocketman: the cabin command sits at the tilt acceleration limit" in text
+    r = runner.invoke(app, ["report", *runs, "-o", str(tmp_path / "r.html")])
+    assert r.exit_code == 0, r.output
+    html = (tmp_path / "r.html").read_text()
+    assert "The input and the drives" in html and "tilt acceleration" in html and "paper mode" in html

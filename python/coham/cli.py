@@ -516,13 +516,36 @@ def compare_cmd(
     """Compare runs of one log side by side: ratios to the reference and, with a bound among
     them, the gap each filter closes towards it. Labels come from each file's provenance."""
     try:
-        c = compare_runs(_read_runs(runs), reference)
+        read = _read_runs(runs)
+        c = compare_runs(read, reference)
     except CohamError as e:
         raise _fail(e) from None
     if as_json:
         echo(json.dumps(json_safe(c), indent=2, allow_nan=False))
         return
     console.print(_runs_table(c, f"{len(c['runs'])} runs, whole run (value and ratio to {c['reference']})"))
+    _print_input_lines(read)
+
+
+def _print_input_lines(read: list[tuple[str, Any, dict[str, Any] | None]]) -> None:
+    """Per run, one line each: its input (noise, conditioning) and the drives' limits, then its
+    warnings (coham.metrics.inputs)."""
+    from coham.cli_common import err_console
+    from coham.metrics.inputs import input_report, report_lines, warnings_of
+
+    for label, data, meta in read:
+        if "mismatch_deg" not in data or "status_flags" not in data:
+            continue
+        config = (meta or {}).get("config")
+        filt = (meta or {}).get("filter")
+        rep = input_report(data, config if isinstance(config, dict) else None)
+        for line in report_lines(rep, filt):
+            if line.startswith(("input:", "drives:")):
+                console.print(escape(f"{label}: {line}"), highlight=False, soft_wrap=True)
+        for w in warnings_of(rep, filt):
+            err_console.print(
+                f"[bold yellow]warning:[/] {escape(label)}: {escape(w)}", highlight=False, soft_wrap=True
+            )
 
 
 @app.command("bound")

@@ -149,6 +149,52 @@ def _summary_table(runs: list[Run], s: dict[str, dict[str, Any]]) -> str:
     return _table(["measure", *(r.label for r in runs)], rows)
 
 
+def _input_table(runs: list[Run]) -> str:
+    """What happened to each run's log (coham.metrics.inputs): noise, conditioning, faults,
+    the share of samples at each drive limit, the CAZ, and the warnings."""
+    from coham.metrics.inputs import input_report, warnings_of
+
+    head = [
+        "run",
+        "Nz / stick noise > 5 Hz",
+        "conditioning",
+        "input faults",
+        "at the drive limits",
+        "beyond the CAZ [s]",
+        "warnings",
+    ]
+    rows = []
+    for r in runs:
+        if "mismatch_deg" not in r.data:
+            continue
+        config = (r.meta or {}).get("config")
+        rep = input_report(r.data, config if isinstance(config, dict) else None)
+        cond = rep.get("conditioning")
+        c = (
+            "unknown"
+            if cond is None
+            else (
+                f"{cond['nz_cutoff_hz']:g} Hz, {1000 * cond['nz_lag_s']:.0f} ms" if cond["active"] else "off"
+            )
+        )
+        noise = " / ".join(
+            "–" if v is None else f"{v:.3f}" for v in (rep["nz_noise_g"], rep["stick_noise_lbf"])
+        )
+        limits = ", ".join(f"{k} {100 * v:.1f} %" for k, v in rep["at_limit_share"].items()) or "–"
+        rows.append(
+            [
+                _esc(r.label),
+                _esc(noise + " (G / lbf RMS)"),
+                _esc(c),
+                f"{rep['fault_samples']:,}",
+                _esc(limits),
+                f"{rep['time_beyond_caz_s']:.2f}",
+                "<br>".join(_esc(w) for w in warnings_of(rep, r.filter)) or "none",
+            ]
+        )
+    return _table(head, rows) if rows else ""
+
+
 def _onset_table(runs: list[Run], s: dict[str, dict[str, Any]]) -> str:
     """Per G onset of the first log: its peak, and per run the peak rate, peak |Ω·θ̇| and the
     largest mismatch in it."""
@@ -508,6 +554,8 @@ def report_html(runs: AnyRuns, title: str | None = None, plotly: str = "inline")
             if any(r.filter == "rocketman" for r in rs)
             else "",
             _summary_table(rs, s),
+            "<h2>The input and the drives</h2>",
+            _input_table(rs),
             f"<h2>Time series (drag to zoom; the axes are linked){_esc(perception)}</h2>",
             f'<p class="note">Each trace is drawn from the minimum and maximum of every bucket of '
             f"samples (at most {MAX_POINTS} points): every peak shows at its true height.</p>",
