@@ -217,11 +217,11 @@ smooth_tolerance_deg = 1e-9
 smooth_tolerance_deg_s = 1e-7
 smooth_tolerance_deg_s2 = 1e-4
 # predictive: two solvers (interior-point tolerances 1e-9 and 1e-10) give commands that differ
-# by at most 2.6e-6 deg, 2.7e-5 deg/s and 5.2e-4 deg/s^2 on this case (measured with the
-# default weights; the plans are flatter near their optimum than with the earlier ones); 10x.
-predictive_tolerance_deg = 3e-5
-predictive_tolerance_deg_s = 3e-4
-predictive_tolerance_deg_s2 = 6e-3
+# by at most 8.0e-6 deg, 8.7e-5 deg/s and 2.1e-3 deg/s^2 on this case (measured with the
+# default weights; the plans are flatter near their optimum than with the earlier ones); ~10x.
+predictive_tolerance_deg = 1e-4
+predictive_tolerance_deg_s = 1e-3
+predictive_tolerance_deg_s2 = 2e-2
 
 # The case's CAZ: 3 deg at every G (narrower than the default 5, so that the guard acts).
 [caz]

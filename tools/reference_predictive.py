@@ -32,7 +32,7 @@ PREDICTIVE = {
     "acc_weight": 0.0002,
     "deviation_weight": 13.0,
     "terminal_weight": 24.0,
-    "tube_margin_deg": 0.25,
+    "tube_margin_deg": 0.1,
     "acc_reserve_norm": 0.06,
 }
 TUBE_LINEAR, TUBE_QUADRATIC = 5e4, 1e4

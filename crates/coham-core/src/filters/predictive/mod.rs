@@ -95,7 +95,7 @@ impl Default for PredictiveConfig {
             acc_weight: 0.0002,
             deviation_weight: 13.0,
             terminal_weight: 24.0,
-            tube_margin_deg: 0.25,
+            tube_margin_deg: 0.1,
             acc_reserve_norm: 0.06,
             max_iterations: 40.0,
         }
