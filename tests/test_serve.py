@@ -115,3 +115,24 @@ def test_config_errors_name_the_field(tmp_path):
         timeout=30,
     )
     assert r.returncode == 2 and "platform.arm_radius_m" in r.stderr and "0.1 to 100 m" in r.stderr
+
+
+def test_lockstep_is_coham_cue_with_the_conditioning_on_for_the_paper_filters(tmp_path):
+    """The core's input conditioning applies in the server exactly as in `coham cue`: Rocket Man
+    with `[conditioning] mode = "on"` answers bit for bit what `cue` gives with that config (the
+    new filters are conditioned by default, the test above)."""
+    log = pd.read_csv(EXAMPLE).iloc[:1500]
+    cfg = tmp_path / "on.toml"
+    cfg.write_text('filter = "rocketman"\n[conditioning]\nmode = "on"\nnz_cutoff_hz = 3.0\n')
+    proc, listen, send = serve("--clock", "input", "--rate-hz", "100", "--config", str(cfg))
+    with Client(("127.0.0.1", listen), ("127.0.0.1", send)) as c:
+        outs = [c.step(r.t_s, r.nz_g, r.stick_pitch_lbf) for r in log.itertuples()]
+    stop(proc)
+    config = coham.config.merge(
+        coham.default_config("desdemona", "rocketman"), {"conditioning": {"mode": "on", "nz_cutoff_hz": 3.0}}
+    )
+    ref = coham.cue(log, config=config)
+    assert not np.array_equal(ref["nz_cued_g"].to_numpy(), log["nz_g"].to_numpy()), "conditioned"
+    for field, (col, k) in FIELDS.items():
+        got = np.array([getattr(o, field) for o in outs]) * k
+        np.testing.assert_array_equal(got, ref[col].to_numpy(), err_msg=field)
