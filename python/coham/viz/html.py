@@ -554,14 +554,14 @@ def report_html(runs: AnyRuns, title: str | None = None, plotly: str = "inline")
             if any(r.filter == "rocketman" for r in rs)
             else "",
             _summary_table(rs, s),
-            "<h2>The input and the drives</h2>",
-            _input_table(rs),
             f"<h2>Time series (drag to zoom; the axes are linked){_esc(perception)}</h2>",
             f'<p class="note">Each trace is drawn from the minimum and maximum of every bucket of '
             f"samples (at most {MAX_POINTS} points): every peak shows at its true height.</p>",
             _plot(time_series(rs)),
             "<h2>Per G onset</h2>",
             _onset_table(rs, s),
+            "<h2>The input and the drives</h2>",
+            _input_table(rs),
             "<h2>Arm and cabins</h2>",
             '<p class="note">Dotted green: the GIA direction (θ_true).</p>',
             _plot(animation(rs), auto_play=False),
