@@ -334,12 +334,7 @@ impl Filter for CohamSmooth {
                 reserve,
                 lead_threshold_g,
                 true,
-                super::guard::theta_range_rad(
-                    config.g_scale.y_min(),
-                    config.g_scale.y_max(),
-                    p.arm_radius_m,
-                    p.yaw_rate_max_deg_s * RAD_PER_DEG,
-                ),
+                super::guard::theta_range_of(config),
                 dt_s,
             ),
             lead_threshold_g,

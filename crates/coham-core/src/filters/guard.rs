@@ -52,6 +52,18 @@ pub struct TubeGuard {
     dt_s: f64,
 }
 
+/// The range of the true alignment angle a configuration can produce [rad]: from the G scaling's
+/// lowest simulator G to its highest, on the configured arm ([`theta_range_rad`]).
+pub fn theta_range_of(config: &crate::CueConfig) -> (f64, f64) {
+    let p = &config.platform;
+    theta_range_rad(
+        config.g_scale.y_min(),
+        config.g_scale.y_max(),
+        p.arm_radius_m,
+        p.yaw_rate_max_deg_s * RAD_PER_DEG,
+    )
+}
+
 /// The range `[theta_lo, theta_hi]` [rad] of the true alignment angle for simulator G-levels in
 /// `[g_lo, g_hi]` [G] on an arm of radius `radius_m` whose yaw rate is at most
 /// `yaw_rate_max_rad_s`: `theta = atan(sqrt(G^2 - 1))`, capped at `atan(R Omega_max^2 / g)`.

@@ -487,12 +487,7 @@ impl Filter for Predictive {
                 reserve,
                 s.lead_threshold_g,
                 false,
-                super::guard::theta_range_rad(
-                    config.g_scale.y_min(),
-                    config.g_scale.y_max(),
-                    p.arm_radius_m,
-                    p.yaw_rate_max_deg_s * RAD_PER_DEG,
-                ),
+                super::guard::theta_range_of(config),
                 dt_s,
             ),
             forecaster,
