@@ -22,6 +22,7 @@ __all__ = [
     "theta_true_from_g_rad",
     "observer_block",
     "svc_block",
+    "format_csv",
     "Cueing",
     "OUTPUT_COLUMNS",
     "FLAG_NAMES",
@@ -100,11 +101,20 @@ class Cueing:
     def step(self, nz_g: float, stick_pitch_lbf: float, t_s: float | None = None) -> dict[str, float]:
         """One sample: the columns of ``cue_columns`` as floats, and ``status_flags``; with
         ``t_s`` the stamp is checked against ``dt_s`` (a time fault: bit 14)."""
+    def block(
+        self, nz_g: npt.NDArray[np.float64], stick_pitch_lbf: npt.NDArray[np.float64]
+    ) -> dict[str, npt.NDArray[Any]]:
+        """Samples in one call, from the state the last call left: the columns of ``cue_columns``
+        (arrays) and ``status_flags``; block by block gives ``cue_columns``' values bit for bit."""
     def reset(self, nz_g: float = 1.0, stick_pitch_lbf: float = 0.0) -> None: ...
     @property
     def dt_s(self) -> float: ...
     @property
     def filter(self) -> str: ...
+
+def format_csv(columns: list[npt.NDArray[Any]], threads: int = 2) -> bytes:
+    """CSV rows of numeric columns of equal lengths: floats as ``%.10g`` (NaN empty), integers as
+    integers, comma-separated, one row per line, on up to ``threads`` threads."""
 
 def omega_for_g_rad_s(g_level_g: float, radius_m: float) -> float:
     """Steady yaw rate [rad/s] for a G-level at a radius [m]."""
