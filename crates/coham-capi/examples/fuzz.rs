@@ -59,8 +59,8 @@ const FILTERS: [&CStr; 4] = [c"rocketman", c"coham", c"coham-smooth", c"predicti
 /// Every number field of the schema, addressed as the C ABI addresses it (`section.name`).
 fn number_fields() -> Vec<CString> {
     let mut names = Vec::new();
-    coham_core::schema::fields(|f| {
-        if let coham_core::schema::Field::Number(n) = f {
+    coham_core::config::fields(|f| {
+        if let coham_core::config::Field::Number(n) = f {
             names.push(CString::new(format!("{}.{}", n.section, n.name)).unwrap());
         }
     });
@@ -120,11 +120,11 @@ fn next_up(x: f64) -> f64 {
     f64::from_bits(if x > 0.0 { b + 1 } else { b - 1 })
 }
 
-/// An edge value of field `name`: one of its declared bounds (`coham_core::ranges::RANGES`),
+/// An edge value of field `name`: one of its declared bounds (`coham_core::config::find_range`),
 /// a neighbour one ulp either side, or a value a careless config may hold (1e-300, subnormals,
 /// 1e-155, where an LP2's `wn^2` underflows, the largest double, +-0, +-inf).
 fn edge(rng: &mut Rng, name: &str) -> f64 {
-    let r = coham_core::ranges::find(name);
+    let r = coham_core::config::find_range(name);
     let (lo, hi) = r.map_or((0.0, 1.0), |r| (r.min, r.max));
     let values = [
         lo,

@@ -18,7 +18,7 @@ use std::cell::Cell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Once;
 
-use coham_core::schema::{self, Access};
+use coham_core::config::{self, Access};
 use coham_core::table::TABLE_MAX_POINTS;
 use coham_core::timecheck::{TimeCheck, TimeCheckState, DEFAULT_TOLERANCE};
 use coham_core::{flags, Cue, CueConfig, CueInput, CueState, FilterKind};
@@ -234,10 +234,10 @@ pub unsafe extern "C" fn coham_config_default(
     })
 }
 
-/// Apply `access` to the field `name` of `config` (the core's [`schema::by_name`]);
+/// Apply `access` to the field `name` of `config` (the core's [`config::by_name`]);
 /// `COHAM_INVALID_ARGUMENT` for an unknown field or a bad value.
 fn by_name(config: &mut CueConfig, name: &str, access: Access<'_>) -> Result<f64, CohamResult> {
-    schema::by_name(config, name, access).map_err(|_| CohamResult::CohamInvalidArgument)
+    config::by_name(config, name, access).map_err(|_| CohamResult::CohamInvalidArgument)
 }
 
 /// Set the number field `field` (dotted, e.g. `"platform.tilt_acc_max_deg_s2"`, units in its

@@ -96,11 +96,6 @@ pub fn arm_groups(cues: &[Cue], groups: &mut [usize]) -> usize {
     distinct
 }
 
-/// Are `a` and `b` the same, bit for bit (`-0.0` and `0.0` differ, as do NaNs of other bits)?
-pub fn same_bits(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
-}
-
 /// Every configuration of `cues` over `inputs`, each trimmed on the first input: the arm's half
 /// once per arm group (`groups` from [`arm_groups`]), into `trace`, then the cabin's half of each
 /// configuration of the group; `sink(i, k, output)` receives configuration `i`'s sample `k`.

@@ -5,12 +5,23 @@
 //! ends, evaluated at `G_act`. The default is 5 deg at every G, the paper's CAZ.
 
 use crate::error::ConfigError;
-use crate::schema::{TableField, Visitor};
+use crate::ranges::Range;
+use crate::schema::{TableField, Validate, Visitor};
 use crate::table::Table;
 use crate::RAD_PER_DEG;
 
 /// Config field name of the CAZ table.
 pub const FIELD: &str = "caz";
+
+/// Section `[caz]`: its two lists, their ranges and meaning.
+pub const TABLE: TableField = TableField {
+    section: FIELD,
+    x_name: "g_sim_g",
+    y_name: "half_width_deg",
+    doc: "CAZ half-width [deg] against the simulator G-level [G] (clamped piecewise-linear).",
+    x_range: Range::closed(0.0, 20.0).named("caz.g_sim_g", "G"),
+    y_range: Range::closed(0.1, HALF_WIDTH_MAX_DEG).named("caz.half_width_deg", "deg"),
+};
 
 /// The CAZ table (section `[caz]`): `g_sim_g` [G] -> `half_width_deg` [deg].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -34,15 +45,7 @@ pub const HALF_WIDTH_MAX_DEG: f64 = 45.0;
 impl CazConfig {
     /// The schema of section `[caz]`.
     pub fn visit<V: Visitor>(&mut self, v: &mut V) -> Result<(), V::Error> {
-        v.table(
-            &TableField {
-                section: FIELD,
-                x_name: "g_sim_g",
-                y_name: "half_width_deg",
-                doc: "CAZ half-width [deg] against the simulator G-level [G] (clamped piecewise-linear).",
-            },
-            &mut self.table,
-        )
+        v.table(&TABLE, &mut self.table)
     }
 
     /// The narrowest half-width of the table [deg].
@@ -50,12 +53,11 @@ impl CazConfig {
         self.table.ys().iter().fold(f64::INFINITY, |m, &y| m.min(y))
     }
 
-    /// Validate (every half-width in (0, 45] deg) and convert to radians.
+    /// Validate (every point inside [`TABLE`]'s ranges) and convert to radians.
     pub fn try_build(&self) -> Result<Caz, ConfigError> {
+        let mut copy = *self;
+        copy.visit(&mut Validate)?;
         let ys = self.table.ys();
-        if ys.iter().any(|&y| !(y > 0.0 && y <= HALF_WIDTH_MAX_DEG)) {
-            return Err(ConfigError::OutOfRange("caz.half_width_deg"));
-        }
         let mut rad = [0.0; crate::table::TABLE_MAX_POINTS];
         for (r, &y) in rad.iter_mut().zip(ys) {
             *r = y * RAD_PER_DEG;

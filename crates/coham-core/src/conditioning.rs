@@ -35,7 +35,8 @@
 
 use crate::error::ConfigError;
 use crate::filters::FilterKind;
-use crate::schema::{number, ChoiceField, Visitor};
+use crate::ranges::Range;
+use crate::schema::Choice;
 use libm::tan;
 
 /// Where the conditioning applies.
@@ -52,7 +53,7 @@ pub enum ConditioningMode {
 
 impl ConditioningMode {
     /// The names, in index order.
-    pub const NAMES: &'static [&'static str] = &["auto", "on", "off"];
+    pub const NAMES: &'static [&'static str] = <ConditioningMode as Choice>::NAMES;
 
     /// Is the stage active for `filter`?
     pub const fn applies_to(&self, filter: FilterKind) -> bool {
@@ -64,7 +65,13 @@ impl ConditioningMode {
             }
         }
     }
+}
 
+impl Choice for ConditioningMode {
+    const NAMES: &'static [&'static str] = &["auto", "on", "off"];
+    fn index(self) -> usize {
+        self as usize
+    }
     fn from_index(i: usize) -> Option<Self> {
         [
             ConditioningMode::Auto,
@@ -76,25 +83,18 @@ impl ConditioningMode {
     }
 }
 
-/// Section `[conditioning]`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ConditioningConfig {
-    /// Which filters the stage conditions.
-    pub mode: ConditioningMode,
-    /// Cut-off of the `Nz` channel's low-pass [Hz] (`inf`: unfiltered).
-    pub nz_cutoff_hz: f64,
-    /// Cut-off of the stick channel's low-pass [Hz] (`inf`: unfiltered).
-    pub stick_cutoff_hz: f64,
-}
-
-impl Default for ConditioningConfig {
-    /// `auto`, both channels at 5 Hz (docs/conditioning.md: the measured alternatives).
-    fn default() -> Self {
-        ConditioningConfig {
-            mode: ConditioningMode::Auto,
-            nz_cutoff_hz: 5.0,
-            stick_cutoff_hz: 5.0,
-        }
+crate::section! {
+    /// Section `[conditioning]`. The defaults: `auto`, both channels at 5 Hz
+    /// (docs/conditioning.md: the measured alternatives).
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct ConditioningConfig in ["conditioning"] {
+        /// Which filters are conditioned: auto (coham-smooth and predictive; Rocket Man and COHAM
+        /// as the paper wrote them), on (all), off (none).
+        mode: ConditioningMode = ConditioningMode::Auto, choice;
+        /// Cut-off of the Nz channel's fourth-order Butterworth low-pass (inf: unfiltered).
+        nz_cutoff_hz: f64 = 5.0, number("Hz", Range::at_least(CUTOFF_MIN_HZ).inf("unfiltered").and("lowered to 40 % of the sample rate"));
+        /// Cut-off of the stick channel's fourth-order Butterworth low-pass (inf: unfiltered).
+        stick_cutoff_hz: f64 = 5.0, number("Hz", Range::at_least(CUTOFF_MIN_HZ).inf("unfiltered").and("lowered to 40 % of the sample rate"));
     }
 }
 
@@ -106,40 +106,6 @@ pub const CUTOFF_MAX_FRACTION_OF_RATE: f64 = 0.4;
 /// Damping of the two sections of a fourth-order Butterworth low-pass: `sin(pi / 8)` and
 /// `sin(3 pi / 8)` (its analog poles on the unit circle at 5/8 and 7/8 of pi).
 const BUTTER4_DAMPING: [f64; 2] = [0.382_683_432_365_089_8, 0.923_879_532_511_286_7];
-
-impl ConditioningConfig {
-    /// The schema of section `[conditioning]`.
-    pub fn visit<V: Visitor>(&mut self, v: &mut V) -> Result<(), V::Error> {
-        const S: &str = "conditioning";
-        let mut mode = self.mode as usize;
-        v.choice(
-            &ChoiceField {
-                section: S,
-                name: "mode",
-                options: ConditioningMode::NAMES,
-                doc: "Which filters are conditioned: auto (coham-smooth and predictive; Rocket Man and COHAM as the paper wrote them), on (all), off (none).",
-            },
-            &mut mode,
-        )?;
-        self.mode = ConditioningMode::from_index(mode).unwrap_or(self.mode);
-        number(
-            v,
-            S,
-            "nz_cutoff_hz",
-            "Hz",
-            "Cut-off of the Nz channel's fourth-order Butterworth low-pass (inf: unfiltered).",
-            &mut self.nz_cutoff_hz,
-        )?;
-        number(
-            v,
-            S,
-            "stick_cutoff_hz",
-            "Hz",
-            "Cut-off of the stick channel's fourth-order Butterworth low-pass (inf: unfiltered).",
-            &mut self.stick_cutoff_hz,
-        )
-    }
-}
 
 /// One biquad section `(b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)`, transposed direct
 /// form II.
@@ -285,17 +251,6 @@ pub struct ConditioningState {
     pub stick: Butter4State,
 }
 
-fn check_cutoff(hz: f64, field: &'static str) -> Result<f64, ConfigError> {
-    if hz.is_nan() {
-        return Err(ConfigError::NonFinite(field));
-    }
-    if hz >= CUTOFF_MIN_HZ {
-        Ok(hz)
-    } else {
-        Err(ConfigError::OutOfRange(field))
-    }
-}
-
 impl Conditioning {
     /// Validate `config` and build for `filter` at sample time `dt_s`.
     pub fn try_build(
@@ -303,11 +258,10 @@ impl Conditioning {
         filter: FilterKind,
         dt_s: f64,
     ) -> Result<Self, ConfigError> {
-        let nz = check_cutoff(config.nz_cutoff_hz, "conditioning.nz_cutoff_hz")?;
-        let stick = check_cutoff(config.stick_cutoff_hz, "conditioning.stick_cutoff_hz")?;
+        config.validate()?;
         Ok(Conditioning {
-            nz: Butter4::new(nz, dt_s),
-            stick: Butter4::new(stick, dt_s),
+            nz: Butter4::new(config.nz_cutoff_hz, dt_s),
+            stick: Butter4::new(config.stick_cutoff_hz, dt_s),
             active: config.mode.applies_to(filter),
         })
     }

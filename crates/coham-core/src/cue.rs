@@ -21,7 +21,7 @@ pub use crate::config::{CueConfig, InputLimits};
 
 use crate::caz::Caz;
 use crate::conditioning::{Conditioning, ConditioningState};
-use crate::error::{finite, positive, ConfigError};
+use crate::error::{positive, ConfigError};
 use crate::filters::{AnyFilter, AnyFilterState, FilterInput, FilterKind};
 use crate::flags;
 use crate::head;
@@ -33,10 +33,11 @@ use crate::table::Table;
 use crate::{gscale, stick};
 
 /// Shortest accepted sample time [s] (100 kHz): below it the per-sample differences lose their
-/// digits in f64.
-pub const DT_MIN_S: f64 = 1e-5;
-/// Longest accepted sample time [s] (1 Hz): cueing slower than that is not cueing.
-pub const DT_MAX_S: f64 = 1.0;
+/// digits in f64 ([`crate::ranges::DT_S`]'s lower end).
+pub const DT_MIN_S: f64 = crate::ranges::DT_S.min;
+/// Longest accepted sample time [s] (1 Hz): cueing slower than that is not cueing
+/// ([`crate::ranges::DT_S`]'s upper end).
+pub const DT_MAX_S: f64 = crate::ranges::DT_S.max;
 
 /// One input sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -136,53 +137,27 @@ impl Cue {
         if !(DT_MIN_S..=DT_MAX_S).contains(&dt_s) {
             return Err(ConfigError::OutOfRange("dt_s"));
         }
-        // Every field inside its declared range first (`ranges::RANGES`); the checks below and
-        // the blocks' own are the relations between fields.
-        crate::ranges::validate(config)?;
+        // Every field inside its declared range first; what follows, here and in the blocks'
+        // `try_build`s, are the relations between fields.
+        config.validate()?;
         let p = &config.platform;
-        if !(p.arm_radius_m >= 0.1 && p.arm_radius_m <= 100.0) {
-            return Err(if p.arm_radius_m > 0.0 {
-                ConfigError::OutOfRange("platform.arm_radius_m")
-            } else {
-                ConfigError::NonPositive("platform.arm_radius_m")
-            });
-        }
-        if !(p.head_offset_m >= -3.0 && p.head_offset_m <= 3.0) {
-            return Err(ConfigError::OutOfRange("platform.head_offset_m"));
-        }
-        let (yaw, tilt) = config.platform.try_build(dt_s)?;
-        check_table_range(&config.g_scale, "g_scale", 1.0, 20.0)?;
-        check_table_range(&config.stick_law, "stick_law", -20.0, 20.0)?;
+        let (yaw, tilt) = p.try_build(dt_s)?;
         let caz = config.caz.try_build()?;
+        let sections = config.filter_sections();
         // Every filter's section is validated, not only the running one's, so a config that
         // is accepted is accepted for any filter it is later switched to. The others are built
         // at a sample time of at most 10 ms: what depends on the sample time (predictive's knots
         // at least one sample apart) is a matter for the filter that runs at it.
         for kind in FilterKind::ALL {
             if *kind != config.filter {
-                AnyFilter::try_build(
-                    &CueConfig {
-                        filter: *kind,
-                        ..*config
-                    },
-                    dt_s.min(0.01),
-                )?;
+                AnyFilter::try_build(*kind, &sections, &config.build_context(dt_s.min(0.01)))?;
             }
         }
-        let filter = AnyFilter::try_build(config, dt_s)?;
+        let filter = AnyFilter::try_build(config.filter, &sections, &config.build_context(dt_s))?;
         let conditioning = Conditioning::try_build(&config.conditioning, config.filter, dt_s)?;
         let il = config.input_limits;
-        finite(il.nz_min_g, "input_limits.nz_min_g")?;
-        if !(finite(il.nz_max_g, "input_limits.nz_max_g")? > il.nz_min_g) {
+        if !(il.nz_max_g > il.nz_min_g) {
             return Err(ConfigError::Inconsistent("input_limits.nz_max_g"));
-        }
-        positive(
-            il.stick_pitch_abs_max_lbf,
-            "input_limits.stick_pitch_abs_max_lbf",
-        )?;
-        if !(finite(il.fault_hold_s, "input_limits.fault_hold_s")? >= 0.0) || il.fault_hold_s > 60.0
-        {
-            return Err(ConfigError::OutOfRange("input_limits.fault_hold_s"));
         }
         Ok(Cue {
             filter,
@@ -446,12 +421,12 @@ impl Cue {
                 l.fault_hold_s,
             ]
         };
-        crate::batch::same_bits(&il(self), &il(other))
+        crate::table::same_bits(&il(self), &il(other))
             && self.fault_hold_samples == other.fault_hold_samples
             && self.g_scale.same_bits(&other.g_scale)
             && self.stick_law.same_bits(&other.stick_law)
-            && crate::batch::same_bits(&self.yaw.coefficients(), &other.yaw.coefficients())
-            && crate::batch::same_bits(
+            && crate::table::same_bits(&self.yaw.coefficients(), &other.yaw.coefficients())
+            && crate::table::same_bits(
                 &self.conditioning.coefficients(),
                 &other.conditioning.coefficients(),
             )
@@ -462,15 +437,6 @@ impl Cue {
         for (i, o) in inputs.iter().zip(outputs.iter_mut()) {
             *o = self.step(st, *i);
         }
-    }
-}
-
-/// Every y value of a table inside `[lo, hi]` (so the kinematics stay finite), naming it.
-fn check_table_range(t: &Table, field: &'static str, lo: f64, hi: f64) -> Result<(), ConfigError> {
-    if t.ys().iter().all(|&y| y >= lo && y <= hi) && t.xs().iter().all(|&x| x.abs() <= 1e3) {
-        Ok(())
-    } else {
-        Err(ConfigError::OutOfRange(field))
     }
 }
 

@@ -1,6 +1,7 @@
 //! Configuration errors: small `Copy` values that name the field (with its unit) at fault.
-
-use core::fmt;
+//!
+//! A leaf: the message, which also states the field's accepted range, is printed by
+//! [`crate::config`], where every field is declared (`impl Display for ConfigError`).
 
 /// Why a configuration was refused. Each variant carries the field name, unit suffix included,
 /// as it is spelt in the Rust config, the Python dataclasses and the TOML files.
@@ -42,25 +43,6 @@ impl ConfigError {
             ConfigError::Inconsistent(_) => "a value consistent with its paired minimum/maximum",
             ConfigError::TableLength(_) => "between 2 and 16 points",
             ConfigError::TableNotIncreasing(_) => "strictly increasing x values",
-        }
-    }
-}
-
-impl fmt::Display for ConfigError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "config field `{}`: expected {}",
-            self.field(),
-            self.expected()
-        )?;
-        // The range as declared in `ranges::RANGES` (a table's: its rule and lists' ranges).
-        if let Some(range) = crate::ranges::find(self.field()) {
-            write!(f, " (accepted: {range})")
-        } else if let Some(table) = crate::ranges::table(self.field()) {
-            write!(f, " (accepted: {table})")
-        } else {
-            Ok(())
         }
     }
 }

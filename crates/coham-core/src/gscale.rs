@@ -4,10 +4,22 @@
 //! onset". Default: linear from aircraft `[1, 9]` G to simulator `[1.4, 3.0]` G, clamped, so
 //! anything below 1 G stays at the 1.4 G baseline. Any piecewise-linear [`Table`] may replace it.
 
+use crate::ranges::Range;
+use crate::schema::TableField;
 use crate::table::Table;
 
 /// Config field name of the G-scaling table.
 pub const FIELD: &str = "g_scale";
+
+/// Section `[g_scale]`: its two lists, their ranges and meaning.
+pub const TABLE: TableField = TableField {
+    section: FIELD,
+    x_name: "nz_g",
+    y_name: "g_sim_g",
+    doc: "Calc Gact: aircraft Nz [G] -> simulator G [G] (clamped piecewise-linear).",
+    x_range: Range::closed(-1000.0, 1000.0).named("g_scale.nz_g", "G"),
+    y_range: Range::closed(1.0, 20.0).named("g_scale.g_sim_g", "G"),
+};
 
 /// The default Calc Gact table: `(nz_g, g_sim_g)` = `(1, 1.4)`, `(9, 3.0)`.
 pub fn default_table() -> Table {

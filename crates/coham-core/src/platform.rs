@@ -2,8 +2,11 @@
 
 use crate::error::{positive, ConfigError};
 use crate::limiter::{Limiter, Limits};
-use crate::schema::{number, ChoiceField, Visitor};
+use crate::ranges::Range;
+use crate::schema::Choice;
 use crate::RAD_PER_DEG;
+
+const INF: f64 = f64::INFINITY;
 
 /// Which cabin axis aligns the pilot with the GIA.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -15,132 +18,52 @@ pub enum TiltAxis {
     Roll = 1,
 }
 
-/// A centrifuge's geometry and drive limits, in the units people write. `inf` means no limit.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlatformConfig {
-    /// Distance from the central axis to the cabin's tilt centre [m] (the pilot's head when
-    /// `head_offset_m` is 0).
-    pub arm_radius_m: f64,
-    /// Offset of the pilot's head from the cabin's tilt centre along the cabin's vertical
-    /// (z, up) axis [m]; + = head above the tilt axis. Enters only the head-frame columns.
-    pub head_offset_m: f64,
-    /// Largest central yaw rate [deg/s].
-    pub yaw_rate_max_deg_s: f64,
-    /// Largest central yaw acceleration [deg/s^2].
-    pub yaw_acc_max_deg_s2: f64,
-    /// Largest central yaw jerk [deg/s^3] (`inf` when the drive has none documented).
-    pub yaw_jerk_max_deg_s3: f64,
-    /// Lowest cabin tilt angle [deg].
-    pub tilt_min_deg: f64,
-    /// Highest cabin tilt angle [deg].
-    pub tilt_max_deg: f64,
-    /// Largest cabin tilt rate [deg/s].
-    pub tilt_rate_max_deg_s: f64,
-    /// Largest cabin tilt acceleration [deg/s^2].
-    pub tilt_acc_max_deg_s2: f64,
-    /// The cabin axis that aligns the pilot.
-    pub tilt_axis: TiltAxis,
+impl Choice for TiltAxis {
+    const NAMES: &'static [&'static str] = &["pitch", "roll"];
+    fn index(self) -> usize {
+        self as usize
+    }
+    fn from_index(index: usize) -> Option<Self> {
+        [TiltAxis::Pitch, TiltAxis::Roll].get(index).copied()
+    }
+}
+
+crate::section! {
+    /// A centrifuge's geometry and drive limits, in the units people write. `inf` means no
+    /// limit. The defaults are Desdemona's ([`PlatformConfig::desdemona`]).
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct PlatformConfig in ["platform"] {
+        /// Distance from the central axis to the cabin's tilt centre (the pilot's head when
+        /// head_offset_m is 0).
+        arm_radius_m: f64 = 4.0, number("m", Range::closed(0.1, 100.0));
+        /// Offset of the pilot's head from the cabin's tilt centre along the cabin's vertical
+        /// axis (+ = above); enters only the head-frame columns (omega_head_*, f_head_*).
+        head_offset_m: f64 = 0.0, number("m", Range::closed(-3.0, 3.0));
+        /// Largest central yaw rate (inf: no limit).
+        yaw_rate_max_deg_s: f64 = 155.0, number("deg/s", Range::at_least(1.0).inf("no limit"));
+        /// Largest central yaw acceleration (inf: no limit).
+        yaw_acc_max_deg_s2: f64 = 45.0, number("deg/s^2", Range::at_least(0.1).inf("no limit"));
+        /// Largest central yaw jerk (inf: no limit, when the drive has none documented).
+        yaw_jerk_max_deg_s3: f64 = INF, number("deg/s^3", Range::at_least(0.1).inf("no limit"));
+        /// Lowest cabin tilt angle.
+        tilt_min_deg: f64 = -180.0, number("deg", Range::closed(-360.0, 360.0).max_excl().and("below tilt_max_deg"));
+        /// Highest cabin tilt angle.
+        tilt_max_deg: f64 = 180.0, number("deg", Range::closed(-360.0, 360.0).min_excl().and("above tilt_min_deg"));
+        /// Largest cabin tilt rate (inf: no limit).
+        tilt_rate_max_deg_s: f64 = 90.0, number("deg/s", Range::at_least(0.1).inf("no limit"));
+        /// Largest cabin tilt acceleration (inf: no limit).
+        tilt_acc_max_deg_s2: f64 = 90.0, number("deg/s^2", Range::at_least(0.1).inf("no limit"));
+        /// The cabin axis that aligns the pilot: pitch (Rocket Man) or roll (conventional).
+        tilt_axis: TiltAxis = TiltAxis::Pitch, choice;
+    }
 }
 
 impl TiltAxis {
     /// Names in id order.
-    pub const NAMES: &'static [&'static str] = &["pitch", "roll"];
+    pub const NAMES: &'static [&'static str] = <TiltAxis as Choice>::NAMES;
 }
 
 impl PlatformConfig {
-    /// The schema of section `[platform]`.
-    pub fn visit<V: Visitor>(&mut self, v: &mut V) -> Result<(), V::Error> {
-        const S: &str = "platform";
-        number(
-            v,
-            S,
-            "arm_radius_m",
-            "m",
-            "Distance from the central axis to the cabin's tilt centre (the pilot's head when head_offset_m is 0).",
-            &mut self.arm_radius_m,
-        )?;
-        number(
-            v,
-            S,
-            "head_offset_m",
-            "m",
-            "Offset of the pilot's head from the cabin's tilt centre along the cabin's vertical axis (+ = above); enters only the head-frame columns (omega_head_*, f_head_*).",
-            &mut self.head_offset_m,
-        )?;
-        number(
-            v,
-            S,
-            "yaw_rate_max_deg_s",
-            "deg/s",
-            "Largest central yaw rate (inf: no limit).",
-            &mut self.yaw_rate_max_deg_s,
-        )?;
-        number(
-            v,
-            S,
-            "yaw_acc_max_deg_s2",
-            "deg/s^2",
-            "Largest central yaw acceleration (inf: no limit).",
-            &mut self.yaw_acc_max_deg_s2,
-        )?;
-        number(
-            v,
-            S,
-            "yaw_jerk_max_deg_s3",
-            "deg/s^3",
-            "Largest central yaw jerk (inf: no limit).",
-            &mut self.yaw_jerk_max_deg_s3,
-        )?;
-        number(
-            v,
-            S,
-            "tilt_min_deg",
-            "deg",
-            "Lowest cabin tilt angle.",
-            &mut self.tilt_min_deg,
-        )?;
-        number(
-            v,
-            S,
-            "tilt_max_deg",
-            "deg",
-            "Highest cabin tilt angle.",
-            &mut self.tilt_max_deg,
-        )?;
-        number(
-            v,
-            S,
-            "tilt_rate_max_deg_s",
-            "deg/s",
-            "Largest cabin tilt rate (inf: no limit).",
-            &mut self.tilt_rate_max_deg_s,
-        )?;
-        number(
-            v,
-            S,
-            "tilt_acc_max_deg_s2",
-            "deg/s^2",
-            "Largest cabin tilt acceleration (inf: no limit).",
-            &mut self.tilt_acc_max_deg_s2,
-        )?;
-        let mut axis = self.tilt_axis as usize;
-        v.choice(
-            &ChoiceField {
-                section: S,
-                name: "tilt_axis",
-                options: TiltAxis::NAMES,
-                doc: "The cabin axis that aligns the pilot: pitch (Rocket Man) or roll (conventional).",
-            },
-            &mut axis,
-        )?;
-        self.tilt_axis = if axis == 1 {
-            TiltAxis::Roll
-        } else {
-            TiltAxis::Pitch
-        };
-        Ok(())
-    }
-
     /// Desdemona (TNO/AMST, Soesterberg), the paper's simulator, in Rocket Man orientation.
     ///
     /// Measured/published: arm 4 m (paper), 0-3 G sustained, yaw rate "as high as 150 deg/s",
@@ -148,18 +71,7 @@ impl PlatformConfig {
     /// found, docs/physics.md §2): yaw rate limit 155 deg/s, yaw acceleration 45 deg/s^2, cabin tilt
     /// rate 90 deg/s and acceleration 90 deg/s^2; no yaw jerk limit; tilt range +-180 deg.
     pub const fn desdemona() -> Self {
-        PlatformConfig {
-            arm_radius_m: 4.0,
-            head_offset_m: 0.0,
-            yaw_rate_max_deg_s: 155.0,
-            yaw_acc_max_deg_s2: 45.0,
-            yaw_jerk_max_deg_s3: f64::INFINITY,
-            tilt_min_deg: -180.0,
-            tilt_max_deg: 180.0,
-            tilt_rate_max_deg_s: 90.0,
-            tilt_acc_max_deg_s2: 90.0,
-            tilt_axis: TiltAxis::Pitch,
-        }
+        Self::DEFAULT
     }
 
     /// An ideal platform with Desdemona's 4 m arm and no drive limits: the paper's algorithms as
@@ -297,12 +209,6 @@ impl PlatformConfig {
                 "platform.tilt_acc_max_deg_s2",
             ],
         )
-    }
-}
-
-impl Default for PlatformConfig {
-    fn default() -> Self {
-        Self::desdemona()
     }
 }
 

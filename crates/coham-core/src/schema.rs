@@ -1,19 +1,26 @@
-//! The configuration schema: the one description of every config field, from which the Python
-//! dataclasses, the PyO3 dict parsing, the C ABI's named setters and the TOML layout are derived.
+//! The configuration schema: how a config section declares its fields once, and the visitors
+//! that read or write them.
 //!
-//! Each config struct lists its fields once, in a `visit` method, with their section, name, unit
-//! and meaning. A [`Visitor`] then reads or writes them: the bindings implement visitors that
-//! parse a Python dict or look up a dotted C name; [`CueConfig::visit`](crate::CueConfig::visit)
-//! walks the whole configuration. Adding a field means adding one `visit` line next to it.
+//! A section is declared by [`section!`](crate::section): one line per field, carrying its name
+//! (unit suffix included), type, default, unit, accepted range and doc. From that one line come
+//! the struct and its field's doc, `DEFAULT` and `Default`, the section's `visit` (the walk every
+//! binding uses: Python's dict parsing and `config_schema()`, the C ABI's and the live server's
+//! named access, TOML), the range check whose error names `section.field` and states the range,
+//! the range text in errors and in `docs/configuration.md`, and the property tests' strategies
+//! (`tests/physics.rs` draws every field from its declared range). Adding a field means one line
+//! in its section and its use in the block (docs/extending.md).
 //!
 //! Field names carry their unit suffix and are spelt the same everywhere (Rust, Python, TOML,
 //! C): a field is addressed as `section.name`, e.g. `platform.tilt_acc_max_deg_s2`; the filter
-//! choice lives in the top-level section `""` and is addressed as `filter`.
+//! choice lives in the top-level section `""` and is addressed as `filter`. The walk over the
+//! whole configuration, and lookups by name, are [`crate::config`]'s.
 
+use crate::error::ConfigError;
+use crate::ranges::Range;
 use crate::table::Table;
 
 /// A number field.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NumberField {
     /// TOML section (`"platform"`, `"coham"`, ...).
     pub section: &'static str,
@@ -23,10 +30,12 @@ pub struct NumberField {
     pub unit: &'static str,
     /// What it means, in one sentence.
     pub doc: &'static str,
+    /// Its accepted range (named `section.name`).
+    pub range: Range,
 }
 
 /// A piecewise-linear table field: a section of its own with an x list and a y list.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TableField {
     /// TOML section holding the two lists.
     pub section: &'static str,
@@ -36,6 +45,10 @@ pub struct TableField {
     pub y_name: &'static str,
     /// What it means.
     pub doc: &'static str,
+    /// The accepted range of every x value (named `section.x_name`).
+    pub x_range: Range,
+    /// The accepted range of every y value (named `section.y_name`).
+    pub y_range: Range,
 }
 
 /// A choice among named options, stored as the index of the option.
@@ -49,6 +62,16 @@ pub struct ChoiceField {
     pub options: &'static [&'static str],
     /// What it means.
     pub doc: &'static str,
+}
+
+/// A closed set of named options (an enum a choice field holds).
+pub trait Choice: Copy + Sized {
+    /// The names, in index order.
+    const NAMES: &'static [&'static str];
+    /// This option's index into [`Choice::NAMES`].
+    fn index(self) -> usize;
+    /// The option at `index`, if any.
+    fn from_index(index: usize) -> Option<Self>;
 }
 
 /// Reads or writes the fields of a configuration. Each method gets the field's description and
@@ -65,195 +88,203 @@ pub trait Visitor {
     fn choice(&mut self, field: &ChoiceField, index: &mut usize) -> Result<(), Self::Error>;
 }
 
-/// Shorthand used by the config structs' `visit` methods.
-pub(crate) fn number<V: Visitor>(
+/// Visit a choice field holding a [`Choice`] (what [`section!`](crate::section) expands to).
+pub fn choice<V: Visitor, C: Choice>(
     v: &mut V,
     section: &'static str,
     name: &'static str,
-    unit: &'static str,
     doc: &'static str,
-    value: &mut f64,
+    value: &mut C,
 ) -> Result<(), V::Error> {
-    v.number(
-        &NumberField {
+    let mut index = value.index();
+    v.choice(
+        &ChoiceField {
             section,
             name,
-            unit,
+            options: C::NAMES,
             doc,
         },
-        value,
-    )
+        &mut index,
+    )?;
+    *value = C::from_index(index).unwrap_or(*value);
+    Ok(())
 }
 
-/// One entry of the flattened schema, for listing (see [`fields`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Field {
-    /// A number.
-    Number(NumberField),
-    /// A table.
-    Table(TableField),
-    /// A choice.
-    Choice(ChoiceField),
-}
+/// The visitor that checks every field against its declared range: the first field outside it
+/// is named ([`ConfigError::OutOfRange`], or [`ConfigError::NonFinite`] for NaN and a refused
+/// `inf`). Relations between fields are the blocks' `try_build`s' to check.
+pub struct Validate;
 
-/// Calls `f` on every field of the schema, in order (sections in TOML order).
-pub fn fields(mut f: impl FnMut(Field)) {
-    struct Lister<F>(F);
-    impl<F: FnMut(Field)> Visitor for Lister<F> {
-        type Error = core::convert::Infallible;
-        fn number(&mut self, field: &NumberField, _: &mut f64) -> Result<(), Self::Error> {
-            (self.0)(Field::Number(*field));
-            Ok(())
-        }
-        fn table(&mut self, field: &TableField, _: &mut Table) -> Result<(), Self::Error> {
-            (self.0)(Field::Table(*field));
-            Ok(())
-        }
-        fn choice(&mut self, field: &ChoiceField, _: &mut usize) -> Result<(), Self::Error> {
-            (self.0)(Field::Choice(*field));
-            Ok(())
-        }
+impl Visitor for Validate {
+    type Error = ConfigError;
+    fn number(&mut self, f: &NumberField, value: &mut f64) -> Result<(), ConfigError> {
+        f.range.check(*value).map(|_| ())
     }
-    let mut cfg = crate::CueConfig::default();
-    let Ok(()) = cfg.visit(&mut Lister(&mut f));
-}
-
-/// What [`by_name`] does with the field it finds.
-#[derive(Clone, Copy, Debug)]
-pub enum Access<'a> {
-    /// Set a number field.
-    SetNumber(f64),
-    /// Read a number field (the value comes back from [`by_name`]).
-    GetNumber,
-    /// Set a choice field to the option of this name (`filter` also takes `rm`).
-    SetChoice(&'a str),
-    /// Set a table from its x and y lists.
-    SetTable(&'a [f64], &'a [f64]),
-}
-
-/// Why [`by_name`] refused.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ByNameError {
-    /// No field of that name (or of that kind).
-    UnknownField,
-    /// The field exists, but the value does not fit it (unknown option, bad table).
-    BadValue,
-}
-
-struct ByName<'a> {
-    name: &'a str,
-    access: Access<'a>,
-    got: f64,
-    found: bool,
-}
-
-fn dotted_eq(section: &str, name: &str, dotted: &str) -> bool {
-    if section.is_empty() {
-        return dotted == name;
-    }
-    dotted.len() == section.len() + 1 + name.len()
-        && dotted.starts_with(section)
-        && dotted.as_bytes()[section.len()] == b'.'
-        && dotted.ends_with(name)
-}
-
-impl Visitor for ByName<'_> {
-    type Error = ByNameError;
-    fn number(&mut self, f: &NumberField, value: &mut f64) -> Result<(), ByNameError> {
-        if dotted_eq(f.section, f.name, self.name) {
-            self.found = true;
-            match self.access {
-                Access::SetNumber(v) => *value = v,
-                Access::GetNumber => self.got = *value,
-                _ => return Err(ByNameError::UnknownField),
+    fn table(&mut self, f: &TableField, value: &mut Table) -> Result<(), ConfigError> {
+        for (r, values) in [(&f.x_range, value.xs()), (&f.y_range, value.ys())] {
+            for &v in values {
+                r.check(v)?;
             }
         }
         Ok(())
     }
-    fn table(&mut self, f: &TableField, value: &mut Table) -> Result<(), ByNameError> {
-        if f.section == self.name {
-            self.found = true;
-            match self.access {
-                Access::SetTable(x, y) => {
-                    *value = Table::try_new(x, y, f.section).map_err(|_| ByNameError::BadValue)?
-                }
-                _ => return Err(ByNameError::UnknownField),
-            }
-        }
-        Ok(())
-    }
-    fn choice(&mut self, f: &ChoiceField, index: &mut usize) -> Result<(), ByNameError> {
-        if dotted_eq(f.section, f.name, self.name) {
-            self.found = true;
-            match self.access {
-                Access::SetChoice(option) => {
-                    let option = if f.name == "filter" {
-                        crate::FilterKind::from_name(option)
-                            .map(|k| k.name())
-                            .unwrap_or(option)
-                    } else {
-                        option
-                    };
-                    *index = f
-                        .options
-                        .iter()
-                        .position(|o| *o == option)
-                        .ok_or(ByNameError::BadValue)?
-                }
-                _ => return Err(ByNameError::UnknownField),
-            }
-        }
+    fn choice(&mut self, _: &ChoiceField, _: &mut usize) -> Result<(), ConfigError> {
         Ok(())
     }
 }
 
-/// Read or write one field of `config` by its name as the TOML files spell it
-/// (`"platform.tilt_acc_max_deg_s2"`, a table's section `"caz"`, `"filter"`): what the C ABI's
-/// setters and the live server's config reader use, so no field is listed by hand anywhere.
-/// `config` changes only on success; a number read comes back as `Ok(value)` (0 otherwise).
-pub fn by_name(
-    config: &mut crate::CueConfig,
-    name: &str,
-    access: Access<'_>,
-) -> Result<f64, ByNameError> {
-    let mut v = ByName {
-        name,
-        access,
-        got: 0.0,
-        found: false,
+/// The visitor that finds the declared dotted name (`'static`, for errors) of a number field.
+pub struct FindName<'a> {
+    /// The field's name within its section.
+    pub name: &'a str,
+    /// The dotted name found (`""` until then).
+    pub dotted: &'static str,
+}
+
+impl Visitor for FindName<'_> {
+    type Error = core::convert::Infallible;
+    fn number(&mut self, f: &NumberField, _: &mut f64) -> Result<(), Self::Error> {
+        if f.name == self.name {
+            self.dotted = f.range.field;
+        }
+        Ok(())
+    }
+    fn table(&mut self, _: &TableField, _: &mut Table) -> Result<(), Self::Error> {
+        Ok(())
+    }
+    fn choice(&mut self, _: &ChoiceField, _: &mut usize) -> Result<(), Self::Error> {
+        Ok(())
+    }
+}
+
+/// Declares a config section once: the struct, its defaults, its schema walk and its range
+/// check, from one line per field.
+///
+/// ```text
+/// section! {
+///     /// The struct's doc.
+///     #[derive(Clone, Copy, Debug, PartialEq)]
+///     pub struct InputLimits in ["input_limits"] {
+///         /// Lowest plausible aircraft Nz.
+///         nz_min_g: f64 = -5.0, number("G", Range::closed(-50.0, 50.0).max_excl().and("below nz_max_g"));
+///         /// Which filters are conditioned.
+///         mode: ConditioningMode = ConditioningMode::Auto, choice;
+///         /// COHAM's four fields, inside this section.
+///         coham: CohamConfig = CohamConfig::DEFAULT, nested;
+///     }
+/// }
+/// ```
+///
+/// Each field is `name: type = default, kind;` under its doc comment (which becomes the struct
+/// field's doc and the schema's doc, one sentence or more). The kinds:
+///
+/// - `number(unit, range)`: an `f64` with its unit as people write it and its accepted
+///   [`Range`] (the field's dotted name is filled in);
+/// - `choice`: a [`Choice`] enum;
+/// - `nested`: another section's struct whose fields live in this section (it must list this
+///   section among its own).
+///
+/// A struct may be declared `in ["a", "b"]`: the same fields in two sections (COHAM's four in
+/// `[coham]` and in `[coham_smooth]`); `visit` walks the first, `visit_in` the one named.
+///
+/// It generates `SECTIONS`, `DEFAULT` (the defaults, `const`), `Default`, `visit`, `visit_in`,
+/// `validate` / `validate_in` (every field against its range, in declaration order) and `dotted`
+/// (a field's declared dotted name, for a relation's error).
+#[macro_export]
+macro_rules! section {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident in $sections:tt {
+            $(
+                $(#[doc = $doc:literal])+
+                $field:ident : $ty:ty = $default:expr , $kind:ident $( ( $($arg:tt)* ) )? ;
+            )*
+        }
+    ) => {
+        $(#[$meta])*
+        pub struct $name {
+            $( $(#[doc = $doc])+ pub $field: $ty, )*
+        }
+
+        impl $name {
+            /// The sections this struct's fields live in (the first is its own).
+            pub const SECTIONS: &'static [&'static str] = &$crate::section!(@list $sections);
+            /// The declared defaults.
+            pub const DEFAULT: Self = $name { $( $field: $default, )* };
+
+            /// The schema of this struct's own section (see [`crate::schema`]).
+            pub fn visit<V: $crate::schema::Visitor>(&mut self, v: &mut V) -> Result<(), V::Error> {
+                self.visit_in(v, Self::SECTIONS[0])
+            }
+
+            /// The schema of these fields in `section` (one of [`Self::SECTIONS`]; another name
+            /// is taken as the first).
+            #[allow(unused_variables)]
+            pub fn visit_in<V: $crate::schema::Visitor>(
+                &mut self,
+                v: &mut V,
+                section: &'static str,
+            ) -> Result<(), V::Error> {
+                let which = Self::SECTIONS.iter().position(|s| *s == section).unwrap_or(0);
+                let section = Self::SECTIONS[which];
+                $(
+                    $crate::section!(@visit $kind $( ($($arg)*) )?; v, section, which, $sections,
+                        self.$field, $field, concat!($($doc),+));
+                )*
+                Ok(())
+            }
+
+            /// Every field of this section inside its declared range (the first outside it is
+            /// named); the relations between fields are the block's `try_build`'s.
+            pub fn validate(&self) -> Result<(), $crate::error::ConfigError> {
+                self.validate_in(Self::SECTIONS[0])
+            }
+
+            /// The dotted name of number field `name` in `section` (`"coham_smooth.g_low_g"`), as
+            /// declared, for errors (`""` if there is none).
+            pub fn dotted(section: &'static str, name: &str) -> &'static str {
+                let mut find = $crate::schema::FindName { name, dotted: "" };
+                let mut copy = Self::DEFAULT;
+                let Ok(()) = copy.visit_in(&mut find, section);
+                find.dotted
+            }
+
+            /// [`Self::validate`], the fields named as in `section`.
+            pub fn validate_in(&self, section: &'static str) -> Result<(), $crate::error::ConfigError> {
+                let mut copy = *self;
+                copy.visit_in(&mut $crate::schema::Validate, section)
+            }
+        }
+
+        impl Default for $name {
+            /// The declared defaults ([`Self::DEFAULT`]).
+            fn default() -> Self {
+                Self::DEFAULT
+            }
+        }
     };
-    let mut copy = *config;
-    copy.visit(&mut v)?;
-    if !v.found {
-        return Err(ByNameError::UnknownField);
-    }
-    *config = copy;
-    Ok(v.got)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn names_are_unique_and_carry_units() {
-        let mut names: [(&str, &str); 128] = [("", ""); 128];
-        let mut n = 0;
-        fields(|f| {
-            let (s, name) = match f {
-                Field::Number(x) => (x.section, x.name),
-                Field::Table(x) => (x.section, x.x_name),
-                Field::Choice(x) => (x.section, x.name),
-            };
-            for (ps, pn) in &names[..n] {
-                assert!(!(*ps == s && *pn == name), "duplicate field {s}.{name}");
-            }
-            names[n] = (s, name);
-            n += 1;
-            if let Field::Number(x) = f {
-                assert!(!x.unit.is_empty() && !x.doc.is_empty(), "{s}.{name}");
-            }
-        });
-        assert!(n > 20, "the schema lists every field ({n})");
-    }
+    (@list [$($s:literal),+ $(,)?]) => { [$($s),+] };
+    (@visit number ($unit:literal, $range:expr); $v:ident, $section:ident, $which:ident,
+        $sections:tt, $value:expr, $field:ident, $doc:expr) => {{
+        const FIELDS: &[$crate::schema::NumberField] =
+            &$crate::section!(@numbers $sections, $field, $unit, $range, $doc);
+        $v.number(&FIELDS[$which], &mut $value)?;
+    }};
+    (@numbers [$($s:literal),+ $(,)?], $field:ident, $unit:literal, $range:expr, $doc:expr) => {
+        [$($crate::schema::NumberField {
+            section: $s,
+            name: stringify!($field),
+            unit: $unit,
+            doc: $doc,
+            range: $range.named(concat!($s, ".", stringify!($field)), $unit),
+        }),+]
+    };
+    (@visit choice; $v:ident, $section:ident, $which:ident, $sections:tt, $value:expr,
+        $field:ident, $doc:expr) => {
+        $crate::schema::choice($v, $section, stringify!($field), $doc, &mut $value)?;
+    };
+    (@visit nested; $v:ident, $section:ident, $which:ident, $sections:tt, $value:expr,
+        $field:ident, $doc:expr) => {
+        $value.visit_in($v, $section)?;
+    };
 }

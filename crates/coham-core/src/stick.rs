@@ -9,10 +9,22 @@
 //! so cueing and aircraft can never disagree on what the stick commands.
 
 use crate::gscale;
+use crate::ranges::Range;
+use crate::schema::TableField;
 use crate::table::Table;
 
 /// Config field name of the stick-law table.
 pub const FIELD: &str = "stick_law";
+
+/// Section `[stick_law]`: its two lists, their ranges and meaning.
+pub const TABLE: TableField = TableField {
+    section: FIELD,
+    x_name: "stick_pitch_lbf",
+    y_name: "nz_incremental_g",
+    doc: "Calc G-lead's stick law: pitch stick [lbf, + aft] -> incremental Nz [G].",
+    x_range: Range::closed(-1000.0, 1000.0).named("stick_law.stick_pitch_lbf", "lbf"),
+    y_range: Range::closed(-20.0, 20.0).named("stick_law.nz_incremental_g", "G"),
+};
 
 /// The default stick law: `(stick_pitch_lbf, nz_incremental_g)`.
 pub fn default_table() -> Table {

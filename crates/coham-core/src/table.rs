@@ -6,6 +6,11 @@ use crate::error::{finite, ConfigError};
 /// The most points a [`Table`] holds.
 pub const TABLE_MAX_POINTS: usize = 16;
 
+/// Are `a` and `b` the same, bit for bit (`-0.0` and `0.0` differ, as do NaNs of other bits)?
+pub fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 /// A validated piecewise-linear function `y(x)`; outside `[x_first, x_last]` it holds the end
 /// values (clamped interpolation, like `numpy.interp`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,9 +26,9 @@ impl Table {
     /// The same table, bit for bit (`-0.0` and `0.0` differ)?
     pub(crate) fn same_bits(&self, other: &Table) -> bool {
         self.len == other.len
-            && crate::batch::same_bits(&self.x, &other.x)
-            && crate::batch::same_bits(&self.y, &other.y)
-            && crate::batch::same_bits(&self.slope, &other.slope)
+            && same_bits(&self.x, &other.x)
+            && same_bits(&self.y, &other.y)
+            && same_bits(&self.slope, &other.slope)
     }
 
     /// Build from `x` and `y` (same length, 2..=16 points, `x` strictly rising, all finite).

@@ -6,10 +6,17 @@
 //! declarations are also checked against the schema (every field has exactly one line, units
 //! agree) and against the error text and the sample-time constants.
 
+use coham_core::config::{self, Access, Field};
 use coham_core::cue::{DT_MAX_S, DT_MIN_S};
 use coham_core::filters::FilterKind;
-use coham_core::ranges::{self, Range, RANGES};
-use coham_core::schema::{self, Access, Field};
+use coham_core::ranges::Range;
+
+/// Every declared range (the sample time's, every number field's, every table list's).
+fn all_ranges() -> Vec<Range> {
+    let mut out = Vec::new();
+    config::ranges(|r| out.push(*r));
+    out
+}
 use coham_core::{flags, Cue, CueConfig, CueInput, CueState, COLUMNS};
 
 const DT_S: f64 = 0.01;
@@ -34,7 +41,7 @@ fn next_down(x: f64) -> f64 {
 /// The lists of a table field: (section, x_name, y_name).
 fn tables() -> Vec<(&'static str, &'static str, &'static str)> {
     let mut out = Vec::new();
-    schema::fields(|f| {
+    config::fields(|f| {
         if let Field::Table(t) = f {
             out.push((t.section, t.x_name, t.y_name));
         }
@@ -70,7 +77,7 @@ fn set(cfg: &mut CueConfig, field: &str, value: f64, upper: bool) {
         if let Ok(nt) = coham_core::Table::try_new(&x, &y, section) {
             t = nt;
         } else {
-            let r = schema::by_name(cfg, section, Access::SetTable(&x, &y));
+            let r = config::by_name(cfg, section, Access::SetTable(&x, &y));
             assert!(r.is_err());
             // A list the table itself refuses (NaN, x no longer rising) is refused before any
             // range check: nothing more to set.
@@ -83,7 +90,7 @@ fn set(cfg: &mut CueConfig, field: &str, value: f64, upper: bool) {
         }
         return;
     }
-    schema::by_name(cfg, field, Access::SetNumber(value))
+    config::by_name(cfg, field, Access::SetNumber(value))
         .unwrap_or_else(|e| panic!("{field}: {e:?}"));
 }
 
@@ -215,7 +222,7 @@ fn refused(r: &Range, value: f64, upper: bool) {
 #[test]
 fn every_declared_bound_holds_on_both_sides() {
     let mut bounds = 0;
-    for r in RANGES {
+    for r in &all_ranges() {
         // The lower bound.
         if r.min_inclusive {
             accepted(r, r.min, false);
@@ -270,7 +277,7 @@ fn edge_values_are_accepted_with_finite_outputs_or_refused_by_name() {
         f64::NEG_INFINITY,
         f64::NAN,
     ];
-    for r in RANGES.iter().filter(|r| r.field != "dt_s") {
+    for r in all_ranges().iter().filter(|r| r.field != "dt_s") {
         let is_list = tables()
             .iter()
             .any(|(s, _, _)| r.field.starts_with(&format!("{s}.")));
@@ -291,7 +298,7 @@ fn edge_values_are_accepted_with_finite_outputs_or_refused_by_name() {
                     }
                     Err(e) => {
                         // Inside the declared range but refused: only by a stated relation.
-                        let named = ranges::find(e.field()).map_or("", |n| n.and);
+                        let named = config::find_range(e.field()).map_or("", |n| n.and);
                         assert!(
                             !r.and.is_empty() || !named.is_empty(),
                             "{} = {v:e} refused by {} with no relation declared",
@@ -307,7 +314,7 @@ fn edge_values_are_accepted_with_finite_outputs_or_refused_by_name() {
 
 #[test]
 fn the_sample_time_bounds_hold_on_both_sides() {
-    let r = ranges::find("dt_s").unwrap();
+    let r = config::find_range("dt_s").unwrap();
     assert_eq!((r.min, r.max), (DT_MIN_S, DT_MAX_S));
     let mut cfg = CueConfig::preset("desdemona", FilterKind::Coham).unwrap();
     // damping x frequency x dt = 50 at dt = 1 s: the LP2's discretisation at its edge too.
@@ -353,7 +360,7 @@ fn the_sample_time_bounds_hold_on_both_sides() {
 #[test]
 fn the_declarations_cover_the_schema_once() {
     let mut names: Vec<(String, &str)> = vec![("dt_s".into(), "s")];
-    schema::fields(|f| match f {
+    config::fields(|f| match f {
         Field::Number(n) => names.push((format!("{}.{}", n.section, n.name), n.unit)),
         Field::Table(t) => {
             names.push((format!("{}.{}", t.section, t.x_name), ""));
@@ -362,12 +369,12 @@ fn the_declarations_cover_the_schema_once() {
         Field::Choice(_) => {}
     });
     for (name, unit) in &names {
-        let n = RANGES.iter().filter(|r| r.field == name).count();
+        let n = all_ranges().iter().filter(|r| r.field == name).count();
         assert_eq!(
             n, 1,
-            "{name}: {n} declarations (add one line to ranges::RANGES)"
+            "{name}: {n} declarations (declare it once, on its line in its section)"
         );
-        let r = ranges::find(name).unwrap();
+        let r = config::find_range(name).unwrap();
         let unit = if *unit == "-" { "" } else { unit };
         if !unit.is_empty() {
             assert_eq!(r.unit, unit, "{name}: the schema's unit");
@@ -379,7 +386,7 @@ fn the_declarations_cover_the_schema_once() {
             );
         }
     }
-    for r in RANGES {
+    for r in &all_ranges() {
         assert!(
             names.iter().any(|(n, _)| n == r.field),
             "{} is no field",
@@ -398,7 +405,7 @@ fn errors_state_the_declared_range() {
         e.to_string(),
         "config field `platform.arm_radius_m`: expected a value inside its documented range (accepted: 0.1 to 100 m)"
     );
-    for r in RANGES.iter().filter(|r| r.field != "dt_s") {
+    for r in all_ranges().iter().filter(|r| r.field != "dt_s") {
         let v = if r.min_inclusive {
             next_down(r.min)
         } else {
@@ -419,7 +426,7 @@ fn errors_state_the_declared_range() {
     assert!(
         e.to_string().ends_with(&format!(
             "(accepted: {})",
-            ranges::table("g_scale").unwrap()
+            config::table_range("g_scale").unwrap()
         )),
         "{e}"
     );

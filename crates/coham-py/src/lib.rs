@@ -4,10 +4,11 @@
 //! file lists no field and no column by hand.
 #![allow(missing_docs)] // PyO3 items are documented in python/coham/_core.pyi.
 
+use coham_core::config::{self, Field};
 use coham_core::filters::predictive::qp;
 use coham_core::filters::AnyFilterState;
 use coham_core::perception as per;
-use coham_core::schema::{self, ChoiceField, Field, NumberField, TableField, Visitor};
+use coham_core::schema::{ChoiceField, NumberField, TableField, Visitor};
 use coham_core::table::Table;
 use coham_core::{
     batch, columns, flags, kinematics as kin, ConfigError, Cue, CueConfig, CueInput, CueState,
@@ -137,7 +138,7 @@ fn known_keys() -> Vec<(&'static str, Vec<&'static str>)> {
         Some((_, keys)) => keys.push(name),
         None => out.push((section, vec![name])),
     };
-    schema::fields(|f| match f {
+    config::fields(|f| match f {
         Field::Number(n) => add(n.section, n.name),
         Field::Choice(c) => add(c.section, c.name),
         Field::Table(t) => {
@@ -314,13 +315,12 @@ fn range_dict<'py>(py: Python<'py>, r: &coham_core::ranges::Range) -> PyResult<B
     Ok(d)
 }
 
-/// Every declared range (`ranges::RANGES`, the sample time's included), as dicts.
+/// Every declared range (the sample time's, then every field's in schema order), as dicts.
 #[pyfunction]
 fn config_ranges<'py>(py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    coham_core::ranges::RANGES
-        .iter()
-        .map(|r| range_dict(py, r))
-        .collect()
+    let mut all = Vec::new();
+    coham_core::config::ranges(|r| all.push(*r));
+    all.iter().map(|r| range_dict(py, r)).collect()
 }
 
 /// The config schema: one dict per field, in TOML order (`section`, `name`, `kind` = `number`
@@ -329,7 +329,7 @@ fn config_ranges<'py>(py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
 fn config_schema<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
     let out = PyList::empty(py);
     let mut err = None;
-    schema::fields(|f| {
+    config::fields(|f| {
         let d = PyDict::new(py);
         let r = (|| -> PyResult<()> {
             match f {
@@ -338,11 +338,9 @@ fn config_schema<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
                     d.set_item("section", n.section)?;
                     d.set_item("name", n.name)?;
                     d.set_item("unit", n.unit)?;
-                    d.set_item("doc", n.doc)?;
-                    let dotted = format!("{}.{}", n.section, n.name);
-                    let r = coham_core::ranges::find(&dotted);
-                    d.set_item("range", r.map(|r| r.to_string()))?;
-                    d.set_item("bounds", r.map(|r| range_dict(py, r)).transpose()?)?;
+                    d.set_item("doc", n.doc.trim())?;
+                    d.set_item("range", n.range.to_string())?;
+                    d.set_item("bounds", range_dict(py, &n.range)?)?;
                 }
                 Field::Table(t) => {
                     d.set_item("kind", "table")?;
@@ -351,21 +349,17 @@ fn config_schema<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
                     d.set_item("x_name", t.x_name)?;
                     d.set_item("y_name", t.y_name)?;
                     d.set_item("doc", t.doc)?;
-                    let r = coham_core::ranges::table(t.section);
+                    let r = coham_core::config::table_range(t.section);
                     d.set_item("range", r.map(|r| r.to_string()))?;
-                    for (key, list) in [
-                        ("x_bounds", r.and_then(|r| r.x)),
-                        ("y_bounds", r.and_then(|r| r.y)),
-                    ] {
-                        d.set_item(key, list.map(|r| range_dict(py, r)).transpose()?)?;
-                    }
+                    d.set_item("x_bounds", range_dict(py, &t.x_range)?)?;
+                    d.set_item("y_bounds", range_dict(py, &t.y_range)?)?;
                 }
                 Field::Choice(c) => {
                     d.set_item("kind", "choice")?;
                     d.set_item("section", c.section)?;
                     d.set_item("name", c.name)?;
                     d.set_item("options", c.options.to_vec())?;
-                    d.set_item("doc", c.doc)?;
+                    d.set_item("doc", c.doc.trim())?;
                 }
             }
             out.append(d)

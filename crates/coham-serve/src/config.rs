@@ -3,7 +3,7 @@
 //! name, so no field is listed here. Precedence, as everywhere in coham: explicit command-line
 //! options > the file's fields > the preset the file names > Desdemona.
 
-use coham_core::schema::{self, Access, Field};
+use coham_core::config::{self, Access, Field};
 use coham_core::{CueConfig, FilterKind, PlatformConfig};
 
 /// A resolved configuration and the platform preset it started from.
@@ -55,7 +55,7 @@ fn numbers(v: &toml::Value, field: &str) -> Result<Vec<f64>, String> {
 /// The table fields: section -> (x list name, y list name).
 fn table_fields() -> Vec<(&'static str, &'static str, &'static str)> {
     let mut out = Vec::new();
-    schema::fields(|f| {
+    config::fields(|f| {
         if let Field::Table(t) = f {
             out.push((t.section, t.x_name, t.y_name));
         }
@@ -116,7 +116,7 @@ pub fn resolve(
                 ));
             }
             let (x, y) = (get(x_name)?, get(y_name)?);
-            schema::by_name(&mut config, sec, Access::SetTable(&x, &y)).map_err(|_| {
+            config::by_name(&mut config, sec, Access::SetTable(&x, &y)).map_err(|_| {
                 format!("{source}: [{sec}]: expected 2-16 points with x rising strictly and equal lengths")
             })?;
             continue;
@@ -127,9 +127,9 @@ pub fn resolve(
                 toml::Value::String(s) => Access::SetChoice(s.as_str()),
                 other => Access::SetNumber(number(other, &format!("{source}: {dotted}"))?),
             };
-            schema::by_name(&mut config, &dotted, access).map_err(|e| match e {
-                schema::ByNameError::UnknownField => format!("{source}: unknown field {dotted}"),
-                schema::ByNameError::BadValue => {
+            config::by_name(&mut config, &dotted, access).map_err(|e| match e {
+                config::ByNameError::UnknownField => format!("{source}: unknown field {dotted}"),
+                config::ByNameError::BadValue => {
                     format!("{source}: {dotted}: not one of its options ({v})")
                 }
             })?;
@@ -153,16 +153,20 @@ pub fn to_json(config: &CueConfig) -> serde_json::Value {
             json!(if x > 0.0 { "inf" } else { "-inf" })
         }
     }
-    impl schema::Visitor for Dump {
+    impl coham_core::schema::Visitor for Dump {
         type Error = core::convert::Infallible;
-        fn number(&mut self, f: &schema::NumberField, v: &mut f64) -> Result<(), Self::Error> {
+        fn number(
+            &mut self,
+            f: &coham_core::schema::NumberField,
+            v: &mut f64,
+        ) -> Result<(), Self::Error> {
             let sec = self.0.entry(f.section).or_insert_with(|| json!({}));
             sec[f.name] = number(*v);
             Ok(())
         }
         fn table(
             &mut self,
-            f: &schema::TableField,
+            f: &coham_core::schema::TableField,
             t: &mut coham_core::Table,
         ) -> Result<(), Self::Error> {
             self.0.insert(
@@ -171,7 +175,11 @@ pub fn to_json(config: &CueConfig) -> serde_json::Value {
             );
             Ok(())
         }
-        fn choice(&mut self, f: &schema::ChoiceField, i: &mut usize) -> Result<(), Self::Error> {
+        fn choice(
+            &mut self,
+            f: &coham_core::schema::ChoiceField,
+            i: &mut usize,
+        ) -> Result<(), Self::Error> {
             let v = json!(f.options[*i]);
             if f.section.is_empty() {
                 self.0.insert(f.name.into(), v);

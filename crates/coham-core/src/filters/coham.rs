@@ -8,82 +8,27 @@
 //! The CAZ half-width is the `[caz]` table at `G_act` (5 deg at every G by default: the paper's
 //! value); a G-dependent table generalises the paper's static CAZ.
 
+use super::BuildContext;
 use super::{Filter, FilterInput, FilterOutput};
-use crate::error::{finite, ConfigError};
+use crate::error::ConfigError;
 use crate::flags;
 use crate::lookup;
 use crate::lowpass::{Lp2, Lp2Config, Lp2State};
-use crate::schema::{number, Visitor};
-use crate::CueConfig;
+use crate::ranges::Range;
 
-/// COHAM parameters (paper defaults). Shared by `coham-smooth`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CohamConfig {
-    /// Floor of `G_maxunf` [G] (paper: 1.8).
-    pub g_floor_g: f64,
-    /// Low end of the lookup's x-vector [G] (paper: 1.4, the baseline).
-    pub g_low_g: f64,
-    /// LP2 damping ratio [-] (paper: 1).
-    pub lp2_damping: f64,
-    /// LP2 natural frequency [rad/s] (paper: 1).
-    pub lp2_natural_freq_rad_s: f64,
-}
-
-impl Default for CohamConfig {
-    fn default() -> Self {
-        CohamConfig {
-            g_floor_g: 1.8,
-            g_low_g: 1.4,
-            lp2_damping: 1.0,
-            lp2_natural_freq_rad_s: 1.0,
-        }
-    }
-}
-
-impl CohamConfig {
-    /// The schema of section `[coham]`.
-    pub fn visit<V: Visitor>(&mut self, v: &mut V) -> Result<(), V::Error> {
-        self.visit_in(v, "coham")
-    }
-
-    /// The same four fields inside another filter's section `S` (e.g. `[coham_smooth]`).
-    pub fn visit_in<V: Visitor>(
-        &mut self,
-        v: &mut V,
-        section: &'static str,
-    ) -> Result<(), V::Error> {
-        number(
-            v,
-            section,
-            "g_floor_g",
-            "G",
-            "Floor of G_maxunf (paper: 1.8).",
-            &mut self.g_floor_g,
-        )?;
-        number(
-            v,
-            section,
-            "g_low_g",
-            "G",
-            "Low end of the lookup's x-vector (paper: 1.4, the baseline).",
-            &mut self.g_low_g,
-        )?;
-        number(
-            v,
-            section,
-            "lp2_damping",
-            "-",
-            "LP2 damping ratio (paper: 1).",
-            &mut self.lp2_damping,
-        )?;
-        number(
-            v,
-            section,
-            "lp2_natural_freq_rad_s",
-            "rad/s",
-            "LP2 natural frequency (paper: 1).",
-            &mut self.lp2_natural_freq_rad_s,
-        )
+crate::section! {
+    /// COHAM parameters (paper defaults), section `[coham]`; `coham-smooth` has the same four in
+    /// `[coham_smooth]`.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct CohamConfig in ["coham", "coham_smooth"] {
+        /// Floor of G_maxunf (paper: 1.8).
+        g_floor_g: f64 = 1.8, number("G", Range::closed(1.0, 20.0).min_excl().and("above g_low_g"));
+        /// Low end of the lookup's x-vector (paper: 1.4, the baseline).
+        g_low_g: f64 = 1.4, number("G", Range::closed(1.0, 20.0).max_excl().and("below g_floor_g"));
+        /// LP2 damping ratio (paper: 1).
+        lp2_damping: f64 = 1.0, number("-", Range::closed(0.05, 100.0));
+        /// LP2 natural frequency (paper: 1).
+        lp2_natural_freq_rad_s: f64 = 1.0, number("rad/s", Range::closed(0.01, 1000.0).and("damping x frequency x dt_s <= 50"));
     }
 }
 
@@ -109,33 +54,11 @@ impl Coham {
         section: &'static str,
         dt_s: f64,
     ) -> Result<Self, ConfigError> {
-        let smooth = section == "coham_smooth";
-        let field = |coham: &'static str, smooth_name: &'static str| {
-            if smooth {
-                smooth_name
-            } else {
-                coham
-            }
-        };
-        let g_low_g = finite(
-            config.g_low_g,
-            field("coham.g_low_g", "coham_smooth.g_low_g"),
-        )?;
-        let g_floor_g = finite(
-            config.g_floor_g,
-            field("coham.g_floor_g", "coham_smooth.g_floor_g"),
-        )?;
-        if !(g_floor_g > g_low_g) || g_floor_g > 20.0 {
-            return Err(ConfigError::Inconsistent(field(
-                "coham.g_floor_g",
-                "coham_smooth.g_floor_g",
-            )));
-        }
-        if !(g_low_g >= 1.0) {
-            return Err(ConfigError::OutOfRange(field(
-                "coham.g_low_g",
-                "coham_smooth.g_low_g",
-            )));
+        config.validate_in(section)?;
+        let name = |field| CohamConfig::dotted(section, field);
+        let (g_floor_g, g_low_g) = (config.g_floor_g, config.g_low_g);
+        if !(g_floor_g > g_low_g) {
+            return Err(ConfigError::Inconsistent(name("g_floor_g")));
         }
         let lp2 = Lp2::try_build_named(
             &Lp2Config {
@@ -143,13 +66,7 @@ impl Coham {
                 natural_freq_rad_s: config.lp2_natural_freq_rad_s,
             },
             dt_s,
-            [
-                field("coham.lp2_damping", "coham_smooth.lp2_damping"),
-                field(
-                    "coham.lp2_natural_freq_rad_s",
-                    "coham_smooth.lp2_natural_freq_rad_s",
-                ),
-            ],
+            [name("lp2_damping"), name("lp2_natural_freq_rad_s")],
         )?;
         Ok(Coham {
             g_floor_g,
@@ -198,8 +115,10 @@ impl Coham {
 impl Filter for Coham {
     type State = CohamState;
 
-    fn try_build(config: &CueConfig, dt_s: f64) -> Result<Self, ConfigError> {
-        Self::try_build_section(&config.coham, "coham", dt_s)
+    type Config<'a> = &'a CohamConfig;
+
+    fn try_build(config: &CohamConfig, cx: &BuildContext<'_>) -> Result<Self, ConfigError> {
+        Self::try_build_section(config, "coham", cx.dt_s)
     }
 
     fn steady(&self, input: &FilterInput) -> (CohamState, f64) {

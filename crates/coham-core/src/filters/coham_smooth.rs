@@ -36,138 +36,42 @@
 
 use super::coham::{Coham, CohamConfig, CohamState};
 use super::guard::TubeGuard;
-use super::{Filter, FilterInput, FilterOutput};
-use crate::error::{finite, positive, ConfigError};
+use super::{BuildContext, Filter, FilterInput, FilterOutput};
+use crate::error::ConfigError;
 use crate::flags;
 use crate::limiter::Limiter;
 use crate::lowpass::{Lp2, Lp2Config, Lp2State};
-use crate::schema::{number, Visitor};
-use crate::{CueConfig, RAD_PER_DEG};
+use crate::ranges::Range;
+use crate::RAD_PER_DEG;
 
-/// `coham-smooth` parameters (section `[coham_smooth]`; the CAZ comes from `[caz]`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CohamSmoothConfig {
-    /// COHAM's parameters for this filter: floor of `G_maxunf` [G], low end of the lookup [G],
-    /// LP2 damping [-] and natural frequency [rad/s].
-    pub coham: CohamConfig,
-    /// Width `w` of the C1 saturation of the normalised lookup [-] (0 < w <= 1).
-    pub soft_clamp_width_norm: f64,
-    /// Natural frequency of the critically damped low-pass on the deviation [rad/s].
-    pub deviation_filter_freq_rad_s: f64,
-    /// The nominal deviation stays this far inside the CAZ [deg].
-    pub nominal_margin_deg: f64,
-    /// The braking envelope keeps the cabin this far inside the CAZ [deg].
-    pub guard_margin_deg: f64,
-    /// Fraction of the tilt acceleration limit not used to approach the nominal command, kept for
-    /// the envelope [-] (0 <= r < 1).
-    pub acc_reserve_norm: f64,
-    /// `G_lead - G_act` beyond which the arm is expected to accelerate at its limit [G].
-    pub lead_threshold_g: f64,
-    /// Steady flight before the deviation returns to true alignment [s] (`inf`: never).
-    pub return_after_s: f64,
-    /// Rate of that return [deg/s] (the CAZ study tilted its subjects at 0.4 deg/s).
-    pub return_rate_deg_s: f64,
-    /// How much faster than the return the deviation is restored when flight is not steady [-].
-    pub restore_factor: f64,
-}
-
-impl Default for CohamSmoothConfig {
-    fn default() -> Self {
-        CohamSmoothConfig {
-            coham: CohamConfig {
-                lp2_natural_freq_rad_s: 4.0,
-                ..CohamConfig::default()
-            },
-            soft_clamp_width_norm: 0.5,
-            deviation_filter_freq_rad_s: 60.0,
-            nominal_margin_deg: 0.3,
-            guard_margin_deg: 0.05,
-            acc_reserve_norm: 0.2,
-            lead_threshold_g: 0.1,
-            return_after_s: f64::INFINITY,
-            return_rate_deg_s: 0.3,
-            restore_factor: 10.0,
-        }
-    }
-}
-
-impl CohamSmoothConfig {
-    /// The schema of section `[coham_smooth]`.
-    pub fn visit<V: Visitor>(&mut self, v: &mut V) -> Result<(), V::Error> {
-        const S: &str = "coham_smooth";
-        self.coham.visit_in(v, S)?;
-        number(
-            v,
-            S,
-            "soft_clamp_width_norm",
-            "-",
-            "Width of the C1 saturation of the normalised lookup (0-1].",
-            &mut self.soft_clamp_width_norm,
-        )?;
-        number(
-            v,
-            S,
-            "deviation_filter_freq_rad_s",
-            "rad/s",
-            "Natural frequency of the critically damped low-pass on the deviation.",
-            &mut self.deviation_filter_freq_rad_s,
-        )?;
-        number(
-            v,
-            S,
-            "nominal_margin_deg",
-            "deg",
-            "The nominal deviation stays this far inside the CAZ.",
-            &mut self.nominal_margin_deg,
-        )?;
-        number(
-            v,
-            S,
-            "guard_margin_deg",
-            "deg",
-            "The braking envelope keeps the cabin this far inside the CAZ.",
-            &mut self.guard_margin_deg,
-        )?;
-        number(
-            v,
-            S,
-            "acc_reserve_norm",
-            "-",
-            "Fraction of the tilt acceleration limit kept in reserve for the envelope [0-1).",
-            &mut self.acc_reserve_norm,
-        )?;
-        number(
-            v,
-            S,
-            "lead_threshold_g",
-            "G",
-            "G_lead - G_act beyond which the arm is expected to accelerate at its limit.",
-            &mut self.lead_threshold_g,
-        )?;
-        number(
-            v,
-            S,
-            "return_after_s",
-            "s",
-            "Steady flight before the deviation returns to true alignment (inf: never).",
-            &mut self.return_after_s,
-        )?;
-        number(
-            v,
-            S,
-            "return_rate_deg_s",
-            "deg/s",
-            "Rate of the return to true alignment.",
-            &mut self.return_rate_deg_s,
-        )?;
-        number(
-            v,
-            S,
-            "restore_factor",
-            "-",
-            "How much faster the deviation is restored than returned.",
-            &mut self.restore_factor,
-        )
+crate::section! {
+    /// `coham-smooth` parameters (section `[coham_smooth]`; the CAZ comes from `[caz]`).
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct CohamSmoothConfig in ["coham_smooth"] {
+        /// COHAM's four parameters for this filter (floor of G_maxunf, low end of the lookup,
+        /// LP2 damping and natural frequency), with a faster LP2 by default.
+        coham: CohamConfig = CohamConfig {
+            lp2_natural_freq_rad_s: 4.0,
+            ..CohamConfig::DEFAULT
+        }, nested;
+        /// Width of the C1 saturation of the normalised lookup (0-1].
+        soft_clamp_width_norm: f64 = 0.5, number("-", Range::closed(0.01, 1.0));
+        /// Natural frequency of the critically damped low-pass on the deviation.
+        deviation_filter_freq_rad_s: f64 = 60.0, number("rad/s", Range::closed(0.1, 1000.0).and("frequency x dt_s <= 50"));
+        /// The nominal deviation stays this far inside the CAZ.
+        nominal_margin_deg: f64 = 0.3, number("deg", Range::closed(0.0, 45.0).max_excl().and("below the narrowest CAZ half-width"));
+        /// The braking envelope keeps the cabin this far inside the CAZ.
+        guard_margin_deg: f64 = 0.05, number("deg", Range::closed(0.0, 45.0).max_excl().and("below the narrowest CAZ half-width"));
+        /// Fraction of the tilt acceleration limit kept in reserve for the envelope [0-1).
+        acc_reserve_norm: f64 = 0.2, number("-", Range::closed(0.0, 0.95).max_excl());
+        /// G_lead - G_act beyond which the arm is expected to accelerate at its limit.
+        lead_threshold_g: f64 = 0.1, number("G", Range::closed(0.001, 10.0));
+        /// Steady flight before the deviation returns to true alignment (inf: never).
+        return_after_s: f64 = f64::INFINITY, number("s", Range::at_least(0.0).inf("never"));
+        /// Rate of the return to true alignment (the CAZ study tilted its subjects at 0.4 deg/s).
+        return_rate_deg_s: f64 = 0.3, number("deg/s", Range::closed(0.001, 100.0));
+        /// How much faster the deviation is restored than returned.
+        restore_factor: f64 = 10.0, number("-", Range::closed(1.0, 1000.0));
     }
 }
 
@@ -265,42 +169,28 @@ impl CohamSmooth {
 impl Filter for CohamSmooth {
     type State = CohamSmoothState;
 
-    fn try_build(config: &CueConfig, dt_s: f64) -> Result<Self, ConfigError> {
-        let c = &config.coham_smooth;
+    type Config<'a> = &'a CohamSmoothConfig;
+
+    fn try_build(c: &CohamSmoothConfig, cx: &BuildContext<'_>) -> Result<Self, ConfigError> {
+        c.validate()?;
+        let dt_s = cx.dt_s;
         let coham = Coham::try_build_section(&c.coham, "coham_smooth", dt_s)?;
-        let w = positive(
+        let (w, nominal, guard) = (
             c.soft_clamp_width_norm,
-            "coham_smooth.soft_clamp_width_norm",
-        )?;
-        if w > 1.0 {
-            return Err(ConfigError::OutOfRange(
-                "coham_smooth.soft_clamp_width_norm",
-            ));
-        }
-        let nominal = finite(c.nominal_margin_deg, "coham_smooth.nominal_margin_deg")?;
-        let guard = finite(c.guard_margin_deg, "coham_smooth.guard_margin_deg")?;
+            c.nominal_margin_deg,
+            c.guard_margin_deg,
+        );
         // Margins must leave a tube: the CAZ table's narrowest half-width bounds them.
-        let caz_min_deg = config.caz.min_half_width_deg();
-        if !(nominal >= 0.0 && nominal < caz_min_deg) {
+        let caz_min_deg = cx.caz.min_half_width_deg();
+        if nominal >= caz_min_deg {
             return Err(ConfigError::OutOfRange("coham_smooth.nominal_margin_deg"));
         }
-        if !(guard >= 0.0 && guard < caz_min_deg) {
+        if guard >= caz_min_deg {
             return Err(ConfigError::OutOfRange("coham_smooth.guard_margin_deg"));
         }
-        let reserve = finite(c.acc_reserve_norm, "coham_smooth.acc_reserve_norm")?;
-        if !(0.0..0.95).contains(&reserve) {
-            return Err(ConfigError::OutOfRange("coham_smooth.acc_reserve_norm"));
-        }
-        let lead_threshold_g = positive(c.lead_threshold_g, "coham_smooth.lead_threshold_g")?;
-        if c.return_after_s.is_nan() || !(c.return_after_s >= 0.0) {
-            return Err(ConfigError::OutOfRange("coham_smooth.return_after_s"));
-        }
-        let return_rate = positive(c.return_rate_deg_s, "coham_smooth.return_rate_deg_s")?;
-        let restore = positive(c.restore_factor, "coham_smooth.restore_factor")?;
-        if restore < 1.0 {
-            return Err(ConfigError::OutOfRange("coham_smooth.restore_factor"));
-        }
-        let p = &config.platform;
+        let (reserve, lead_threshold_g) = (c.acc_reserve_norm, c.lead_threshold_g);
+        let (return_rate, restore) = (c.return_rate_deg_s, c.restore_factor);
+        let p = cx.platform;
         let approach = p.tilt_limiter(dt_s, 1.0 - reserve)?;
         // The return factor moves the baseline deviation (the narrowest CAZ less the nominal
         // margin) at return_rate deg/s.
@@ -321,7 +211,7 @@ impl Filter for CohamSmooth {
             deviation_lp,
             sat_w: w,
             // G_act below g_low only where the scaling's floor is (the landing is then needed).
-            sat_w_low: if config.g_scale.y_min() < c.coham.g_low_g {
+            sat_w_low: if cx.g_scale.y_min() < c.coham.g_low_g {
                 w
             } else {
                 0.0
@@ -334,7 +224,7 @@ impl Filter for CohamSmooth {
                 reserve,
                 lead_threshold_g,
                 true,
-                super::guard::theta_range_of(config),
+                super::guard::theta_range_of(cx),
                 dt_s,
             ),
             lead_threshold_g,
@@ -410,12 +300,19 @@ impl Filter for CohamSmooth {
 mod tests {
     use super::*;
 
-    fn built() -> CohamSmooth {
-        let cfg = CueConfig {
-            filter: super::super::FilterKind::CohamSmooth,
-            ..CueConfig::default()
+    fn build(c: &CohamSmoothConfig) -> Result<CohamSmooth, ConfigError> {
+        let cx = BuildContext {
+            dt_s: 0.01,
+            platform: &crate::platform::PlatformConfig::DEFAULT,
+            caz: &crate::caz::CazConfig::default(),
+            g_scale: &crate::gscale::default_table(),
+            stick_law: &crate::stick::default_table(),
         };
-        CohamSmooth::try_build(&cfg, 0.01).unwrap()
+        CohamSmooth::try_build(c, &cx)
+    }
+
+    fn built() -> CohamSmooth {
+        build(&CohamSmoothConfig::DEFAULT).unwrap()
     }
 
     fn slope_jump(f: &CohamSmooth, x: f64) -> f64 {
@@ -455,12 +352,9 @@ mod tests {
 
     #[test]
     fn with_a_baseline_below_g_low_the_baseline_end_lands_too() {
-        let mut cfg = CueConfig {
-            filter: super::super::FilterKind::CohamSmooth,
-            ..CueConfig::default()
-        };
-        cfg.coham_smooth.coham.g_low_g = 1.5;
-        let f = CohamSmooth::try_build(&cfg, 0.01).unwrap();
+        let mut c = CohamSmoothConfig::DEFAULT;
+        c.coham.g_low_g = 1.5;
+        let f = build(&c).unwrap();
         for x in [0.3, 0.5, 0.51, 0.9, 1.0, 1.1] {
             assert!(slope_jump(&f, x) < 1e-5, "slope jumps at {x}");
         }

@@ -54,11 +54,11 @@ pub struct TubeGuard {
 
 /// The range of the true alignment angle a configuration can produce [rad]: from the G scaling's
 /// lowest simulator G to its highest, on the configured arm ([`theta_range_rad`]).
-pub fn theta_range_of(config: &crate::CueConfig) -> (f64, f64) {
-    let p = &config.platform;
+pub fn theta_range_of(cx: &super::BuildContext<'_>) -> (f64, f64) {
+    let p = cx.platform;
     theta_range_rad(
-        config.g_scale.y_min(),
-        config.g_scale.y_max(),
+        cx.g_scale.y_min(),
+        cx.g_scale.y_max(),
         p.arm_radius_m,
         p.yaw_rate_max_deg_s * RAD_PER_DEG,
     )

@@ -2,11 +2,14 @@
 //! tilt command, between the yaw drive and the tilt drive of [`crate::Cue`].
 //!
 //! Every filter implements [`Filter`], in the style of the idsp blocks: plain-data config ->
-//! `try_build(config, dt_s)` (all validation and discretisation) -> `step(&self, &mut State,
-//! &FilterInput) -> FilterOutput`, which cannot fail and does not allocate, plus `steady` for a
-//! run that starts trimmed. [`AnyFilter`] is the closed set the cueing can run, chosen at run
-//! time by [`FilterKind`]; adding a filter means a module here, a variant in [`filter_set!`]'s
-//! list and its config section in [`crate::CueConfig`].
+//! `try_build(its section(s), &BuildContext)` (all validation and discretisation) ->
+//! `step(&self, &mut State, &FilterInput) -> FilterOutput`, which cannot fail and does not
+//! allocate, plus `steady` for a run that starts trimmed. A filter sees only its own section(s)
+//! and the [`BuildContext`] (the sample time, the platform, the CAZ, the arm's two tables), never
+//! the whole configuration. [`AnyFilter`] is the closed set the cueing can run, chosen at run
+//! time by [`FilterKind`]; adding a filter means a module here, a line in [`filter_set!`]'s list
+//! and, if it has one, its config section in [`crate::CueConfig`] and [`Sections`]
+//! (docs/extending.md).
 //!
 //! | filter | module | what it does |
 //! |---|---|---|
@@ -26,9 +29,40 @@ pub use coham_smooth::{CohamSmooth, CohamSmoothConfig, CohamSmoothState};
 pub use predictive::{Predictive, PredictiveConfig, PredictiveState};
 pub use rocketman::RocketMan;
 
+use crate::caz::CazConfig;
 use crate::error::ConfigError;
 use crate::limiter::LimiterState;
-use crate::CueConfig;
+use crate::platform::PlatformConfig;
+use crate::schema::Choice;
+use crate::table::Table;
+
+/// What a filter is built with besides its own section(s): the sample time, the platform it
+/// drives, the CAZ and the two tables of the arm's half (a filter with a forecast replays them).
+#[derive(Clone, Copy, Debug)]
+pub struct BuildContext<'a> {
+    /// Sample time [s].
+    pub dt_s: f64,
+    /// The centrifuge (the tilt drive's limits, the arm's radius and yaw limits).
+    pub platform: &'a PlatformConfig,
+    /// The CAZ table.
+    pub caz: &'a CazConfig,
+    /// Calc Gact's table.
+    pub g_scale: &'a Table,
+    /// Calc G-lead's stick law.
+    pub stick_law: &'a Table,
+}
+
+/// The filters' own config sections; each filter's line in [`filter_set!`] names the ones it is
+/// built from (what [`crate::CueConfig::filter_sections`] hands over).
+#[derive(Clone, Copy, Debug)]
+pub struct Sections<'a> {
+    /// `[coham]`.
+    pub coham: &'a CohamConfig,
+    /// `[coham_smooth]`.
+    pub coham_smooth: &'a CohamSmoothConfig,
+    /// `[predictive]`.
+    pub predictive: &'a PredictiveConfig,
+}
 
 /// What a filter sees each sample, SI units. Everything here is known exactly at the sample:
 /// the screened input, the arm's state after its own drive stepped, and the cabin's state
@@ -89,8 +123,13 @@ pub trait Filter: Sized {
     /// Its state, with physical meaning, copied into and out of [`crate::CueState`].
     type State: Copy;
 
-    /// Validate the filter's section(s) of `config` and build for `dt_s`.
-    fn try_build(config: &CueConfig, dt_s: f64) -> Result<Self, ConfigError>;
+    /// The config section(s) it is built from (`()` for none, a reference to its section, or a
+    /// tuple of references when it is built on another filter).
+    type Config<'a>;
+
+    /// Validate its section(s) and build for the context (all single-field ranges are checked
+    /// against their declarations; what `try_build` adds are the rules between fields).
+    fn try_build(config: Self::Config<'_>, cx: &BuildContext<'_>) -> Result<Self, ConfigError>;
 
     /// Equilibrium for a constant input: the state, and the command at rest.
     fn steady(&self, input: &FilterInput) -> (Self::State, f64);
@@ -100,9 +139,14 @@ pub trait Filter: Sized {
 }
 
 /// Declares [`FilterKind`], [`AnyFilter`] and [`AnyFilterState`] from one list of
-/// `Variant(Type, "name", "doc")`, so the set of filters is written once.
+/// `Variant(Type, "name", [sections], "doc")`, so the set of filters is written once; `sections`
+/// are the fields of [`Sections`] the filter is built from, in the order of its
+/// [`Filter::Config`].
 macro_rules! filter_set {
-    ($($variant:ident($ty:ty, $name:literal, $doc:literal)),+ $(,)?) => {
+    (@sections $s:ident, []) => { () };
+    (@sections $s:ident, [$one:ident]) => { $s.$one };
+    (@sections $s:ident, [$($sec:ident),+]) => { ($($s.$sec),+) };
+    ($($variant:ident($ty:ty, $name:literal, [$($sec:ident),*], $doc:literal)),+ $(,)?) => {
         /// Which filter the cueing runs.
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         #[repr(u8)]
@@ -140,6 +184,16 @@ macro_rules! filter_set {
             }
         }
 
+        impl Choice for FilterKind {
+            const NAMES: &'static [&'static str] = &[$($name),+];
+            fn index(self) -> usize {
+                self as usize
+            }
+            fn from_index(index: usize) -> Option<Self> {
+                FilterKind::from_index(index)
+            }
+        }
+
         /// A built filter of any kind. (As large as the largest filter: no heap in the core, so
         /// no boxing; a host allocates one fixed-size instance.)
         #[derive(Clone, Copy, Debug, PartialEq)]
@@ -156,10 +210,16 @@ macro_rules! filter_set {
         }
 
         impl AnyFilter {
-            /// Build the filter `config.filter` names.
-            pub fn try_build(config: &CueConfig, dt_s: f64) -> Result<Self, ConfigError> {
-                Ok(match config.filter {
-                    $(FilterKind::$variant => AnyFilter::$variant(<$ty>::try_build(config, dt_s)?),)+
+            /// Build the filter `kind` from its sections and the context.
+            pub fn try_build(
+                kind: FilterKind,
+                sections: &Sections<'_>,
+                cx: &BuildContext<'_>,
+            ) -> Result<Self, ConfigError> {
+                Ok(match kind {
+                    $(FilterKind::$variant => AnyFilter::$variant(
+                        <$ty>::try_build(filter_set!(@sections sections, [$($sec),*]), cx)?
+                    ),)+
                 })
             }
 
@@ -197,10 +257,10 @@ macro_rules! filter_set {
 }
 
 filter_set! {
-    RocketMan(RocketMan, "rocketman", "Conventional cueing: the cabin follows the true alignment angle."),
-    Coham(Coham, "coham", "COHAM: lead, then lag, the true angle within the Coherent Alignment Zone (the paper)."),
-    CohamSmooth(CohamSmooth, "coham-smooth", "COHAM with a smooth lookup and drive-aware shaping that keeps the cabin inside the CAZ."),
-    Predictive(Predictive, "predictive", "Receding-horizon optimisation of the cabin path on a forecast of the true angle."),
+    RocketMan(RocketMan, "rocketman", [], "Conventional cueing: the cabin follows the true alignment angle."),
+    Coham(Coham, "coham", [coham], "COHAM: lead, then lag, the true angle within the Coherent Alignment Zone (the paper)."),
+    CohamSmooth(CohamSmooth, "coham-smooth", [coham_smooth], "COHAM with a smooth lookup and drive-aware shaping that keeps the cabin inside the CAZ."),
+    Predictive(Predictive, "predictive", [predictive, coham_smooth], "Receding-horizon optimisation of the cabin path on a forecast of the true angle."),
 }
 
 #[cfg(test)]

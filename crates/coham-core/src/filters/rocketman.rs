@@ -1,8 +1,7 @@
 //! Conventional "Rocket Man" cueing (paper, "Calc True Coordination"): cabin = `theta_true`.
 
-use super::{Filter, FilterInput, FilterOutput};
+use super::{BuildContext, Filter, FilterInput, FilterOutput};
 use crate::error::ConfigError;
-use crate::CueConfig;
 
 /// Rocket Man: no parameters, no state.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -11,7 +10,9 @@ pub struct RocketMan;
 impl Filter for RocketMan {
     type State = ();
 
-    fn try_build(_config: &CueConfig, _dt_s: f64) -> Result<Self, ConfigError> {
+    type Config<'a> = ();
+
+    fn try_build(_config: (), _cx: &BuildContext<'_>) -> Result<Self, ConfigError> {
         Ok(RocketMan)
     }
 

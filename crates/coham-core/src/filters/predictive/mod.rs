@@ -21,13 +21,13 @@
 pub mod forecast;
 pub mod qp;
 
-use super::coham_smooth::{CohamSmooth, CohamSmoothState};
+use super::coham_smooth::{CohamSmooth, CohamSmoothConfig, CohamSmoothState};
 use super::guard::TubeGuard;
-use super::{Filter, FilterInput, FilterOutput};
-use crate::error::{finite, positive, ConfigError};
+use super::{BuildContext, Filter, FilterInput, FilterOutput};
+use crate::error::ConfigError;
 use crate::flags;
-use crate::schema::{number, Visitor};
-use crate::{CueConfig, DEG_PER_RAD, RAD_PER_DEG};
+use crate::ranges::Range;
+use crate::{DEG_PER_RAD, RAD_PER_DEG};
 use forecast::{ForecastParams, ForecastState, Forecaster};
 use qp::{Iterates, Outcome, Problem, Settings, Weights, Workspace, MAX_KNOTS};
 
@@ -38,202 +38,46 @@ const MAX_KNOT_SPACING_S: f64 = 0.2;
 /// 10 ms sample.
 const MAX_ITERATIONS: f64 = 100.0;
 
-/// `predictive` parameters (section `[predictive]`; it also uses `[coham_smooth]` for its
-/// preferred deviation, guard and fallback, and `[caz]`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PredictiveConfig {
-    /// Planning horizon [s].
-    pub horizon_s: f64,
-    /// Knots over the horizon (2 to 40, spaced between one sample and 0.2 s) [-].
-    pub knots: f64,
-    /// Time between replans [s] (at least one sample).
-    pub replan_s: f64,
-    /// Natural frequency of the aircraft's `Nz` response to the stick [rad/s].
-    pub aircraft_natural_freq_rad_s: f64,
-    /// Damping of that response [-].
-    pub aircraft_damping: f64,
-    /// How far ahead the stick's trend is extrapolated [s].
-    pub stick_lead_s: f64,
-    /// Time constant of the stick-rate filter [s].
-    pub stick_rate_tau_s: f64,
-    /// Time constant of the `Nz`-rate filter [s].
-    pub nz_rate_tau_s: f64,
-    /// Weight of the squared cross-coupled product `(Omega theta_dot)^2` [-].
-    pub rate_weight: f64,
-    /// Weight of its peak over the horizon [-].
-    pub peak_weight: f64,
-    /// Weight of the squared cabin acceleration [-].
-    pub acc_weight: f64,
-    /// Weight of the squared distance from the preferred deviation [-].
-    pub deviation_weight: f64,
-    /// The same at the end of the horizon [-].
-    pub terminal_weight: f64,
-    /// The plan keeps this far inside the CAZ [deg].
-    pub tube_margin_deg: f64,
-    /// Fraction of the tilt acceleration limit the plan leaves unused [-].
-    pub acc_reserve_norm: f64,
-    /// Solver iteration cap per replan (1 to 100) [-].
-    pub max_iterations: f64,
-}
-
-impl Default for PredictiveConfig {
-    /// The forecast's model as measured for the JSBSim F-16 (docs/filters.md); the weights, the
-    /// margin and the reserve chosen by a search on the corpus of realistic logs
+crate::section! {
+    /// `predictive` parameters (section `[predictive]`; it is built on `coham-smooth`, whose
+    /// section `[coham_smooth]` gives its preferred deviation, guard and fallback, and uses
+    /// `[caz]`). The forecast's model as measured for the JSBSim F-16 (docs/filters.md); the
+    /// weights, the margin and the reserve chosen by a search on the corpus of realistic logs
     /// (docs/filters.md, "How the defaults were chosen").
-    fn default() -> Self {
-        PredictiveConfig {
-            horizon_s: 2.4,
-            knots: 24.0,
-            replan_s: 0.05,
-            aircraft_natural_freq_rad_s: 4.0,
-            aircraft_damping: 0.8,
-            stick_lead_s: 0.5,
-            stick_rate_tau_s: 0.2,
-            nz_rate_tau_s: 0.05,
-            rate_weight: 0.4,
-            peak_weight: 1.2,
-            acc_weight: 0.0002,
-            deviation_weight: 13.0,
-            terminal_weight: 24.0,
-            tube_margin_deg: 0.1,
-            acc_reserve_norm: 0.06,
-            max_iterations: 40.0,
-        }
-    }
-}
-
-impl PredictiveConfig {
-    /// The schema of section `[predictive]`.
-    pub fn visit<V: Visitor>(&mut self, v: &mut V) -> Result<(), V::Error> {
-        const S: &str = "predictive";
-        number(
-            v,
-            S,
-            "horizon_s",
-            "s",
-            "Planning horizon.",
-            &mut self.horizon_s,
-        )?;
-        number(
-            v,
-            S,
-            "knots",
-            "-",
-            "Knots over the horizon (2-40; horizon_s / knots from one sample to 0.2 s).",
-            &mut self.knots,
-        )?;
-        number(
-            v,
-            S,
-            "replan_s",
-            "s",
-            "Time between replans (at least one sample).",
-            &mut self.replan_s,
-        )?;
-        number(
-            v,
-            S,
-            "aircraft_natural_freq_rad_s",
-            "rad/s",
-            "Natural frequency of the aircraft's Nz response to the stick (forecast model).",
-            &mut self.aircraft_natural_freq_rad_s,
-        )?;
-        number(
-            v,
-            S,
-            "aircraft_damping",
-            "-",
-            "Damping of the aircraft's Nz response (forecast model).",
-            &mut self.aircraft_damping,
-        )?;
-        number(
-            v,
-            S,
-            "stick_lead_s",
-            "s",
-            "How far ahead the stick's trend is extrapolated.",
-            &mut self.stick_lead_s,
-        )?;
-        number(
-            v,
-            S,
-            "stick_rate_tau_s",
-            "s",
-            "Time constant of the stick-rate filter.",
-            &mut self.stick_rate_tau_s,
-        )?;
-        number(
-            v,
-            S,
-            "nz_rate_tau_s",
-            "s",
-            "Time constant of the Nz-rate filter.",
-            &mut self.nz_rate_tau_s,
-        )?;
-        number(
-            v,
-            S,
-            "rate_weight",
-            "-",
-            "Weight of the squared cross-coupled product.",
-            &mut self.rate_weight,
-        )?;
-        number(
-            v,
-            S,
-            "peak_weight",
-            "-",
-            "Weight of the peak cross-coupled product over the horizon.",
-            &mut self.peak_weight,
-        )?;
-        number(
-            v,
-            S,
-            "acc_weight",
-            "-",
-            "Weight of the squared cabin acceleration.",
-            &mut self.acc_weight,
-        )?;
-        number(
-            v,
-            S,
-            "deviation_weight",
-            "-",
-            "Weight of the squared distance from the preferred (coham-smooth) deviation.",
-            &mut self.deviation_weight,
-        )?;
-        number(
-            v,
-            S,
-            "terminal_weight",
-            "-",
-            "Weight of that distance at the end of the horizon.",
-            &mut self.terminal_weight,
-        )?;
-        number(
-            v,
-            S,
-            "tube_margin_deg",
-            "deg",
-            "The plan keeps this far inside the CAZ.",
-            &mut self.tube_margin_deg,
-        )?;
-        number(
-            v,
-            S,
-            "acc_reserve_norm",
-            "-",
-            "Fraction of the tilt acceleration limit the plan leaves unused [0-1).",
-            &mut self.acc_reserve_norm,
-        )?;
-        number(
-            v,
-            S,
-            "max_iterations",
-            "-",
-            "Solver iteration cap per replan (1-100).",
-            &mut self.max_iterations,
-        )
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct PredictiveConfig in ["predictive"] {
+        /// Planning horizon.
+        horizon_s: f64 = 2.4, number("s", Range::closed(0.1, 8.0).and("knots at most 0.2 s and at least dt_s apart"));
+        /// Knots over the horizon (2-40; horizon_s / knots from one sample to 0.2 s).
+        knots: f64 = 24.0, number("-", Range::closed(2.0, 40.0).whole().and("at most 0.2 s and at least dt_s apart"));
+        /// Time between replans (at least one sample).
+        replan_s: f64 = 0.05, number("s", Range::at_least(0.001).and("at most the horizon less one knot spacing"));
+        /// Natural frequency of the aircraft's Nz response to the stick (forecast model).
+        aircraft_natural_freq_rad_s: f64 = 4.0, number("rad/s", Range::closed(0.1, 100.0));
+        /// Damping of the aircraft's Nz response (forecast model).
+        aircraft_damping: f64 = 0.8, number("-", Range::closed(0.05, 10.0));
+        /// How far ahead the stick's trend is extrapolated.
+        stick_lead_s: f64 = 0.5, number("s", Range::closed(0.0, 5.0));
+        /// Time constant of the stick-rate filter.
+        stick_rate_tau_s: f64 = 0.2, number("s", Range::closed(0.001, 10.0));
+        /// Time constant of the Nz-rate filter.
+        nz_rate_tau_s: f64 = 0.05, number("s", Range::closed(0.001, 10.0));
+        /// Weight of the squared cross-coupled product.
+        rate_weight: f64 = 0.4, number("-", Range::closed(0.0, 1e6).and("rate, acc and deviation weights not all 0"));
+        /// Weight of the peak cross-coupled product over the horizon.
+        peak_weight: f64 = 1.2, number("-", Range::closed(0.0, 1e6));
+        /// Weight of the squared cabin acceleration.
+        acc_weight: f64 = 0.0002, number("-", Range::closed(0.0, 1e6));
+        /// Weight of the squared distance from the preferred (coham-smooth) deviation.
+        deviation_weight: f64 = 13.0, number("-", Range::closed(0.0, 1e6));
+        /// Weight of that distance at the end of the horizon.
+        terminal_weight: f64 = 24.0, number("-", Range::closed(0.0, 1e6));
+        /// The plan keeps this far inside the CAZ.
+        tube_margin_deg: f64 = 0.1, number("deg", Range::closed(0.0, 45.0).max_excl().and("below the narrowest CAZ half-width"));
+        /// Fraction of the tilt acceleration limit the plan leaves unused [0-1).
+        acc_reserve_norm: f64 = 0.06, number("-", Range::closed(0.0, 0.95).max_excl());
+        /// Solver iteration cap per replan (1-100).
+        max_iterations: f64 = 40.0, number("-", Range::closed(1.0, MAX_ITERATIONS).whole());
     }
 }
 
@@ -385,19 +229,17 @@ impl Predictive {
 impl Filter for Predictive {
     type State = PredictiveState;
 
-    fn try_build(config: &CueConfig, dt_s: f64) -> Result<Self, ConfigError> {
-        let c = &config.predictive;
-        let smooth = CohamSmooth::try_build(config, dt_s)?;
-        let horizon_s = positive(c.horizon_s, "predictive.horizon_s")?;
-        if horizon_s > 10.0 {
-            return Err(ConfigError::OutOfRange("predictive.horizon_s"));
-        }
-        let knots = finite(c.knots, "predictive.knots")?;
-        if !(2.0..=MAX_KNOTS as f64).contains(&knots) || libm::trunc(knots) != knots {
-            return Err(ConfigError::OutOfRange("predictive.knots"));
-        }
-        let knots = knots as usize;
-        let h_s = horizon_s / knots as f64;
+    type Config<'a> = (&'a PredictiveConfig, &'a CohamSmoothConfig);
+
+    fn try_build(
+        (c, s): (&PredictiveConfig, &CohamSmoothConfig),
+        cx: &BuildContext<'_>,
+    ) -> Result<Self, ConfigError> {
+        c.validate()?;
+        let dt_s = cx.dt_s;
+        let smooth = CohamSmooth::try_build(s, cx)?;
+        let knots = c.knots as usize;
+        let h_s = c.horizon_s / knots as f64;
         // The tube holds at the knots only: between them the cabin's quadratic path departs
         // from the forecast by about |a - theta_true''| h^2 / 8, 0.1 deg at 0.2 s.
         if h_s > MAX_KNOT_SPACING_S {
@@ -406,79 +248,44 @@ impl Filter for Predictive {
         if h_s < dt_s * (1.0 - 1e-9) {
             return Err(ConfigError::Inconsistent("predictive.knots"));
         }
-        let replan_s = positive(c.replan_s, "predictive.replan_s")?;
-        if replan_s > h_s * (knots as f64 - 1.0) {
+        if c.replan_s > h_s * (knots as f64 - 1.0) {
             return Err(ConfigError::OutOfRange("predictive.replan_s"));
         }
-        let wn = positive(
-            c.aircraft_natural_freq_rad_s,
-            "predictive.aircraft_natural_freq_rad_s",
-        )?;
-        if wn > 100.0 {
-            return Err(ConfigError::OutOfRange(
-                "predictive.aircraft_natural_freq_rad_s",
-            ));
-        }
-        let zeta = positive(c.aircraft_damping, "predictive.aircraft_damping")?;
-        if zeta > 10.0 {
-            return Err(ConfigError::OutOfRange("predictive.aircraft_damping"));
-        }
-        let lead = finite(c.stick_lead_s, "predictive.stick_lead_s")?;
-        if !(0.0..=5.0).contains(&lead) {
-            return Err(ConfigError::OutOfRange("predictive.stick_lead_s"));
-        }
-        let tau_stick = positive(c.stick_rate_tau_s, "predictive.stick_rate_tau_s")?;
-        let tau_nz = positive(c.nz_rate_tau_s, "predictive.nz_rate_tau_s")?;
-        let weight = |x: f64, field: &'static str| -> Result<f64, ConfigError> {
-            if finite(x, field)? >= 0.0 && x <= 1e6 {
-                Ok(x)
-            } else {
-                Err(ConfigError::OutOfRange(field))
-            }
-        };
         let weights = Weights {
-            rate: weight(c.rate_weight, "predictive.rate_weight")?,
-            peak: weight(c.peak_weight, "predictive.peak_weight")?,
-            acc: weight(c.acc_weight, "predictive.acc_weight")?,
-            deviation: weight(c.deviation_weight, "predictive.deviation_weight")?,
-            terminal: weight(c.terminal_weight, "predictive.terminal_weight")?,
+            rate: c.rate_weight,
+            peak: c.peak_weight,
+            acc: c.acc_weight,
+            deviation: c.deviation_weight,
+            terminal: c.terminal_weight,
             tube_linear: TUBE_LINEAR,
             tube_quadratic: TUBE_QUADRATIC,
         };
         if weights.rate + weights.acc + weights.deviation == 0.0 {
             return Err(ConfigError::Inconsistent("predictive.rate_weight"));
         }
-        let margin = finite(c.tube_margin_deg, "predictive.tube_margin_deg")?;
-        if !(0.0..config.caz.min_half_width_deg()).contains(&margin) {
+        let margin = c.tube_margin_deg;
+        if margin >= cx.caz.min_half_width_deg() {
             return Err(ConfigError::OutOfRange("predictive.tube_margin_deg"));
         }
-        let reserve = finite(c.acc_reserve_norm, "predictive.acc_reserve_norm")?;
-        if !(0.0..0.95).contains(&reserve) {
-            return Err(ConfigError::OutOfRange("predictive.acc_reserve_norm"));
-        }
-        let iters = finite(c.max_iterations, "predictive.max_iterations")?;
-        if !(1.0..=MAX_ITERATIONS).contains(&iters) || libm::trunc(iters) != iters {
-            return Err(ConfigError::OutOfRange("predictive.max_iterations"));
-        }
-        let p = &config.platform;
-        let caz = config.caz.try_build()?;
+        let (reserve, iters, replan_s) = (c.acc_reserve_norm, c.max_iterations, c.replan_s);
+        let p = cx.platform;
+        let caz = cx.caz.try_build()?;
         let forecaster = Forecaster::new(
             &ForecastParams {
                 knots,
                 h_s,
-                wn_rad_s: wn,
-                zeta,
-                stick_lead_s: lead,
-                nz_rate_tau_s: tau_nz,
-                stick_rate_tau_s: tau_stick,
+                wn_rad_s: c.aircraft_natural_freq_rad_s,
+                zeta: c.aircraft_damping,
+                stick_lead_s: c.stick_lead_s,
+                nz_rate_tau_s: c.nz_rate_tau_s,
+                stick_rate_tau_s: c.stick_rate_tau_s,
             },
             p,
-            config.g_scale,
-            config.stick_law,
+            *cx.g_scale,
+            *cx.stick_law,
             caz,
             dt_s,
         )?;
-        let s = &config.coham_smooth;
         Ok(Predictive {
             smooth,
             guard: TubeGuard::new(
@@ -487,7 +294,7 @@ impl Filter for Predictive {
                 reserve,
                 s.lead_threshold_g,
                 false,
-                super::guard::theta_range_of(config),
+                super::guard::theta_range_of(cx),
                 dt_s,
             ),
             forecaster,
