@@ -391,6 +391,134 @@ fn any_config() -> impl Strategy<Value = (CueConfig, f64)> {
         )
 }
 
+/// The property both strategies test: finite outputs, and the drives never leave their limits.
+fn keeps_every_limit(cfg: &CueConfig, dt: f64, inputs: &[CueInput]) -> Result<(), TestCaseError> {
+    let c = Cue::try_build(&cfg, dt);
+    prop_assume!(c.is_ok(), "refused: {:?}", c.err());
+    let c = c.unwrap();
+    let p = cfg.platform;
+    let slack = 1.0 + 1e-9;
+    let mut st = CueState::trimmed(&c, inputs[0]);
+    let mut omega_dot_prev = st.yaw.v;
+    for i in inputs {
+        let o = c.step(&mut st, *i);
+        let fields: Vec<f64> = COLUMNS.iter().map(|c| (c.get)(&o)).collect();
+        prop_assert!(
+            fields.iter().all(|x| x.is_finite()),
+            "non-finite output {:?}",
+            o
+        );
+        let th = o.theta_cabin_rad * DEG_PER_RAD;
+        prop_assert!(
+            th >= p.tilt_min_deg - 1e-9 && th <= p.tilt_max_deg + 1e-9,
+            "tilt {th}"
+        );
+        prop_assert!(o.cabin_rate_rad_s.abs() <= p.tilt_rate_max_deg_s * RAD_PER_DEG * slack);
+        prop_assert!(
+            o.cabin_acc_rad_s2.abs() <= p.tilt_acc_max_deg_s2 * RAD_PER_DEG * slack,
+            "{}: tilt acc {} > {}",
+            cfg.filter.name(),
+            o.cabin_acc_rad_s2 * DEG_PER_RAD,
+            p.tilt_acc_max_deg_s2
+        );
+        prop_assert!(o.omega_centrifuge_rad_s <= p.yaw_rate_max_deg_s * RAD_PER_DEG * slack);
+        prop_assert!(
+            o.omega_dot_centrifuge_rad_s2.abs() <= p.yaw_acc_max_deg_s2 * RAD_PER_DEG * slack
+        );
+        let jerk = (o.omega_dot_centrifuge_rad_s2 - omega_dot_prev) / dt;
+        prop_assert!(
+            jerk.abs() <= p.yaw_jerk_max_deg_s3 * RAD_PER_DEG * slack,
+            "yaw jerk {}",
+            jerk * DEG_PER_RAD
+        );
+        omega_dot_prev = o.omega_dot_centrifuge_rad_s2;
+    }
+    Ok(())
+}
+
+/// The number fields of the schema with their declared ranges, in schema order.
+fn declared_numbers() -> Vec<(String, coham_core::ranges::Range)> {
+    let mut out = Vec::new();
+    coham_core::config::fields(|f| {
+        if let coham_core::config::Field::Number(n) = f {
+            out.push((format!("{}.{}", n.section, n.name), n.range));
+        }
+    });
+    out
+}
+
+/// A value of `r` for a uniform draw `u` in [0, 1): its bounds (or their nearest accepted
+/// neighbours) and `inf` where accepted at the ends, log-uniform inside over a wide positive
+/// range, uniform otherwise; whole numbers rounded.
+fn value_in(r: &coham_core::ranges::Range, u: f64) -> f64 {
+    let lo = if r.min_inclusive {
+        r.min
+    } else {
+        r.min + (r.min.abs() * 1e-12).max(1e-12)
+    };
+    let hi_finite = if r.max.is_finite() {
+        r.max
+    } else {
+        lo.abs().max(1.0) * 1e3
+    };
+    let hi = if r.max_inclusive || !r.max.is_finite() {
+        hi_finite
+    } else {
+        hi_finite - (hi_finite.abs() * 1e-12).max(1e-12)
+    };
+    let v = if u < 0.1 {
+        lo
+    } else if u >= 0.9 {
+        if !r.inf_means.is_empty() && u >= 0.95 {
+            f64::INFINITY
+        } else {
+            hi
+        }
+    } else {
+        let t = (u - 0.1) / 0.8;
+        if lo > 0.0 && hi / lo > 100.0 {
+            (lo.ln() + t * (hi.ln() - lo.ln())).exp().clamp(lo, hi)
+        } else {
+            lo + t * (hi - lo)
+        }
+    };
+    if r.whole && v.is_finite() {
+        v.round().clamp(r.min, r.max)
+    } else {
+        v
+    }
+}
+
+/// A configuration with one to six number fields, any of the schema's, redrawn from their
+/// declared ranges (the others at their defaults), any filter, any sample time the core
+/// accepts: every declaration drives it, so a new field is tested the day it is declared.
+fn any_declared_config() -> impl Strategy<Value = (CueConfig, f64)> {
+    let n = declared_numbers().len();
+    (
+        proptest::collection::vec((0..n, 0.0f64..1.0), 1..=6),
+        0usize..FilterKind::ALL.len(),
+        prop_oneof![Just(0.001), Just(0.01), Just(0.02), 0.0005f64..0.05],
+    )
+        .prop_map(|(draws, filter, dt)| {
+            let fields = declared_numbers();
+            let mut cfg = CueConfig {
+                filter: FilterKind::ALL[filter],
+                ..CueConfig::default()
+            };
+            for (i, u) in draws {
+                let (name, range) = &fields[i];
+                let v = value_in(range, u);
+                coham_core::config::by_name(
+                    &mut cfg,
+                    name,
+                    coham_core::config::Access::SetNumber(v),
+                )
+                .unwrap();
+            }
+            (cfg, dt)
+        })
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
 
@@ -400,27 +528,17 @@ proptest! {
     #[test]
     fn every_valid_config_keeps_every_limit((cfg, dt) in any_config(),
                                            inputs in proptest::collection::vec(any_input(), 1..300)) {
-        let c = Cue::try_build(&cfg, dt);
-        prop_assume!(c.is_ok(), "refused: {:?}", c.err());
-        let c = c.unwrap();
-        let p = cfg.platform;
-        let slack = 1.0 + 1e-9;
-        let mut st = CueState::trimmed(&c, inputs[0]);
-        let mut omega_dot_prev = st.yaw.v;
-        for i in &inputs {
-            let o = c.step(&mut st, *i);
-            let fields: Vec<f64> = COLUMNS.iter().map(|c| (c.get)(&o)).collect();
-            prop_assert!(fields.iter().all(|x| x.is_finite()), "non-finite output {:?}", o);
-            let th = o.theta_cabin_rad * DEG_PER_RAD;
-            prop_assert!(th >= p.tilt_min_deg - 1e-9 && th <= p.tilt_max_deg + 1e-9, "tilt {th}");
-            prop_assert!(o.cabin_rate_rad_s.abs() <= p.tilt_rate_max_deg_s * RAD_PER_DEG * slack);
-            prop_assert!(o.cabin_acc_rad_s2.abs() <= p.tilt_acc_max_deg_s2 * RAD_PER_DEG * slack,
-                "{}: tilt acc {} > {}", cfg.filter.name(), o.cabin_acc_rad_s2 * DEG_PER_RAD, p.tilt_acc_max_deg_s2);
-            prop_assert!(o.omega_centrifuge_rad_s <= p.yaw_rate_max_deg_s * RAD_PER_DEG * slack);
-            prop_assert!(o.omega_dot_centrifuge_rad_s2.abs() <= p.yaw_acc_max_deg_s2 * RAD_PER_DEG * slack);
-            let jerk = (o.omega_dot_centrifuge_rad_s2 - omega_dot_prev) / dt;
-            prop_assert!(jerk.abs() <= p.yaw_jerk_max_deg_s3 * RAD_PER_DEG * slack, "yaw jerk {}", jerk * DEG_PER_RAD);
-            omega_dot_prev = o.omega_dot_centrifuge_rad_s2;
-        }
+        keeps_every_limit(&cfg, dt, &inputs)?;
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 160, max_global_rejects: 4096, ..ProptestConfig::default() })]
+
+    /// The same property over configurations drawn from the schema's declared ranges.
+    #[test]
+    fn every_declared_range_keeps_every_limit((cfg, dt) in any_declared_config(),
+                                              inputs in proptest::collection::vec(any_input(), 1..200)) {
+        keeps_every_limit(&cfg, dt, &inputs)?;
     }
 }
