@@ -393,7 +393,7 @@ fn any_config() -> impl Strategy<Value = (CueConfig, f64)> {
 
 /// The property both strategies test: finite outputs, and the drives never leave their limits.
 fn keeps_every_limit(cfg: &CueConfig, dt: f64, inputs: &[CueInput]) -> Result<(), TestCaseError> {
-    let c = Cue::try_build(&cfg, dt);
+    let c = Cue::try_build(cfg, dt);
     prop_assume!(c.is_ok(), "refused: {:?}", c.err());
     let c = c.unwrap();
     let p = cfg.platform;
