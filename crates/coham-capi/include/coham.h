@@ -12,6 +12,134 @@
 #include <stdlib.h>
 
 /*
+ One output sample, SI units (the core's `CueOutput`, declared once with its columns in
+ coham-core's columns.rs). Rates and accelerations are backward differences over `dt_s`.
+ */
+typedef struct CueOutput {
+  /*
+   simulator G asked for by Calc Gact [G].
+   */
+  double g_demand_g;
+  /*
+   radial G the arm achieves, sqrt(1 + (a_R/g)^2): the paper's G_act [G].
+   */
+  double g_act_g;
+  /*
+   total G-level with tangential acceleration, GIA/g [G].
+   */
+  double g_sim_g;
+  /*
+   centrifuge yaw rate Omega [rad/s].
+   */
+  double omega_centrifuge_rad_s;
+  /*
+   centrifuge yaw acceleration dOmega/dt [rad/s^2].
+   */
+  double omega_dot_centrifuge_rad_s2;
+  /*
+   true alignment angle atan(a_R/g) [rad]; column `theta_true_deg` [deg].
+   */
+  double theta_true_rad;
+  /*
+   the filter's command, before the tilt follower [rad]; column `theta_cmd_deg` [deg].
+   */
+  double theta_cmd_rad;
+  /*
+   cabin tilt sent to the platform (within its limits) [rad]; column `theta_cabin_deg` [deg].
+   */
+  double theta_cabin_rad;
+  /*
+   theta_cabin - theta_true (+ = tilted further than the GIA) [rad]; column `mismatch_deg` [deg].
+   */
+  double mismatch_rad;
+  /*
+   cabin tilt rate [rad/s]; column `cabin_rate_deg_s` [deg/s].
+   */
+  double cabin_rate_rad_s;
+  /*
+   cabin tilt acceleration [rad/s^2]; column `cabin_acc_deg_s2` [deg/s^2].
+   */
+  double cabin_acc_rad_s2;
+  /*
+   atan(a_t / sqrt(a_R^2 + g^2)): sideways for pitch tilt, fore-aft for roll [rad]; column `a_t_misalignment_deg` [deg].
+   */
+  double a_t_misalignment_rad;
+  /*
+   Holly's head angular acceleration about the tilt axis [rad/s^2]; column `alpha_x_deg_s2` [deg/s^2].
+   */
+  double alpha_x_rad_s2;
+  /*
+   Holly's head angular acceleration, y [rad/s^2]; column `alpha_y_deg_s2` [deg/s^2].
+   */
+  double alpha_y_rad_s2;
+  /*
+   Holly's head angular acceleration, z [rad/s^2]; column `alpha_z_deg_s2` [deg/s^2].
+   */
+  double alpha_z_rad_s2;
+  /*
+   the cross-coupled product Omega*theta_dot (rad/s x deg/s) [rad/s^2]; column `coriolis_deg_s2` [deg/s^2].
+   */
+  double coriolis_rad_s2;
+  /*
+   G_lead: the simulator G the stick asks for [G].
+   */
+  double g_lead_g;
+  /*
+   COHAM's G_maxunf = max(G_act, G_lead, floor) [G].
+   */
+  double g_max_unf_g;
+  /*
+   COHAM's G_max = LP2(G_maxunf) [G].
+   */
+  double g_max_filt_g;
+  /*
+   the commanded deviation theta_cmd - theta_true (COHAM: U_COHAM) [rad]; column `u_cmd_deg` [deg].
+   */
+  double u_cmd_rad;
+  /*
+   CAZ half-width at G_act [rad]; column `caz_deg` [deg].
+   */
+  double caz_rad;
+  /*
+   head angular velocity, x (forward), in the rotating centrifuge (docs/physics.md §6) [rad/s].
+   */
+  double omega_head_x_rad_s;
+  /*
+   head angular velocity, y (left) [rad/s].
+   */
+  double omega_head_y_rad_s;
+  /*
+   head angular velocity, z (up) [rad/s].
+   */
+  double omega_head_z_rad_s;
+  /*
+   specific force at the head, x (forward); (0, 0, +g) at rest [m/s^2].
+   */
+  double f_head_x_m_s2;
+  /*
+   specific force at the head, y (left) [m/s^2].
+   */
+  double f_head_y_m_s2;
+  /*
+   specific force at the head, z (up) [m/s^2].
+   */
+  double f_head_z_m_s2;
+  /*
+   aircraft Nz as cued: screened (held during a fault) and conditioned [G].
+   */
+  double nz_cued_g;
+  /*
+   pitch stick force as cued: screened and conditioned [lbf].
+   */
+  double stick_pitch_cued_lbf;
+  /*
+   Status bits (coham-core's flags.rs; the README lists them).
+   */
+  uint32_t flags;
+} CueOutput;
+
+
+/*
  64-bit words of opaque storage in a `CohamCue`.
  */
 #define COHAM_CUE_WORDS 4096
@@ -85,137 +213,10 @@ typedef struct CohamCue {
 } CohamCue;
 
 /*
- One output sample, SI units. Rates and accelerations are backward differences over `dt_s`.
- */
-typedef struct CueOutput {
-  /*
-   Simulator G-level asked for by Calc Gact [G].
-   */
-  double g_demand_g;
-  /*
-   Radial G-level the arm achieves, `sqrt(1 + (a_R/g)^2)` [G]: the paper's `G_act`.
-   */
-  double g_act_g;
-  /*
-   Total G-level with tangential acceleration, `GIA / g` [G].
-   */
-  double g_sim_g;
-  /*
-   Centrifuge yaw rate [rad/s].
-   */
-  double omega_centrifuge_rad_s;
-  /*
-   Centrifuge yaw acceleration [rad/s^2].
-   */
-  double omega_dot_centrifuge_rad_s2;
-  /*
-   True alignment angle `atan(a_R / g)` [rad].
-   */
-  double theta_true_rad;
-  /*
-   Filter command before the tilt follower [rad].
-   */
-  double theta_cmd_rad;
-  /*
-   Cabin tilt sent to the platform [rad].
-   */
-  double theta_cabin_rad;
-  /*
-   `theta_cabin - theta_true` [rad].
-   */
-  double mismatch_rad;
-  /*
-   Cabin tilt rate [rad/s].
-   */
-  double cabin_rate_rad_s;
-  /*
-   Cabin tilt acceleration [rad/s^2].
-   */
-  double cabin_acc_rad_s2;
-  /*
-   Misalignment from tangential acceleration [rad] (sideways for pitch tilt, fore-aft for roll).
-   */
-  double a_t_misalignment_rad;
-  /*
-   Holly's head angular acceleration, x (tilt axis) [rad/s^2].
-   */
-  double alpha_x_rad_s2;
-  /*
-   Holly's head angular acceleration, y [rad/s^2].
-   */
-  double alpha_y_rad_s2;
-  /*
-   Holly's head angular acceleration, z [rad/s^2].
-   */
-  double alpha_z_rad_s2;
-  /*
-   Cross-coupled product `Omega theta_dot` [rad/s^2].
-   */
-  double coriolis_rad_s2;
-  /*
-   `G_lead` from the stick [G].
-   */
-  double g_lead_g;
-  /*
-   COHAM family: `G_maxunf` [G] (others: `G_act`).
-   */
-  double g_max_unf_g;
-  /*
-   COHAM family: `G_max` after LP2 [G] (others: `G_act`).
-   */
-  double g_max_filt_g;
-  /*
-   The filter's commanded deviation `theta_cmd - theta_true` [rad] (COHAM: `U_COHAM`).
-   */
-  double u_cmd_rad;
-  /*
-   CAZ half-width at `G_act` [rad].
-   */
-  double caz_rad;
-  /*
-   Head angular velocity, x (forward) [rad/s] ([`crate::head`]).
-   */
-  double omega_head_x_rad_s;
-  /*
-   Head angular velocity, y (left) [rad/s].
-   */
-  double omega_head_y_rad_s;
-  /*
-   Head angular velocity, z (up) [rad/s].
-   */
-  double omega_head_z_rad_s;
-  /*
-   Specific force at the head, x (forward) [m/s^2] (`(0, 0, +g)` at rest).
-   */
-  double f_head_x_m_s2;
-  /*
-   Specific force at the head, y (left) [m/s^2].
-   */
-  double f_head_y_m_s2;
-  /*
-   Specific force at the head, z (up) [m/s^2].
-   */
-  double f_head_z_m_s2;
-  /*
-   Aircraft `Nz` as the cueing used it [G]: screened (the last valid sample during a fault,
-   the safe one after the hold) and conditioned ([`crate::conditioning`]).
-   */
-  double nz_cued_g;
-  /*
-   Pitch stick force as the cueing used it [lbf] (screened and conditioned).
-   */
-  double stick_pitch_cued_lbf;
-  /*
-   [`crate::flags`] bits.
-   */
-  uint32_t flags;
-} CueOutput;
-
-/*
  One output sample, SI units: the core's `CueOutput` itself (its fields are documented there
  and in the README's column table; `flags` holds the status bits).
  */
-typedef struct CueOutput CohamOutput;
+typedef CueOutput CohamOutput;
 
 
 

@@ -918,32 +918,31 @@ fn theta_true_from_g_rad(g_level_g: f64) -> f64 {
     kin::theta_true_from_g_rad(g_level_g)
 }
 
-/// Six same-length input columns (`omega_x..z`, `f_x..z`), named in errors.
+/// Six same-length input columns (`omega_x..z`, `f_x..z`), named in errors as the core's
+/// head-motion columns are.
 fn motion_inputs<'a>(cols: [&'a PyReadonlyArray1<'_, f64>; 6]) -> PyResult<[&'a [f64]; 6]> {
-    const NAMES: [&str; 6] = [
-        "omega_head_x_rad_s",
-        "omega_head_y_rad_s",
-        "omega_head_z_rad_s",
-        "f_head_x_m_s2",
-        "f_head_y_m_s2",
-        "f_head_z_m_s2",
-    ];
+    let names: Vec<&str> = COLUMNS
+        .iter()
+        .map(|c| c.name)
+        .filter(|n| n.starts_with("omega_head_") || n.starts_with("f_head_"))
+        .collect();
+    debug_assert_eq!(names.len(), 6, "the core declares six head-motion columns");
     let mut out: [&[f64]; 6] = [&[]; 6];
     for (i, c) in cols.iter().enumerate() {
         out[i] = c.as_slice()?;
         if out[i].len() != out[0].len() {
             return Err(PyValueError::new_err(format!(
                 "{} has {} samples, {} has {}",
-                NAMES[i],
+                names[i],
                 out[i].len(),
-                NAMES[0],
+                names[0],
                 out[0].len()
             )));
         }
         if let Some(j) = out[i].iter().position(|v| !v.is_finite()) {
             return Err(PyValueError::new_err(format!(
                 "{}: non-finite value at sample {j}",
-                NAMES[i]
+                names[i]
             )));
         }
     }

@@ -12,18 +12,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from coham import _core
 from coham.errors import InputError
 
 G0_M_S2 = 9.80665
-#: The head-motion columns (a generic head-motion file has these and ``t_s``).
-HEAD_COLUMNS = (
-    "omega_head_x_rad_s",
-    "omega_head_y_rad_s",
-    "omega_head_z_rad_s",
-    "f_head_x_m_s2",
-    "f_head_y_m_s2",
-    "f_head_z_m_s2",
-)
+#: The head-motion columns (a generic head-motion file has these and ``t_s``): the core's own,
+#: in its order (x, y, z of the angular velocity, then of the specific force).
+HEAD_COLUMNS = tuple(c for c in _core.OUTPUT_COLUMNS if c.startswith(("omega_head_", "f_head_")))
 #: The run columns the head motion is computed from.
 RUN_COLUMNS = (
     "theta_cabin_deg",
