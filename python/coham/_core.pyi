@@ -21,6 +21,12 @@ __all__ = [
     "omega_for_g_rad_s",
     "theta_true_from_g_rad",
     "observer_block",
+    "linear_canal",
+    "cabin_motion",
+    "CANAL_TAU_LONG_S",
+    "CANAL_TAU_SHORT_S",
+    "CANAL_TAU_ADAPT_S",
+    "CANAL_THRESHOLD_DEG_S",
     "svc_block",
     "format_csv",
     "Cueing",
@@ -60,6 +66,10 @@ def config_ranges() -> list[dict[str, Any]]:
     ``min_inclusive``, ``max``, ``max_inclusive``, ``inf_means``, ``whole``, ``and``, ``text``."""
 
 OUTPUT_COLUMNS: list[str]
+CANAL_TAU_LONG_S: list[float]
+CANAL_TAU_SHORT_S: float
+CANAL_TAU_ADAPT_S: float
+CANAL_THRESHOLD_DEG_S: list[float]
 
 def conditioning_info(config: dict[str, Any], dt_s: float) -> dict[str, Any]:
     """``active``, ``nz_cutoff_hz``, ``stick_cutoff_hz`` [Hz] (as applied) and ``nz_lag_s``,
@@ -136,6 +146,30 @@ def solve_horizon(
     problem: dict[str, Any], max_iterations: int = 40, tolerance: float = 1e-9
 ) -> dict[str, Any]:
     """Solve one horizon problem (a dict as ``predictive_trace`` gives) with the core's solver."""
+
+def linear_canal(
+    omega_rad_s: npt.NDArray[np.float64],
+    dt_s: float,
+    tau_long_s: float,
+    tau_short_s: float = ...,
+    tau_adapt_s: float = ...,
+    adapted: bool = True,
+) -> npt.NDArray[np.float64]:
+    """The linear canal of Telban & Cardullo over an array of angular velocity [rad/s] about one
+    head axis; ``adapted``: settled on the first sample."""
+
+def cabin_motion(
+    theta_rad: npt.NDArray[np.float64],
+    theta_dot_rad_s: npt.NDArray[np.float64],
+    theta_ddot_rad_s2: npt.NDArray[np.float64],
+    omega_rad_s: npt.NDArray[np.float64],
+    omega_dot_rad_s2: npt.NDArray[np.float64],
+    radius_m: float,
+    head_offset_m: float = 0.0,
+    tilt_axis: str = "pitch",
+) -> dict[str, npt.NDArray[np.float64]]:
+    """Holly's accelerations, the cross-coupled product, the head's motion, the cross-coupled
+    terms alone in head axes and the true vertical in head axes, by the core's functions."""
 
 def observer_block(
     dt_s: float,

@@ -116,6 +116,14 @@ pub fn head_motion_sc(
     }
 }
 
+/// The true vertical ("up") as a unit vector in head axes for a cabin tilt `theta_rad`
+/// (in the cabin frame K it is `(0, -sin(theta), cos(theta))`).
+#[inline]
+pub fn up_in_head(axis: TiltAxis, theta_rad: f64) -> [f64; 3] {
+    let (s, c) = sincos(theta_rad);
+    cabin_to_head(axis, [0.0, -s, c])
+}
+
 /// Holly's `[alpha_x, alpha_y, alpha_z]` ([`crate::holly::head_angular_acc_rad_s2`]) in head
 /// axes: the time derivative of [`HeadMotion::omega_rad_s`].
 #[inline]

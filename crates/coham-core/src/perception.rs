@@ -1,9 +1,10 @@
-//! What the pilot perceives: two nonlinear vestibular models that take the head's angular
-//! velocity `omega` [rad/s] and specific force `f` [m/s^2] in head axes (x forward, y left,
-//! z up; `f = (0, 0, +g)` at rest, see [`crate::head`]) and run per sample without allocating.
-//! The linear canal model (Telban & Cardullo) is in Python (`coham.perception.canal`). Every
+//! What the pilot perceives: the vestibular models that take the head's angular velocity
+//! `omega` [rad/s] and specific force `f` [m/s^2] in head axes (x forward, y left, z up;
+//! `f = (0, 0, +g)` at rest, see [`crate::head`]) and run per sample without allocating. Every
 //! parameter and equation is traced in `docs/perception.md`.
 //!
+//! - [`LinearCanal`]: the semicircular canals of Telban & Cardullo (2005), linear, per axis,
+//!   with Benson's thresholds ([`CANAL_THRESHOLD_DEG_S`]); `coham.perception.canal` runs it.
 //! - [`Observer`]: the observer model of spatial orientation (Merfeld et al. 1993; Merfeld &
 //!   Zupan 2002; parameters of Rader, Oman & Merfeld 2009): perceived angular velocity,
 //!   perceived "up" (the gravity estimate) and perceived linear acceleration.
@@ -52,6 +53,86 @@ fn dot(a: V3, b: V3) -> f64 {
 #[inline]
 fn norm(a: V3) -> f64 {
     sqrt(dot(a, a))
+}
+
+/// Long time constants of the linear canals per head axis (x roll, y pitch, z yaw) [s]
+/// (Telban & Cardullo 2005).
+pub const CANAL_TAU_LONG_S: [f64; 3] = [6.1, 5.3, 10.2];
+/// Short time constant of the linear canals [s] (Telban & Cardullo 2005).
+pub const CANAL_TAU_SHORT_S: f64 = 0.1;
+/// Adaptation time constant of the linear canals [s] (Telban & Cardullo 2005).
+pub const CANAL_TAU_ADAPT_S: f64 = 30.0;
+/// Detection thresholds of perceived rotation per head axis (x roll, y pitch, z yaw) [deg/s]
+/// (Benson, Hutt & Brown 1989, as tabulated by Telban & Cardullo 2005).
+pub const CANAL_THRESHOLD_DEG_S: [f64; 3] = [2.04, 2.07, 1.5];
+
+/// One semicircular canal of Telban & Cardullo (2005), linear:
+/// `omega_perceived / omega = tau_L tau_a s^2 / ((tau_L s + 1)(tau_S s + 1)(tau_a s + 1))`,
+/// discretised by the bilinear (Tustin) transform at the sample time. It runs as the cascade
+/// of its three first-order factors `tau_L s / (tau_L s + 1)`, `tau_a s / (tau_a s + 1)` and
+/// `1 / (tau_S s + 1)`, each discretised alike (the bilinear transform of a product is the
+/// product of the transforms, so this is the same filter as `scipy.signal.bilinear` of the
+/// cubic run by `scipy.signal.lfilter`, and better conditioned: the cubic's direct form loses
+/// about 7 digits at 1 kHz, where its three poles crowd at `z = 1`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearCanal {
+    /// Per section `(b0, b1, a1)`: `y = b0 x + z`, `z' = b1 x - a1 y`.
+    sections: [[f64; 3]; 3],
+}
+
+/// The state of a [`LinearCanal`]: one delay per section.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct LinearCanalState {
+    /// The sections' delays (transposed direct form II).
+    pub z: [f64; 3],
+}
+
+impl LinearCanal {
+    /// The canal with long, short and adaptation time constants [s] at sample time `dt_s` [s].
+    /// With `s = K (1 - q) / (1 + q)`, `q = z^-1`, `K = 2 / dt`: `tau s / (tau s + 1)` is
+    /// `c (1 - q) / (1 + a1 q)` and `1 / (tau s + 1)` is `d (1 + q) / (1 + a1 q)`, with
+    /// `c = tau K / (tau K + 1)`, `d = 1 / (tau K + 1)`, `a1 = (1 - tau K) / (1 + tau K)`.
+    pub fn new(tau_long_s: f64, tau_short_s: f64, tau_adapt_s: f64, dt_s: f64) -> Self {
+        let k = 2.0 / dt_s;
+        let high_pass = |tau: f64| {
+            let tk = tau * k;
+            let c = tk / (tk + 1.0);
+            [c, -c, (1.0 - tk) / (1.0 + tk)]
+        };
+        let low_pass = |tau: f64| {
+            let tk = tau * k;
+            let d = 1.0 / (tk + 1.0);
+            [d, d, (1.0 - tk) / (1.0 + tk)]
+        };
+        LinearCanal {
+            sections: [
+                high_pass(tau_long_s),
+                high_pass(tau_adapt_s),
+                low_pass(tau_short_s),
+            ],
+        }
+    }
+
+    /// The state settled on a constant input `x0` (a run that starts after the pilot has sat at
+    /// its baseline long enough: the output is then 0 throughout for a constant input). The
+    /// first high-pass holds the input; the sections after it see 0.
+    pub fn adapted(&self, x0: f64) -> LinearCanalState {
+        LinearCanalState {
+            z: [-self.sections[0][0] * x0, 0.0, 0.0],
+        }
+    }
+
+    /// One sample: the perceived angular velocity for the input `x` [rad/s].
+    #[inline]
+    pub fn step(&self, st: &mut LinearCanalState, x: f64) -> f64 {
+        let mut u = x;
+        for ([b0, b1, a1], z) in self.sections.iter().zip(st.z.iter_mut()) {
+            let y = b0 * u + *z;
+            *z = b1 * u - a1 * y;
+            u = y;
+        }
+        u
+    }
 }
 
 /// Number of forward-Euler sub-steps for a sample time (at least 1).

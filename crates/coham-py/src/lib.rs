@@ -995,6 +995,155 @@ fn put3<'py>(
     Ok(())
 }
 
+/// The linear canal of Telban & Cardullo (`perception::LinearCanal`) over an array of angular
+/// velocity [rad/s] about one head axis; `adapted`: settled on the first sample.
+#[pyfunction]
+#[pyo3(signature = (omega_rad_s, dt_s, tau_long_s, tau_short_s = per::CANAL_TAU_SHORT_S, tau_adapt_s = per::CANAL_TAU_ADAPT_S, adapted = true))]
+fn linear_canal<'py>(
+    py: Python<'py>,
+    omega_rad_s: PyReadonlyArray1<'py, f64>,
+    dt_s: f64,
+    tau_long_s: f64,
+    tau_short_s: f64,
+    tau_adapt_s: f64,
+    adapted: bool,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    check_dt(dt_s)?;
+    for (name, tau) in [
+        ("tau_long_s", tau_long_s),
+        ("tau_short_s", tau_short_s),
+        ("tau_adapt_s", tau_adapt_s),
+    ] {
+        if !(tau.is_finite() && tau > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "{name}: expected a finite time constant > 0 s, got {tau}"
+            )));
+        }
+    }
+    let x = omega_rad_s.as_slice()?;
+    let canal = per::LinearCanal::new(tau_long_s, tau_short_s, tau_adapt_s, dt_s);
+    let y = py.detach(|| {
+        let mut st = match (adapted, x.first()) {
+            (true, Some(&x0)) => canal.adapted(x0),
+            _ => per::LinearCanalState::default(),
+        };
+        x.iter()
+            .map(|&v| canal.step(&mut st, v))
+            .collect::<Vec<f64>>()
+    });
+    Ok(y.into_pyarray(py))
+}
+
+/// The cabin's and the head's motion for a cabin path (angle, rate, acceleration [rad, rad/s,
+/// rad/s^2]) on an arm turning at `omega_rad_s` (`omega_dot_rad_s2`), computed by the core's own
+/// functions (those of every cueing sample): Holly's `alpha_*_rad_s2`, `coriolis_rad_s2`, the
+/// head-frame `omega_head_*_rad_s` and `f_head_*_m_s2`, Holly's cross-coupled (Coriolis) terms
+/// alone in head axes `cross_coupled_head_*_rad_s2`, and the true vertical in head axes `up_*`.
+#[pyfunction]
+#[pyo3(signature = (theta_rad, theta_dot_rad_s, theta_ddot_rad_s2, omega_rad_s, omega_dot_rad_s2, radius_m, head_offset_m = 0.0, tilt_axis = "pitch"))]
+#[allow(clippy::too_many_arguments)]
+fn cabin_motion<'py>(
+    py: Python<'py>,
+    theta_rad: PyReadonlyArray1<'py, f64>,
+    theta_dot_rad_s: PyReadonlyArray1<'py, f64>,
+    theta_ddot_rad_s2: PyReadonlyArray1<'py, f64>,
+    omega_rad_s: PyReadonlyArray1<'py, f64>,
+    omega_dot_rad_s2: PyReadonlyArray1<'py, f64>,
+    radius_m: f64,
+    head_offset_m: f64,
+    tilt_axis: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    use coham_core::{head, holly, TiltAxis};
+    let axis = match tilt_axis {
+        "pitch" => TiltAxis::Pitch,
+        "roll" => TiltAxis::Roll,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "platform.tilt_axis: expected pitch or roll, got {other:?}"
+            )))
+        }
+    };
+    let names = [
+        "theta_rad",
+        "theta_dot_rad_s",
+        "theta_ddot_rad_s2",
+        "omega_rad_s",
+        "omega_dot_rad_s2",
+    ];
+    let cols = [
+        theta_rad.as_slice()?,
+        theta_dot_rad_s.as_slice()?,
+        theta_ddot_rad_s2.as_slice()?,
+        omega_rad_s.as_slice()?,
+        omega_dot_rad_s2.as_slice()?,
+    ];
+    let n = cols[0].len();
+    for (name, c) in names.iter().zip(cols) {
+        if c.len() != n {
+            return Err(PyValueError::new_err(format!(
+                "{name} has {} samples, theta_rad has {n}",
+                c.len()
+            )));
+        }
+    }
+    const KEYS: [&str; 16] = [
+        "alpha_x_rad_s2",
+        "alpha_y_rad_s2",
+        "alpha_z_rad_s2",
+        "coriolis_rad_s2",
+        "omega_head_x_rad_s",
+        "omega_head_y_rad_s",
+        "omega_head_z_rad_s",
+        "f_head_x_m_s2",
+        "f_head_y_m_s2",
+        "f_head_z_m_s2",
+        "cross_coupled_head_x_rad_s2",
+        "cross_coupled_head_y_rad_s2",
+        "cross_coupled_head_z_rad_s2",
+        "up_x",
+        "up_y",
+        "up_z",
+    ];
+    let out = py.detach(|| {
+        let mut out: Vec<Vec<f64>> = (0..16).map(|_| Vec::with_capacity(n)).collect();
+        for i in 0..n {
+            let [th, thd, thdd, om, omd] = cols.map(|c| c[i]);
+            let alpha = holly::head_angular_acc_rad_s2(th, thd, thdd, om, omd);
+            let hm = head::head_motion(axis, radius_m, head_offset_m, th, thd, thdd, om, omd);
+            let cc =
+                head::holly_to_head(axis, holly::head_angular_acc_rad_s2(th, thd, 0.0, om, 0.0));
+            let up = head::up_in_head(axis, th);
+            let row = [
+                alpha[0],
+                alpha[1],
+                alpha[2],
+                holly::cross_coupling_rad_s2(om, thd),
+                hm.omega_rad_s[0],
+                hm.omega_rad_s[1],
+                hm.omega_rad_s[2],
+                hm.f_m_s2[0],
+                hm.f_m_s2[1],
+                hm.f_m_s2[2],
+                cc[0],
+                cc[1],
+                cc[2],
+                up[0],
+                up[1],
+                up[2],
+            ];
+            for (col, v) in out.iter_mut().zip(row) {
+                col.push(v);
+            }
+        }
+        out
+    });
+    let d = PyDict::new(py);
+    for (key, col) in KEYS.iter().zip(out) {
+        d.set_item(*key, col.into_pyarray(py))?;
+    }
+    Ok(d)
+}
+
 /// The observer model of spatial orientation over whole arrays, settled on the first sample.
 #[pyfunction]
 #[pyo3(signature = (dt_s, wx, wy, wz, fx, fy, fz, params = None))]
@@ -1213,6 +1362,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(omega_for_g_rad_s, m)?)?;
     m.add_function(wrap_pyfunction!(theta_true_from_g_rad, m)?)?;
     m.add_function(wrap_pyfunction!(observer_block, m)?)?;
+    m.add_function(wrap_pyfunction!(linear_canal, m)?)?;
+    m.add_function(wrap_pyfunction!(cabin_motion, m)?)?;
+    m.add("CANAL_TAU_LONG_S", per::CANAL_TAU_LONG_S.to_vec())?;
+    m.add("CANAL_TAU_SHORT_S", per::CANAL_TAU_SHORT_S)?;
+    m.add("CANAL_TAU_ADAPT_S", per::CANAL_TAU_ADAPT_S)?;
+    m.add("CANAL_THRESHOLD_DEG_S", per::CANAL_THRESHOLD_DEG_S.to_vec())?;
     m.add_function(wrap_pyfunction!(svc_block, m)?)?;
     m.add_class::<Cueing>()?;
     m.add(

@@ -23,10 +23,12 @@ import numpy as np
 import pandas as pd
 from scipy import sparse
 
+from coham import _core
 from coham.cueing import output_columns
 from coham.errors import ConfigError, InputError
 from coham.io import INPUT_COLUMNS
 from coham.logs import uniform_dt_s
+from coham.perception.head import HEAD_COLUMNS
 
 #: Columns :func:`solve_bound` needs in a cued run.
 REQUIRED_COLUMNS: tuple[str, ...] = (
@@ -404,16 +406,21 @@ def within_tolerance(viol: dict[str, float], lim: TiltLimits) -> bool:
     )
 
 
-def path_frame(run: pd.DataFrame, theta_deg: np.ndarray) -> pd.DataFrame:
-    """A cued run's columns for the cabin path ``theta_deg`` [deg], computed as the core does.
+def path_frame(
+    run: pd.DataFrame, theta_deg: np.ndarray, platform: Mapping[str, object] | None = None
+) -> pd.DataFrame:
+    """A cued run's columns for the cabin path ``theta_deg`` [deg], computed by the core.
 
     Copies the arm's columns of ``run`` (``t_s``, ``nz_g``, ``stick_pitch_lbf``, ``g_demand_g``,
     ``g_act_g``, ``g_sim_g``, ``omega_centrifuge_rad_s``, ``omega_dot_centrifuge_rad_s2``,
     ``theta_true_deg``, ``a_t_misalignment_deg``, ``g_lead_g``: those present) and recomputes the
     cabin's: ``theta_cmd_deg = theta_cabin_deg = theta``, ``mismatch_deg``, ``cabin_rate_deg_s``,
-    ``cabin_acc_deg_s2`` (backward differences, at rest at sample 0), Holly's
-    ``alpha_x/y/z_deg_s2``, ``coriolis_deg_s2`` (``Omega [rad/s] * theta_dot [deg/s]``),
-    ``u_cmd_deg = theta - theta_true`` and ``status_flags = 0`` (uint32). Filter-specific columns
+    ``cabin_acc_deg_s2`` (backward differences, at rest at sample 0), and from the core's own
+    functions (``_core.cabin_motion``) Holly's ``alpha_x/y/z_deg_s2``, ``coriolis_deg_s2``
+    (``Omega [rad/s] * theta_dot [deg/s]``) and the head's motion (``omega_head_*``,
+    ``f_head_*``) on ``platform`` (``arm_radius_m``, ``head_offset_m``, ``tilt_axis``; Desdemona's
+    4 m, 0 m and pitch where absent); ``u_cmd_deg = theta - theta_true`` and ``status_flags = 0``
+    (uint32). Filter-specific columns
     (``g_max_unf_g``, ``g_max_filt_g``, ``u_coham_deg``) are not carried over.
     """
     t = run["t_s"].to_numpy(dtype=float)
@@ -424,21 +431,29 @@ def path_frame(run: pd.DataFrame, theta_deg: np.ndarray) -> pd.DataFrame:
     om_dot = run["omega_dot_centrifuge_rad_s2"].to_numpy(dtype=float)
     v = np.concatenate(([0.0], np.diff(th) / dt))
     a = np.concatenate(([0.0], np.diff(v) / dt))
-    th_rad = np.radians(th)
-    v_rad = np.radians(v)
-    s, c = np.sin(th_rad), np.cos(th_rad)
-    cross = om * v_rad
+    # Holly's accelerations, the cross-coupled product and the head's motion from the core's own
+    # functions (those of every cueing sample), on the run's platform.
+    p = platform or {}
+    m = _core.cabin_motion(
+        np.radians(th),
+        np.radians(v),
+        np.radians(a),
+        np.ascontiguousarray(om),
+        np.ascontiguousarray(om_dot),
+        float(p.get("arm_radius_m", 4.0)),
+        float(p.get("head_offset_m", 0.0)),
+        str(p.get("tilt_axis", "pitch")),
+    )
     computed = {
         "theta_cmd_deg": th,
         "theta_cabin_deg": th,
         "mismatch_deg": th - th_true,
         "cabin_rate_deg_s": v,
         "cabin_acc_deg_s2": a,
-        "alpha_x_deg_s2": a,
-        "alpha_y_deg_s2": np.degrees(cross * c + om_dot * s),
-        "alpha_z_deg_s2": np.degrees(-cross * s + om_dot * c),
-        "coriolis_deg_s2": om * v,
+        **{f"alpha_{x}_deg_s2": np.degrees(m[f"alpha_{x}_rad_s2"]) for x in "xyz"},
+        "coriolis_deg_s2": np.degrees(m["coriolis_rad_s2"]),
         "u_cmd_deg": th - th_true,
+        **{c: m[c] for c in HEAD_COLUMNS},
     }
     # The columns of every filter's run, in file order; not the run's CAZ column (the bound's
     # CAZ is its own argument and may differ from the one the run was cued with).

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import time
 from collections import Counter
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -341,6 +342,19 @@ def certificate_pieces(
     return pieces
 
 
+def _platform_fields(tilt: object) -> dict[str, object]:
+    """The arm radius, head offset and tilt axis of what ``tilt`` names (a preset, a mapping or a
+    platform config), for the path's head-frame columns; what it lacks is left to the defaults."""
+    if isinstance(tilt, str):
+        from coham.config import default_config
+
+        tilt = default_config(tilt).platform
+    keys = ("arm_radius_m", "head_offset_m", "tilt_axis")
+    if isinstance(tilt, Mapping):
+        return {k: tilt[k] for k in keys if k in tilt}
+    return {k: getattr(tilt, k) for k in keys if hasattr(tilt, k)}
+
+
 def solve_bound(
     run: pd.DataFrame,
     objective: str = "peak-rate",
@@ -522,7 +536,7 @@ def solve_bound(
         y, seg_recs, widen_used = _path_pass(st, segments, kind, measure_name, widen, peak_rel_tol, look_n)
         widen = max(widen_used)
     theta = rd.theta_true_deg + y
-    path = path_frame(run, theta)
+    path = path_frame(run, theta, _platform_fields(tilt))
     vals = measure_values(path, objective)
 
     # The certificate: free-start optima of a partition of the log, for the final tube.

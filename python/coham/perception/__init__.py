@@ -147,7 +147,7 @@ def perceive_run(
     run: pd.DataFrame, meta: dict[str, Any] | None, model: str = "all"
 ) -> tuple[pd.DataFrame, str]:
     """Perception of one filter's cueing run; returns the perceived columns and where the head
-    motion came from (the run's core columns, or computed in Python from its columns)."""
+    motion came from (the run's core columns, or computed by the core from its columns)."""
     motion, source = head_columns(run, meta)
     axis = str(platform_of(meta).get("tilt_axis", "pitch"))
     return perceive_motion(motion, model, run=run.reset_index(drop=True), tilt_axis=axis), source

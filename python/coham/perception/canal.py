@@ -4,26 +4,30 @@
 
 with the long time constant tau_L = 6.1 s (roll, x), 5.3 s (pitch, y), 10.2 s (yaw, z), the
 short one tau_S = 0.1 s and adaptation tau_a = 30 s. Discretised by the bilinear (Tustin)
-transform and run with :func:`scipy.signal.lfilter`, starting adapted to the first sample (a
-run starts after the pilot has sat at its baseline long enough).
+transform and run in the core (``perception::LinearCanal``, the filter
+:func:`scipy.signal.lfilter` runs on :func:`scipy.signal.bilinear`'s coefficients), starting
+adapted to the first sample (a run starts after the pilot has sat at its baseline long enough).
 
 Thresholds (Benson, Hutt & Brown 1989, as tabulated by Telban & Cardullo 2005): yaw 1.5,
-roll 2.04, pitch 2.07 deg/s.
+roll 2.04, pitch 2.07 deg/s. The parameters are the core's (``perception::CANAL_*``).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy import integrate, signal
+from scipy import integrate
+
+from coham import _core
+from coham.perception.head import check_tilt_axis
 
 #: Long time constants per head axis (x roll, y pitch, z yaw) [s] (Telban & Cardullo 2005).
-TAU_LONG_S = (6.1, 5.3, 10.2)
+TAU_LONG_S = tuple(_core.CANAL_TAU_LONG_S)
 #: Short time constant [s].
-TAU_SHORT_S = 0.1
+TAU_SHORT_S = _core.CANAL_TAU_SHORT_S
 #: Adaptation time constant [s].
-TAU_ADAPT_S = 30.0
+TAU_ADAPT_S = _core.CANAL_TAU_ADAPT_S
 #: Detection thresholds per head axis (x roll, y pitch, z yaw) [deg/s] (Benson et al. 1989).
-THRESHOLD_DEG_S = (2.04, 2.07, 1.5)
+THRESHOLD_DEG_S = tuple(_core.CANAL_THRESHOLD_DEG_S)
 
 
 def transfer(tau_long_s: float, tau_short_s: float = TAU_SHORT_S, tau_adapt_s: float = TAU_ADAPT_S):
@@ -36,13 +40,8 @@ def transfer(tau_long_s: float, tau_short_s: float = TAU_SHORT_S, tau_adapt_s: f
 def canal(omega_rad_s: np.ndarray, dt_s: float, tau_long_s: float, adapted: bool = True) -> np.ndarray:
     """Perceived angular velocity [rad/s] about one axis (``adapted``: the state starts in
     equilibrium with the first sample, so a constant input gives 0 throughout)."""
-    x = np.asarray(omega_rad_s, dtype=float)
-    if x.size == 0:
-        return x.copy()
-    b, a = signal.bilinear(*transfer(tau_long_s), fs=1.0 / dt_s)
-    zi = signal.lfilter_zi(b, a) * x[0] if adapted else np.zeros(len(a) - 1)
-    y, _ = signal.lfilter(b, a, x, zi=zi)
-    return y
+    x = np.ascontiguousarray(omega_rad_s, dtype=float)
+    return _core.linear_canal(x, dt_s, tau_long_s, TAU_SHORT_S, TAU_ADAPT_S, adapted)
 
 
 def canals(omega_xyz: tuple[np.ndarray, np.ndarray, np.ndarray], dt_s: float, adapted: bool = True):
@@ -56,14 +55,22 @@ def cross_coupled_head_rad_s(
     """The angular velocity that the cross-coupled (Coriolis) head acceleration alone would give,
     in head axes: the integral of Holly's Coriolis terms ``Omega theta_dot (0, cos, -sin)`` (Holly
     frame, docs/physics.md §6), mapped to head axes. Through :func:`canals` this is the perceived
-    rotation about the axes that are not physically tilting (the cross-coupled illusion)."""
-    from coham.perception.head import cabin_to_head
-
-    th = np.asarray(theta_rad, dtype=float)
-    cc = np.asarray(omega_rad_s, dtype=float) * np.asarray(theta_dot_rad_s, dtype=float)
-    holly = (np.zeros_like(th), cc * np.cos(th), -cc * np.sin(th))
-    k = (-holly[0], -holly[1], holly[2])
-    alpha = cabin_to_head(tilt_axis, k)
+    rotation about the axes that are not physically tilting (the cross-coupled illusion). The
+    terms are the core's (``holly`` and ``head``, through ``_core.cabin_motion``)."""
+    th = np.ascontiguousarray(theta_rad, dtype=float)
+    zero = np.zeros_like(th)
+    check_tilt_axis(tilt_axis)
+    m = _core.cabin_motion(
+        th,
+        np.ascontiguousarray(np.broadcast_to(theta_dot_rad_s, th.shape), dtype=float),
+        zero,
+        np.ascontiguousarray(np.broadcast_to(omega_rad_s, th.shape), dtype=float),
+        zero,
+        1.0,
+        0.0,
+        tilt_axis,
+    )
+    alpha = (m[f"cross_coupled_head_{a}_rad_s2"] for a in "xyz")
     return tuple(integrate.cumulative_trapezoid(a, dx=dt_s, initial=0.0) for a in alpha)
 
 

@@ -1,6 +1,6 @@
-"""The head's motion in the rotating centrifuge, from a cueing run's columns: the same
-formulas as the core's ``head`` module (``crates/coham-core/src/head.rs``, docs/physics.md §6),
-vectorised, for runs written before the core had the ``omega_head_*`` / ``f_head_*`` columns.
+"""The head's motion in the rotating centrifuge, from a cueing run's columns, for runs written
+before the core had the ``omega_head_*`` / ``f_head_*`` columns: computed by the core's ``head``
+module itself (``crates/coham-core/src/head.rs``, docs/physics.md §6) over the run's arrays.
 
 Head axes: x forward, y left, z up. Specific force ``f = a - g_vec`` ((0, 0, +g) at rest).
 """
@@ -29,14 +29,15 @@ RUN_COLUMNS = (
 )
 
 
-def cabin_to_head(tilt_axis: str, v: tuple[np.ndarray, np.ndarray, np.ndarray]):
-    """Cabin-frame components to head axes: roll (conventional) H = K; pitch (Rocket Man)
-    ``h_x = k_y``, ``h_y = -k_x``, ``h_z = k_z``."""
-    if tilt_axis == "roll":
-        return v
-    if tilt_axis == "pitch":
-        return (v[1], -v[0], v[2])
-    raise InputError(f"platform.tilt_axis: expected pitch or roll, got {tilt_axis!r}")
+def check_tilt_axis(tilt_axis: str) -> str:
+    """``tilt_axis`` if it is one the core knows (``pitch``, ``roll``), else :class:`InputError`."""
+    if tilt_axis not in ("pitch", "roll"):
+        raise InputError(f"platform.tilt_axis: expected pitch or roll, got {tilt_axis!r}")
+    return tilt_axis
+
+
+def _arrays(*xs, like):
+    return [np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float), like.shape)) for x in xs]
 
 
 def head_motion(
@@ -49,38 +50,30 @@ def head_motion(
     head_offset_m: float = 0.0,
     tilt_axis: str = "pitch",
 ) -> dict[str, np.ndarray]:
-    """``omega_head_*`` [rad/s] and ``f_head_*`` [m/s^2] in head axes (see the module docs)."""
-    th = np.asarray(theta_rad, dtype=float)
-    thd = np.asarray(theta_dot_rad_s, dtype=float)
-    thdd = np.asarray(theta_ddot_rad_s2, dtype=float)
-    om = np.asarray(omega_rad_s, dtype=float)
-    omd = np.asarray(omega_dot_rad_s2, dtype=float)
-    s, c = np.sin(th), np.cos(th)
-    h = float(head_offset_m)
-    w_k = (-thd, -om * s, om * c)
-    rho = radius_m - h * s
-    fa = (
-        omd * rho - 2.0 * om * h * c * thd,
-        om * om * rho + h * (c * thdd - s * thd * thd),
-        G0_M_S2 - h * (s * thdd + c * thd * thd),
+    """``omega_head_*`` [rad/s] and ``f_head_*`` [m/s^2] in head axes (see the module docs),
+    computed by the core's ``head`` module (``_core.cabin_motion``)."""
+    th = np.ascontiguousarray(theta_rad, dtype=float)
+    m = _core.cabin_motion(
+        th,
+        *_arrays(theta_dot_rad_s, theta_ddot_rad_s2, omega_rad_s, omega_dot_rad_s2, like=th),
+        float(radius_m),
+        float(head_offset_m),
+        check_tilt_axis(tilt_axis),
     )
-    f_k = (fa[0], c * fa[1] - s * fa[2], s * fa[1] + c * fa[2])
-    w = cabin_to_head(tilt_axis, w_k)
-    f = cabin_to_head(tilt_axis, f_k)
-    return dict(zip(HEAD_COLUMNS, (*w, *f), strict=True))
+    return {c: m[c] for c in HEAD_COLUMNS}
 
 
 def up_in_head(theta_rad, tilt_axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The true "up" (vertical) as a unit vector in head axes for a cabin tilt."""
-    th = np.asarray(theta_rad, dtype=float)
-    return cabin_to_head(tilt_axis, (np.zeros_like(th), -np.sin(th), np.cos(th)))
+    """The true "up" (vertical) as a unit vector in head axes for a cabin tilt (the core's)."""
+    th = np.ascontiguousarray(theta_rad, dtype=float)
+    zero = np.zeros_like(th)
+    m = _core.cabin_motion(th, zero, zero, zero, zero, 1.0, 0.0, check_tilt_axis(tilt_axis))
+    return (m["up_x"], m["up_y"], m["up_z"])
 
 
 def platform_of(meta: dict[str, Any] | None) -> dict[str, Any]:
     """The run's platform section (arm radius, head offset, tilt axis) from its provenance; the
     core's defaults (Desdemona) for what it lacks."""
-    from coham import _core
-
     p = dict(_core.default_config("desdemona", "coham")["platform"])
     cfg = (meta or {}).get("config") or {}
     p.update({k: v for k, v in (cfg.get("platform") or {}).items() if v is not None})
@@ -109,4 +102,4 @@ def head_columns(run: pd.DataFrame, meta: dict[str, Any] | None) -> tuple[pd.Dat
         str(p.get("tilt_axis", "pitch")),
     )
     out = pd.DataFrame({"t_s": run["t_s"].to_numpy(float), **cols})
-    return out, "computed in Python from the run's cabin and arm columns (coham.perception.head)"
+    return out, "computed by the core from the run's cabin and arm columns (coham.perception.head)"
