@@ -155,43 +155,15 @@ static void replay(const char *dir, const char *file, const char *filter, const 
 
 /* ---- Bit-exact snapshots (testdata/golden/snapshots.csv, written by `make snapshots` from the
  * core): the FNV-1a 64 hash of every output field's little-endian bytes per case and filter,
- * through the C ABI. A field of CohamOutput missing from this table fails the check (add its
- * line). ---- */
+ * through the C ABI. The table of fields comes from the header's X-macro (generated from the
+ * core's one declaration of the columns), so it lists every field of CohamOutput. ---- */
 
+#define COHAM_FIELD_ENTRY(name) {#name, offsetof(CohamOutput, name)},
 static const struct {
     const char *name;
     size_t offset;
-} FIELDS[] = {
-    {"g_demand_g", offsetof(CohamOutput, g_demand_g)},
-    {"g_act_g", offsetof(CohamOutput, g_act_g)},
-    {"g_sim_g", offsetof(CohamOutput, g_sim_g)},
-    {"omega_centrifuge_rad_s", offsetof(CohamOutput, omega_centrifuge_rad_s)},
-    {"omega_dot_centrifuge_rad_s2", offsetof(CohamOutput, omega_dot_centrifuge_rad_s2)},
-    {"theta_true_rad", offsetof(CohamOutput, theta_true_rad)},
-    {"theta_cmd_rad", offsetof(CohamOutput, theta_cmd_rad)},
-    {"theta_cabin_rad", offsetof(CohamOutput, theta_cabin_rad)},
-    {"mismatch_rad", offsetof(CohamOutput, mismatch_rad)},
-    {"cabin_rate_rad_s", offsetof(CohamOutput, cabin_rate_rad_s)},
-    {"cabin_acc_rad_s2", offsetof(CohamOutput, cabin_acc_rad_s2)},
-    {"a_t_misalignment_rad", offsetof(CohamOutput, a_t_misalignment_rad)},
-    {"alpha_x_rad_s2", offsetof(CohamOutput, alpha_x_rad_s2)},
-    {"alpha_y_rad_s2", offsetof(CohamOutput, alpha_y_rad_s2)},
-    {"alpha_z_rad_s2", offsetof(CohamOutput, alpha_z_rad_s2)},
-    {"coriolis_rad_s2", offsetof(CohamOutput, coriolis_rad_s2)},
-    {"g_lead_g", offsetof(CohamOutput, g_lead_g)},
-    {"g_max_unf_g", offsetof(CohamOutput, g_max_unf_g)},
-    {"g_max_filt_g", offsetof(CohamOutput, g_max_filt_g)},
-    {"u_cmd_rad", offsetof(CohamOutput, u_cmd_rad)},
-    {"caz_rad", offsetof(CohamOutput, caz_rad)},
-    {"omega_head_x_rad_s", offsetof(CohamOutput, omega_head_x_rad_s)},
-    {"omega_head_y_rad_s", offsetof(CohamOutput, omega_head_y_rad_s)},
-    {"omega_head_z_rad_s", offsetof(CohamOutput, omega_head_z_rad_s)},
-    {"f_head_x_m_s2", offsetof(CohamOutput, f_head_x_m_s2)},
-    {"f_head_y_m_s2", offsetof(CohamOutput, f_head_y_m_s2)},
-    {"f_head_z_m_s2", offsetof(CohamOutput, f_head_z_m_s2)},
-    {"nz_cued_g", offsetof(CohamOutput, nz_cued_g)},
-    {"stick_pitch_cued_lbf", offsetof(CohamOutput, stick_pitch_cued_lbf)},
-};
+} FIELDS[] = {COHAM_OUTPUT_FIELDS(COHAM_FIELD_ENTRY)};
+#undef COHAM_FIELD_ENTRY
 
 static uint64_t fnv1a(uint64_t h, const unsigned char *p, size_t n) {
     for (size_t i = 0; i < n; i++) {

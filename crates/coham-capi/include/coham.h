@@ -138,6 +138,41 @@ typedef struct CueOutput {
   uint32_t flags;
 } CueOutput;
 
+/*
+ An X-macro over CueOutput's double fields, in order: `COHAM_OUTPUT_FIELDS(X)` expands to
+ `X(g_demand_g) X(g_act_g) ...` (a host's table of fields, without listing them).
+ */
+#define COHAM_OUTPUT_FIELDS(X) \
+  X(g_demand_g) \
+  X(g_act_g) \
+  X(g_sim_g) \
+  X(omega_centrifuge_rad_s) \
+  X(omega_dot_centrifuge_rad_s2) \
+  X(theta_true_rad) \
+  X(theta_cmd_rad) \
+  X(theta_cabin_rad) \
+  X(mismatch_rad) \
+  X(cabin_rate_rad_s) \
+  X(cabin_acc_rad_s2) \
+  X(a_t_misalignment_rad) \
+  X(alpha_x_rad_s2) \
+  X(alpha_y_rad_s2) \
+  X(alpha_z_rad_s2) \
+  X(coriolis_rad_s2) \
+  X(g_lead_g) \
+  X(g_max_unf_g) \
+  X(g_max_filt_g) \
+  X(u_cmd_rad) \
+  X(caz_rad) \
+  X(omega_head_x_rad_s) \
+  X(omega_head_y_rad_s) \
+  X(omega_head_z_rad_s) \
+  X(f_head_x_m_s2) \
+  X(f_head_y_m_s2) \
+  X(f_head_z_m_s2) \
+  X(nz_cued_g) \
+  X(stick_pitch_cued_lbf)
+
 
 /*
  64-bit words of opaque storage in a `CohamCue`.

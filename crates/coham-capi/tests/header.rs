@@ -24,6 +24,13 @@ fn output_struct() -> String {
         );
     }
     out += "  /*\n   Status bits (coham-core's flags.rs; the README lists them).\n   */\n  uint32_t flags;\n} CueOutput;\n";
+    out += "\n/*\n An X-macro over CueOutput's double fields, in order: `COHAM_OUTPUT_FIELDS(X)` expands to\n \
+            `X(g_demand_g) X(g_act_g) ...` (a host's table of fields, without listing them).\n */\n\
+            #define COHAM_OUTPUT_FIELDS(X)";
+    for c in coham_core::COLUMNS.iter() {
+        out += &format!(" \\\n  X({})", c.field);
+    }
+    out += "\n";
     out
 }
 
