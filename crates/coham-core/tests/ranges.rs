@@ -1,4 +1,4 @@
-//! Every declared range (`coham_core::ranges::RANGES`) tested on both sides, generated from the
+//! Every declared range (`coham_core::config::ranges`: each field's, declared on its line) tested on both sides, generated from the
 //! declarations: at each bound the value itself (or, for an open end, its neighbour one ulp
 //! inside) is accepted and every output column of every filter stays finite, and the neighbour
 //! one ulp outside is refused naming the field. Edge values (1e-300, subnormals, the largest
