@@ -32,6 +32,7 @@ __all__ = [
     "Cueing",
     "OUTPUT_COLUMNS",
     "FLAG_NAMES",
+    "FLAGS",
     "TIME_FAULT",
     "TIME_FAULT_NAME",
     "PLATFORMS",
@@ -42,6 +43,7 @@ __all__ = [
 ]
 
 FLAG_NAMES: list[str]
+FLAGS: list[tuple[int, str]]
 TIME_FAULT: int
 TIME_FAULT_NAME: str
 PLATFORMS: list[str]

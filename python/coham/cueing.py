@@ -403,8 +403,7 @@ class Cueing:
 def decode_flags(flags: int) -> list[str]:
     """Names of the bits set in a ``status_flags`` value (the core's bits, ``time_fault`` and
     the live server's bits 16-23, ``docs/protocol.md``)."""
-    names = dict(enumerate(FLAG_NAMES))
-    names[TIME_FAULT.bit_length() - 1] = _core.TIME_FAULT_NAME
+    names = dict(_core.FLAGS)
     from coham.serve.wire import SERVER_FLAG_NAMES
 
     names.update({16 + k: n for k, n in enumerate(SERVER_FLAG_NAMES)})

@@ -1375,6 +1375,13 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         COLUMNS.iter().map(|c| c.name).collect::<Vec<_>>(),
     )?;
     m.add("FLAG_NAMES", flags::NAMES.to_vec())?;
+    m.add(
+        "FLAGS",
+        flags::ALL
+            .iter()
+            .map(|(mask, name)| (mask.trailing_zeros(), *name))
+            .collect::<Vec<_>>(),
+    )?;
     m.add("TIME_FAULT", flags::TIME_FAULT)?;
     m.add("TIME_FAULT_NAME", flags::TIME_FAULT_NAME)?;
     m.add("PLATFORMS", PlatformConfig::PRESETS.to_vec())?;
