@@ -4,8 +4,7 @@ Rocket Man and COHAM cueing (Mkhoyan et al., "Mitigating Coriolis Effects in Cen
 Simulators Through Allowing Small, Unperceived G-Vector Misalignments") on a real-time Rust core.
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
+from coham._version import __version__ as __version__
 from coham.config import CueConfig, default_config, load_config
 from coham.cueing import OUTPUT_COLUMNS, Batch, Cueing, cue, cue_batch, decode_flags, output_columns
 from coham.errors import CohamError, ConfigError, InputError, InputWarning
@@ -31,11 +30,6 @@ def report(run, output, title=None):
 
     return _report(run, output, title)
 
-
-try:
-    __version__ = version("coham")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
-    __version__ = "0.0.0"
 
 __all__ = [
     "OUTPUT_COLUMNS",

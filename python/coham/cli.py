@@ -13,8 +13,9 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from coham import __version__, provenance
-from coham.cli_common import console, echo, run_app
+from coham import provenance
+from coham._version import __version__
+from coham.cli_common import console, echo, progress_runner, run_app
 from coham.cli_common import fail as _fail
 from coham.config import FILTERS, PLATFORMS, CueConfig, default_config, load_config, preset_of
 from coham.cueing import cue, cue_chunks
@@ -670,26 +671,6 @@ def example_log_path() -> Path:
     return Path(str(resources.files("coham") / "data" / "example_pulls.csv"))
 
 
-def _progress_runner(label: str):
-    """A rich progress bar and the callback that drives it."""
-    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-
-    bar = Progress(
-        TextColumn(label),
-        BarColumn(),
-        TextColumn("{task.percentage:>3.0f}%"),
-        TimeRemainingColumn(),
-        console=console,
-        transient=True,
-    )
-    task = bar.add_task(label, total=1)
-
-    def update(done: int, total: int) -> None:
-        bar.update(task, completed=done, total=total)
-
-    return bar, update
-
-
 @app.command("simulate")
 def simulate_cmd(
     output: Annotated[
@@ -725,7 +706,7 @@ def simulate_cmd(
     try:
         sc = load_scenario(scenario)
         cfg, platform = _config(None, platform, config)
-        bar, update = _progress_runner(f"flying {sc.name} x{rounds}")
+        bar, update = progress_runner(f"flying {sc.name} x{rounds}")
         with bar:
             names = tuple(f.strip() for f in filters.split(",") if f.strip())
             df, summary = simulate(
@@ -807,7 +788,7 @@ def figures_cmd(
         source = _experiment_source(experiment, dataset)
         formats = tuple(f.strip().lower() for f in fmt.split(",") if f.strip())
         count = (len(FIGURES) if runs else 0) + (len(RATING_FIGURES) if source is not None else 0)
-        bar, update = _progress_runner(f"drawing {count} figures")
+        bar, update = progress_runner(f"drawing {count} figures")
         with bar:
             paths = figures(
                 runs or None,
@@ -1204,7 +1185,7 @@ def demo_cmd(
             from coham.sim import load_scenario, simulate
 
             sc = load_scenario("canyon")
-            bar, update = _progress_runner("flying one canyon round")
+            bar, update = progress_runner("flying one canyon round")
             with bar:
                 df, summary = simulate(sc, platform="desdemona", progress=update)
             meta = provenance.make(

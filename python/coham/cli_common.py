@@ -144,3 +144,23 @@ def run_app(app: typer.Typer) -> None:
             f"internal error ({type(e).__name__}: {e}); please report it (COHAM_DEBUG=1 shows the traceback)"
         )
         raise SystemExit(fail(CohamError(msg)).exit_code) from None
+
+
+def progress_runner(label: str):
+    """A rich progress bar and the callback that drives it."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    bar = Progress(
+        TextColumn(label),
+        BarColumn(),
+        TextColumn("{task.percentage:>3.0f}%"),
+        TimeRemainingColumn(),
+        console=console,
+        transient=True,
+    )
+    task = bar.add_task(label, total=1)
+
+    def update(done: int, total: int) -> None:
+        bar.update(task, completed=done, total=total)
+
+    return bar, update

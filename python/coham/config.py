@@ -46,6 +46,7 @@ from pathlib import Path
 from typing import Any
 
 from coham import _core
+from coham.columns import check_names
 from coham.errors import ConfigError
 
 PLATFORMS: tuple[str, ...] = tuple(_core.PLATFORMS)
@@ -218,8 +219,6 @@ def preset_of(path: str | Path) -> str:
 def columns_of(path: str | Path) -> dict[str, str]:
     """The ``[columns]`` table of a TOML file (canonical input column -> the log's header), or
     ``{}``. Unknown column names are refused by name."""
-    from coham.logs import INPUT_COLUMNS
-
     try:
         doc = tomllib.loads(Path(path).read_text())
     except (OSError, tomllib.TOMLDecodeError) as e:
@@ -227,12 +226,7 @@ def columns_of(path: str | Path) -> dict[str, str]:
     cols = doc.get("columns", {})
     if not isinstance(cols, dict) or not all(isinstance(v, str) for v in cols.values()):
         raise ConfigError(f'{path}: [columns] must map input columns to header names, e.g. nz_g = "Nz"')
-    unknown = [k for k in cols if k not in INPUT_COLUMNS]
-    if unknown:
-        raise ConfigError(
-            f"{path}: [columns]: unknown column(s) {', '.join(map(repr, unknown))}; expected one of "
-            f"{', '.join(INPUT_COLUMNS)}"
-        )
+    check_names(cols, f"{path}: [columns]", ConfigError)
     return dict(cols)
 
 

@@ -17,8 +17,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from coham import provenance
+from coham.columns import INPUT_COLUMNS as INPUT_COLUMNS
 from coham.errors import InputError, OutputError
-from coham.logs import INPUT_COLUMNS as INPUT_COLUMNS
 from coham.logs import UNIFORM_RTOL as UNIFORM_RTOL
 from coham.logs import prepare_log
 from coham.logs import resample as resample

@@ -28,10 +28,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from coham.columns import INPUT_COLUMNS, check_names
+from coham.config import columns_of
 from coham.errors import InputError, InputWarning
 from coham.memory import check_memory
 
-INPUT_COLUMNS: tuple[str, ...] = ("t_s", "nz_g", "stick_pitch_lbf")
 #: Standard gravity [m/s^2].
 G0_M_S2 = 9.80665
 #: One pound-force [N].
@@ -101,16 +102,6 @@ class Match:
     header: Any
     unit: str | None
     via: str  # "name", "alias" or "map"
-
-
-def check_names(columns: Iterable[str], where: str) -> None:
-    """Refuse mapping keys that are not canonical columns, naming them."""
-    unknown = [c for c in columns if c not in INPUT_COLUMNS]
-    if unknown:
-        raise InputError(
-            f"{where}: unknown column(s) {', '.join(map(repr, unknown))}; expected one of "
-            f"{', '.join(INPUT_COLUMNS)}"
-        )
 
 
 def parse_map(pairs: Iterable[str], where: str = "--map") -> dict[str, str]:
@@ -598,8 +589,6 @@ def prepare_log(
 def column_mapping(pairs: Iterable[str] | None, config: Any = None) -> dict[str, str] | None:
     """The mapping a command runs with: a TOML file's ``[columns]`` with the CLI's ``--map``
     pairs over it (None when neither names a column)."""
-    from coham.config import columns_of
-
     cols = columns_of(config) if config is not None else {}
     cols.update(parse_map(pairs or []))
     return cols or None

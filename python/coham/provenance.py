@@ -55,7 +55,7 @@ def make(
     **extra: Any,
 ) -> dict[str, Any]:
     """The provenance record of a run (see the module docs); ``extra`` keys are added as given."""
-    from coham import __version__
+    from coham._version import __version__
 
     meta: dict[str, Any] = {
         "filter": filter,

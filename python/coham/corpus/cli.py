@@ -11,7 +11,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from coham.cli_common import console
+from coham.cli_common import console, progress_runner
 from coham.cli_common import fail as _fail
 from coham.errors import CohamError, InputError
 
@@ -165,9 +165,7 @@ def score_cmd(
         logs = find_logs(folder, options)
         filters = list(filter or DEFAULT_FILTERS)
         rows: list[dict[str, Any]] = []
-        from coham.cli import _progress_runner
-
-        bar, update = _progress_runner("scoring")
+        bar, update = progress_runner("scoring")
         with bar:
             for i, log in enumerate(logs):
                 update(i, len(logs))

@@ -220,21 +220,22 @@ def score_log(
     for ``log``: its guarantees and per-onset gains. ``config`` overrides the platform's
     defaults (nested dict) for every filter alike; ``cue_options`` are passed to
     :func:`coham.cue` over the log's own read options."""
-    import coham
-    from coham.config import merge
+    from coham.config import default_config, merge
+    from coham.cueing import cue
+    from coham.metrics import summarize
 
     df = read_log(log)
     options = {**log.read_options, **(cue_options or {})}
-    cfg = merge(coham.default_config(platform), dict(config or {}))
+    cfg = merge(default_config(platform), dict(config or {}))
     filters = list(dict.fromkeys(["rocketman", *filters]))
     runs, times = {}, {}
     for f in filters:
         t0 = time.perf_counter()
-        runs[f] = coham.cue(df, config=cfg.with_filter(f), source=str(log.path), **options)
+        runs[f] = cue(df, config=cfg.with_filter(f), source=str(log.path), **options)
         times[f] = time.perf_counter() - t0
     rm = runs["rocketman"]
     plat = cfg.to_dict()["platform"]
-    summaries = {f: coham.summarize(r) for f, r in runs.items()}
+    summaries = {f: summarize(r) for f, r in runs.items()}
     b_rate = b_cor = None
     bound_row: dict[str, Any] | None = None
     if bound:
@@ -245,7 +246,7 @@ def score_log(
         path, info = solve_bound(rm, "peak-rate", tilt=cfg.platform, caz=caz)
         _, info_c = solve_bound(rm, "peak-coriolis", tilt=cfg.platform, caz=caz)
         b_rate, b_cor = info["onsets"], info_c["onsets"]
-        bs = coham.summarize(path)
+        bs = summarize(path)
         bound_row = {
             "log": log.name,
             "family": log.family,

@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from coham.errors import InputError
-from coham.experiment.storage import ExperimentError
+from coham.experiment.errors import ExperimentError
 
 #: The filter that cues each condition (``coham cue --filter``).
 FILTER_OF = {"rm": "rocketman", "coham": "coham"}

@@ -26,8 +26,10 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from coham.errors import CohamError, ConfigError
+from coham.errors import ConfigError
 from coham.experiment import scales
+from coham.experiment.errors import ExperimentError
+from coham.experiment.runs import check_run
 from coham.experiment.schema import MIGRATIONS, SCHEMA_VERSION, TABLES_V1
 
 #: ``PRAGMA application_id`` of a coham experiment database: ASCII "COHM" (0x434F484D).
@@ -42,18 +44,6 @@ SQLITE_MAGIC = b"SQLite format 3\x00"
 #: Characters dropped from subject codes and day labels: zero-width space, non-joiner, joiner,
 #: word joiner and the byte-order mark (invisible, so "S1" and "S\u200b1" look the same).
 ZERO_WIDTH = dict.fromkeys(map(ord, "\u200b\u200c\u200d\u2060\ufeff"))
-
-
-class ExperimentError(CohamError, ValueError):
-    """A rating or record was refused; the message says which field and why.
-
-    ``field`` names the field (``subject``, ``misc score``, ...) when there is one, so that a
-    CSV import can name the column.
-    """
-
-    def __init__(self, message: str, field: str | None = None) -> None:
-        super().__init__(message)
-        self.field = field
 
 
 class SaveError(ExperimentError):
@@ -784,8 +774,6 @@ class Store:
         with self.transaction():
             rnd = self._round(subject, day, number)
             if check:
-                from coham.experiment.runs import check_run
-
                 note = check_run(Path(path), rnd["condition"])
             self.conn.execute("UPDATE round SET run_path = ? WHERE id = ?", (str(path), rnd["id"]))
         return note

@@ -203,7 +203,7 @@ def caz_toml(
         raise ExperimentError(f"--caz-table: the table would be refused by the config: {e}") from None
     s = result["settings"]
     used = method or ("psychometric" if "psychometric" in s["methods"] else s["methods"][0])
-    from coham import __version__
+    from coham._version import __version__
 
     fit = (
         f", F {s['function']}, direction errors as {s['direction_errors']}" if used == "psychometric" else ""

@@ -36,7 +36,6 @@ from pathlib import Path
 
 import matplotlib
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from coham.errors import InputError
@@ -45,6 +44,8 @@ from coham.metrics import ACC_BANDWIDTH_HZ, band_limited_acc_deg_s2, find_onsets
 from coham.metrics.onsets import excursions
 from coham.runs import Run
 from coham.viz import style
+from coham.viz.canvas import new_figure as new_figure
+from coham.viz.canvas import styled
 from coham.viz.runs import (
     AnyRuns,
     Onset,
@@ -60,26 +61,6 @@ FORMATS: tuple[str, ...] = ("png", "svg", "pdf")
 #: Written by default (and by ``coham.figures(run, out_dir)`` since the first version).
 DEFAULT_FORMATS: tuple[str, ...] = ("png", "svg")
 SIG = style.SIGNAL_COLOR
-
-
-def _styled(make: Callable[..., Figure]) -> Callable[..., Figure]:
-    """Run a figure function under :data:`coham.viz.style.RC_PARAMS` (without touching the
-    caller's global matplotlib settings)."""
-
-    @functools.wraps(make)
-    def wrapper(*args, **kwargs) -> Figure:
-        with matplotlib.rc_context(style.RC_PARAMS):
-            return make(*args, **kwargs)
-
-    return wrapper
-
-
-def new_figure(width_in: float, height_in: float) -> Figure:
-    """A figure with constrained layout on an Agg canvas (no pyplot: nothing to close, nothing
-    global; it still draws, saves and shows in a notebook)."""
-    fig = Figure(figsize=(width_in, height_in), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
 
 
 def _note(ax, text: str) -> None:
@@ -145,7 +126,7 @@ def _onset_title(run: Run, w: Onset) -> str:
 # -- figures --------------------------------------------------------------------------------
 
 
-@_styled
+@styled
 def fig_caz(runs: AnyRuns, **_) -> Figure:
     """θ_true = arccos(1/G) with the ±CAZ band, and where each filter sits at the baseline: RM
     on θ_true, COHAM at the band's upper edge (it leads by the CAZ before an onset)."""
@@ -166,7 +147,7 @@ def fig_caz(runs: AnyRuns, **_) -> Figure:
     return fig
 
 
-@_styled
+@styled
 def fig_onset(runs: AnyRuns, onset: int | None = None, t0_s=None, t1_s=None, **_) -> Figure:
     """One G onset as flown: the simulator G, θ_true with its CAZ band and every run's cabin
     (Rocket Man is the filter off), the cabin rate and the cross-coupled Ω·θ̇ that causes the
@@ -280,7 +261,7 @@ def lead_lag_paths(t: np.ndarray, th: np.ndarray, caz: float) -> dict[str, np.nd
 LEAD_LAG_NAMES = {"nominal": "nominal (θ_true)", "lead": "leading", "lag": "lagging", "ttpf": "TTPF"}
 
 
-@_styled
+@styled
 def fig_lead_lag(runs: AnyRuns, onset: int | None = None, t0_s=None, t1_s=None, **_) -> Figure:
     """The paper's lead / lag / TTPF illustration on a real onset: how much the peak rate and
     acceleration drop when the cabin may lead, lag, or both, by up to the CAZ. Hypothetical
@@ -345,7 +326,7 @@ def _coham_like(group: list[Run]) -> list[Run]:
     return [r for r in group if {"g_max_unf_g", "g_max_filt_g", "u_cmd_deg"} <= set(r.data.columns)]
 
 
-@_styled
+@styled
 def fig_g_coordination(runs: AnyRuns, onset: int | None = None, t0_s=None, t1_s=None, **_) -> Figure:
     """COHAM's G coordination, zoomed on one onset (over a whole run G_lead's lead of a few
     tenths of a second is invisible): G_act and the stick's G_lead; the unfiltered and LP2
@@ -389,7 +370,7 @@ def lookup_deg(g_act_g: np.ndarray, g_max_g: float, caz_deg: float, g_low_g: flo
     return np.interp(np.asarray(g_act_g, float), [g_low_g, max(g_max_g, g_low_g + 1e-6)], [caz_deg, -caz_deg])
 
 
-@_styled
+@styled
 def fig_lookup(runs: AnyRuns, **_) -> Figure:
     """The dynamic lookup table for several G_max (from the lowest the config allows to the
     highest the run reached), with the run's own (G_act, U) samples behind: how one onset walks
@@ -433,7 +414,7 @@ def fig_lookup(runs: AnyRuns, **_) -> Figure:
     return fig
 
 
-@_styled
+@styled
 def fig_theta_traces(runs: AnyRuns, **_) -> Figure:
     """θ_true with its CAZ band and every run's cabin, and the mismatch against the run's own
     CAZ (its ``caz_deg`` column: a G-dependent CAZ shows as curved lines); one pair of panels
@@ -471,7 +452,7 @@ def _overlay(axes, runs: list[Run], column: str) -> None:
         axes.plot(r.data["t_s"], r.data[column], color=c, ls=ls, lw=0.9, label=_legend_name(r))
 
 
-@_styled
+@styled
 def fig_pitch_rate(runs: AnyRuns, **_) -> Figure:
     """Cabin pitch rate of every run: what the pilot's head turns at in the spinning arm."""
     rs = _runs(runs)
@@ -483,7 +464,7 @@ def fig_pitch_rate(runs: AnyRuns, **_) -> Figure:
     return fig
 
 
-@_styled
+@styled
 def fig_holly(runs: AnyRuns, **_) -> Figure:
     """Holly's three head angular accelerations of every run (the Coriolis cross-coupling)."""
     rs = _runs(runs)
@@ -553,7 +534,7 @@ def _peak_groups(runs: list[Run]) -> list[tuple[str, np.ndarray, np.ndarray, str
     return out
 
 
-@_styled
+@styled
 def fig_g_peaks(runs: AnyRuns, **_) -> Figure:
     """One point per G peak (not per sample above 2 G: a sustained 7 G turn is one peak, not
     a thousand samples): when each came and how high, its distribution and a box per flight,
@@ -604,7 +585,7 @@ def rotation_per_onset_deg(run: Run) -> np.ndarray:
     return np.array([np.abs(rate[s]).sum() * dt for s in manoeuvring(run)])
 
 
-@_styled
+@styled
 def fig_rotation_boxplots(runs: AnyRuns, **_) -> Figure:
     """How much each filter rotates the cabin, over the manoeuvring segments only: the angle
     turned per onset and the |rotation rate| there, one box per run (COHAM should rotate less

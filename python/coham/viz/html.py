@@ -516,7 +516,7 @@ def _script(plotly: str) -> str:
 
 
 def _page(title: str, body: str, script: str) -> str:
-    from coham import __version__
+    from coham._version import __version__
 
     return PAGE.format(title=html.escape(title), css=CSS, script=script, body=body, version=__version__)
 

@@ -21,7 +21,7 @@ from coham.experiment import scales
 from coham.experiment.storage import Store
 from coham.experiment.tables import TableData, compute_tables
 from coham.viz import style
-from coham.viz.figures import _styled, new_figure
+from coham.viz.canvas import new_figure, styled
 
 Experiment = Store | str | Path
 C = scales.PAPER_LABEL
@@ -80,7 +80,7 @@ def _num(cell: str) -> float:
         return np.nan
 
 
-@_styled
+@styled
 def fig_misc(experiment: Experiment) -> Figure:
     """MISC at each round's entry (A, circle) and exit (B, triangle), per subject, over the
     rounds of all their days, coloured by filter; the dotted line is the abort level."""
@@ -146,7 +146,7 @@ def _rated_sums(t: TableData) -> dict[tuple[str, str], dict[str, float]]:
     return out
 
 
-@_styled
+@styled
 def fig_aws(experiment: Experiment) -> Figure:
     """Accumulated Well-being Scores: the sum over subjects per metric and comparison, one bar
     per filter (lower is better)."""
@@ -162,7 +162,7 @@ def fig_aws(experiment: Experiment) -> Figure:
     return fig
 
 
-@_styled
+@styled
 def fig_pbws(experiment: Experiment) -> Figure:
     """Preference-Based Well-being Scores: how many subjects preferred each filter, per category
     and comparison."""
@@ -180,7 +180,7 @@ def fig_pbws(experiment: Experiment) -> Figure:
     return fig
 
 
-@_styled
+@styled
 def fig_alac(experiment: Experiment) -> Figure:
     """Accumulated G-ALignment Coherency per subject and comparison, one bar per filter (0:
     absolutely coherent, 5: not coherent)."""
