@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 from coham.errors import InputError, InputWarning
 from coham.io import check_log, read_table, sniff_csv
-from coham.logs import LBF_N, prepare_log
+from coham.logs import LBF_N, UNIFORM_RTOL, off_steps, prepare_log, step_tolerance_s, uniform_dt_s
 
 N = 300
 T = np.arange(N) * 0.01
@@ -281,6 +281,48 @@ def test_uniformity_is_judged_on_the_median_and_names_the_first_bad_row():
     t[250:] += 0.003  # the first bad step is at row 251, far from the mean's idea
     with pytest.raises(InputError, match=r"row 251 \(t_s = 2\.503\): .* is 0\.013 s"):
         checked(frame(t=t))
+
+
+def test_the_uniform_time_rule():
+    # 0.1 % of the median step, a step exactly at it still uniform; NaN never uniform.
+    assert UNIFORM_RTOL == 1e-3 and step_tolerance_s(1.0) == 1e-3 and step_tolerance_s(0.01) == 1e-5
+    steps = np.array([1.0, 1.0009, 0.9991, 1.0011, 0.9989, np.nan])
+    np.testing.assert_array_equal(off_steps(steps, 1.0, step_tolerance_s(1.0)), [0, 0, 0, 1, 1, 1])
+    np.testing.assert_array_equal(off_steps(np.array([1.5, 0.5, 1.5001]), 1.0, 0.5), [0, 0, 1])
+    # Time stamps of a coarse resolution: one unit of it, where that is more (integer ms at 60 Hz).
+    assert step_tolerance_s(1 / 60, 1e-3) == 1e-3 * (1 + 1e-9)
+    assert step_tolerance_s(1.0, 1e-4) == 1e-3
+    assert uniform_dt_s(np.array([0.0, 1.0, 2.0009, 3.0])) == 1.0
+
+
+NON_UNIFORM = (
+    r"column t_s row 101 \(t_s = 1\.005\): samples must be uniform, but the step to this row is "
+    r"0\.015 s against a median step of 0\.01 s; resample the log \(CLI: --resample HZ; "
+    r"Python: resample_hz=HZ\)$"
+)
+
+
+@pytest.mark.parametrize("reader", ["log", "uniform_dt_s", "bound", "perception", "perception metrics"])
+def test_every_reader_refuses_a_non_uniform_time_with_one_message(reader):
+    from coham.bound.problem import run_data
+    from coham.perception import metrics, perceive_motion
+    from coham.perception.head import HEAD_COLUMNS
+
+    t = T + (np.arange(N) >= 100) * 0.005  # one long step into row 101
+    run = coham.cue(frame()).assign(t_s=t)
+    readers = {
+        "log": ("f.csv", lambda: checked(frame(t=t))),
+        "uniform_dt_s": ("run.csv", lambda: uniform_dt_s(t, "run.csv")),
+        "bound": ("bound", lambda: run_data(run)),
+        "perception": (
+            "perception",
+            lambda: perceive_motion(run[["t_s"]].assign(**dict.fromkeys(HEAD_COLUMNS, 0.0))),
+        ),
+        "perception metrics": ("perception", lambda: metrics(pd.DataFrame({"t_s": t, "above_threshold": 0}))),
+    }
+    source, read = readers[reader]
+    with pytest.raises(InputError, match=f"^{source}: {NON_UNIFORM}"):
+        read()
 
 
 def gappy(missing: slice) -> pd.DataFrame:

@@ -37,7 +37,8 @@ from coham.memory import check_memory
 G0_M_S2 = 9.80665
 #: One pound-force [N].
 LBF_N = 4.4482216152605
-#: Relative deviation of a time step from the median step that still counts as uniform sampling.
+#: Relative deviation of a time step from the median step that still counts as uniform sampling
+#: (the one uniform-time rule: :func:`step_tolerance_s`).
 UNIFORM_RTOL = 1e-3
 #: The core's sample-time range [s].
 DT_RANGE_S = (1e-5, 1.0)
@@ -381,10 +382,38 @@ class CheckedLog:
     options: dict[str, Any]
 
 
+def step_tolerance_s(median_step_s: float, resolution_s: float = 0.0) -> float:
+    """The uniform-time rule's tolerance [s]: a time step counts as uniform when it differs from
+    the median step by at most ``UNIFORM_RTOL`` (1e-3, i.e. 0.1 %) of the median step, or, for
+    time stamps of a coarse resolution (``resolution_s``: integer milliseconds make a 60 Hz log
+    step by 16 and 17 ms), by at most one unit of it, whichever is larger. A step exactly at
+    the tolerance is uniform. Every reader of a log or a run judges its time by this rule
+    (:func:`uniform_dt_s`, :func:`check_arrays`)."""
+    # The resolution's own rounding (a stamp is off by up to half a unit, a step by one).
+    return max(UNIFORM_RTOL * median_step_s, resolution_s * (1 + 1e-9))
+
+
+def off_steps(steps: np.ndarray, median_step_s: float, tolerance_s: float) -> np.ndarray:
+    """Where a step breaks the uniform-time rule (further than ``tolerance_s`` from the median
+    step, or not a number)."""
+    return ~(np.abs(steps - median_step_s) <= tolerance_s)
+
+
+def _refuse_non_uniform(
+    t: np.ndarray, i: int, median_step_s: float, source: str, label: str, hint: str = ""
+) -> InputError:
+    """The error of a non-uniform step into row ``i`` (0-based), naming the row."""
+    return InputError(
+        f"{source}: column {label} {_row_ref(t, i)}: samples must be uniform, but the step to "
+        f"this row is {t[i] - t[i - 1]:.6g} s against a median step of {median_step_s:.6g} s{hint}; "
+        f"resample the log (CLI: --resample HZ; Python: resample_hz=HZ)"
+    )
+
+
 def uniform_dt_s(t_s: np.ndarray, source: str = "log", label: str = "t_s") -> float:
     """The sample time of a uniformly sampled ``t_s`` (the mean step); refused, naming the
-    first row whose step differs from the median by more than ``UNIFORM_RTOL`` of it. The one
-    rule for a run's time, wherever a run is read (the bound, perception, summaries)."""
+    first row whose step breaks the uniform-time rule (:func:`step_tolerance_s`). The one rule
+    for a run's time, wherever a run is read (the bound, perception, summaries)."""
     t = np.asarray(t_s, dtype=float)
     if t.size < 2:
         raise InputError(f"{source}: column {label}: expected at least 2 samples, got {t.size}")
@@ -392,14 +421,9 @@ def uniform_dt_s(t_s: np.ndarray, source: str = "log", label: str = "t_s") -> fl
     med = float(np.median(steps))
     if not (med > 0 and np.isfinite(med)):
         raise InputError(f"{source}: column {label}: time must increase strictly")
-    off = np.flatnonzero(~(np.abs(steps - med) <= UNIFORM_RTOL * med))
+    off = np.flatnonzero(off_steps(steps, med, step_tolerance_s(med)))
     if off.size:
-        i = int(off[0]) + 1
-        raise InputError(
-            f"{source}: column {label} {_row_ref(t, i)}: samples must be uniform, but the step to "
-            f"this row is {steps[i - 1]:.6g} s against a median step of {med:.6g} s; resample "
-            f"the log (CLI: --resample HZ; Python: resample_hz=HZ)"
-        )
+        raise _refuse_non_uniform(t, int(off[0]) + 1, med, source, label)
     return float((t[-1] - t[0]) / (t.size - 1))
 
 
@@ -414,11 +438,11 @@ def check_arrays(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray]:
     """Validate the canonical arrays; return them (bridged), ``dt_s`` and the bridged mask.
 
-    Uniform sampling is judged on the median step, within ``UNIFORM_RTOL`` of it or within the
-    time stamps' resolution ``time_resolution_s`` (integer ms: a 60 Hz log steps by 16 and 17
-    ms), whichever is larger; ``dt_s`` is the mean step. The error names the first row whose
-    step differs. With ``gaps="bridge"`` a step that is a whole multiple of the median is filled with
-    samples whose nz and stick are NaN, so the core holds the last valid input and flags them.
+    Uniform sampling is judged by the uniform-time rule (:func:`step_tolerance_s`) on the median
+    step, with the time stamps' resolution ``time_resolution_s``; ``dt_s`` is the mean step. The
+    error names the first row whose step differs. With ``gaps="bridge"`` a step that is a whole
+    multiple of the median is filled with samples whose nz and stick are NaN, so the core holds
+    the last valid input and flags them.
     """
     if gaps not in GAPS:
         raise InputError(f"gaps: expected one of {', '.join(GAPS)}, got {gaps!r}")
@@ -452,9 +476,8 @@ def check_arrays(
             f"[{lo:g}, {hi:g}] s: is the time unit right? State it in the header (e.g. 'time [ms]') "
             f'or the mapping (--map t_s="HEADER [ms]"), or resample (--resample HZ)'
         )
-    # The resolution's own rounding (a stamp is off by up to half a unit, a step by one).
-    tol = max(UNIFORM_RTOL * med, time_resolution_s * (1 + 1e-9))
-    off = np.abs(steps - med) > tol
+    tol = step_tolerance_s(med, time_resolution_s)
+    off = off_steps(steps, med, tol)  # the values are finite (checked above)
     any_off = bool(off.any())
     k = np.rint(steps / med) if any_off else np.ones_like(steps)
     whole = (k >= 2) & (np.abs(steps - k * med) <= tol)
@@ -466,11 +489,7 @@ def check_arrays(
             if whole[i - 1]
             else ""
         )
-        raise InputError(
-            f"{source}: column {lt} {_row_ref(t, i)}: samples must be uniform, but the step to "
-            f"this row is {steps[i - 1]:.6g} s against a median step of {med:.6g} s{gap}; resample "
-            f"the log (CLI: --resample HZ; Python: resample_hz=HZ)"
-        )
+        raise _refuse_non_uniform(t, i, med, source, lt, gap)
     bridged = np.zeros(t.size, dtype=bool)
     if gaps == "bridge" and any_off:
         counts = np.where(off, k, 1).astype(np.int64)  # samples each step becomes
@@ -490,7 +509,7 @@ def check_arrays(
         t, nz, stick = new_t, new_nz, new_stick
     dt_s = (t[-1] - t[0]) / (t.size - 1)
     new_steps = np.diff(t)
-    if not (np.abs(new_steps - np.median(new_steps)) <= UNIFORM_RTOL * med).all():
+    if off_steps(new_steps, float(np.median(new_steps)), step_tolerance_s(med)).any():
         # Uniform only within the stamps' resolution (integer ms at 60 Hz): the cueing runs on
         # the uniform grid, and so does every file it writes.
         t = t[0] + np.arange(t.size) * dt_s

@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from coham.errors import InputError
+from coham.logs import uniform_dt_s
 from coham.perception import canal as canal_model
 from coham.perception.head import HEAD_COLUMNS, head_columns, platform_of, up_in_head
 
@@ -54,13 +55,6 @@ METRIC_LABELS = {
 }
 
 
-def sample_time_s(t_s: np.ndarray) -> float:
-    """The uniform sample time of ``t_s``; refused (naming ``t_s``) if not uniform."""
-    from coham.logs import uniform_dt_s
-
-    return uniform_dt_s(t_s, "perception")
-
-
 def _model(model: str) -> set[str]:
     if model not in MODELS:
         raise InputError(f"--model: expected one of {', '.join(MODELS)}, got {model!r}")
@@ -88,7 +82,7 @@ def perceive_motion(
             + ", ".join(HEAD_COLUMNS)
         )
     t = motion["t_s"].to_numpy(float)
-    dt = sample_time_s(t)
+    dt = uniform_dt_s(t, "perception")
     w = tuple(np.ascontiguousarray(motion[c].to_numpy(float)) for c in HEAD_COLUMNS[:3])
     f = tuple(np.ascontiguousarray(motion[c].to_numpy(float)) for c in HEAD_COLUMNS[3:])
     for name, col in zip(HEAD_COLUMNS, (*w, *f), strict=True):
@@ -191,7 +185,7 @@ def perceive_file(path: str | Path, model: str = "all") -> tuple[pd.DataFrame, d
 
     df, meta = read_run(path)
     out, info = perceive_table(df, meta, model, str(path))
-    rate = 1.0 / sample_time_s(df["t_s"].to_numpy(float))
+    rate = 1.0 / uniform_dt_s(df["t_s"].to_numpy(float), "perception")
     if meta is not None and info["input_kind"] == "run":
         new = dict(meta)
         new["derived_from"] = {"path": str(path), "sha256": provenance.sha256_file(path)}
@@ -204,7 +198,7 @@ def metrics(p: pd.DataFrame, dt_s: float | None = None) -> dict[str, float | Non
     """Peak perceived cross-coupled rotation [deg/s], time above threshold [s], max |perceived
     mismatch| [deg] and the final MSI [%] of a perceived table (None where a column is absent)."""
     if dt_s is None:
-        dt_s = sample_time_s(p["t_s"].to_numpy(float))
+        dt_s = uniform_dt_s(p["t_s"].to_numpy(float), "perception")
 
     def peak(col: str) -> float | None:
         return float(np.max(np.abs(p[col].to_numpy(float)))) if col in p and len(p) else None
