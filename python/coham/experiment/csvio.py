@@ -27,51 +27,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from coham.errors import InputError
-from coham.experiment.storage import ExperimentError, Store, normalise_label
+from coham.experiment import scales
+from coham.experiment.errors import ExperimentError
+from coham.experiment.schema import FILES, TABLES, Label, Real, Signs
+from coham.experiment.storage import Store
 from coham.io import write_text
 
 #: Columns of each kind, in the order of an export; an import requires them all except those
-#: in ``OPTIONAL`` and refuses others.
-KINDS: dict[str, tuple[str, ...]] = {
-    "rounds": ("subject", "day", "simulator", "round", "condition", "comparison", "flown", "run"),
-    "misc": ("subject", "day", "round", "point", "score"),
-    "aws": ("subject", "day", "comparison", "condition", "metric", "score"),
-    "pbws": ("subject", "day", "comparison", "category", "choice"),
-    "alac": ("subject", "day", "comparison", "condition", "score"),
-    "ams": ("subject", "day", "comparison", "experienced", "forward", "backward", "left", "right"),
-    "preference": ("subject", "day", "comparison", "choice"),
-    "comments": ("subject", "day", "comparison", "text"),
-    "tilt_trials": (
-        "subject",
-        "session",
-        "trial",
-        "condition",
-        "axis",
-        "g_level_g",
-        "direction",
-        "tilt_rate_deg_s",
-        "max_tilt_deg",
-        "response_time_s",
-        "detected",
-        "reported_direction",
-    ),
-}
-#: Columns an import may lack: ``run`` (the attached run file) came with schema version 2.
-OPTIONAL: dict[str, tuple[str, ...]] = {"rounds": ("run",)}
-#: The fields that identify a row of each kind; the rest are its values. A comment is
-#: identified by its text (with subject, day and comparison): the same words twice say
-#: nothing new, and so an export re-imported cannot double the comments.
-KEYS: dict[str, tuple[str, ...]] = {
-    "rounds": ("subject", "day", "simulator", "round"),
-    "misc": ("subject", "day", "round", "point"),
-    "aws": ("subject", "day", "comparison", "condition", "metric"),
-    "pbws": ("subject", "day", "comparison", "category"),
-    "alac": ("subject", "day", "comparison", "condition"),
-    "ams": ("subject", "day", "comparison"),
-    "preference": ("subject", "day", "comparison"),
-    "comments": ("subject", "day", "comparison", "text"),
-    "tilt_trials": ("subject", "session", "trial"),
-}
+#: in ``OPTIONAL`` and refuses others. The fields that identify a row of each kind (``KEYS``);
+#: the rest are its values. All three read from the declaration (``schema.FILES``).
+KINDS: dict[str, tuple[str, ...]] = {k: f.headers for k, f in FILES.items()}
+OPTIONAL: dict[str, tuple[str, ...]] = {k: f.optional for k, f in FILES.items() if f.optional}
+KEYS: dict[str, tuple[str, ...]] = {k: f.headers[: f.keys] for k, f in FILES.items()}
 #: Import order: rounds before the ratings that refer to them.
 ORDER = tuple(KINDS)
 #: Field separators an import recognises.
@@ -247,13 +214,12 @@ def read_rows(path: Path, kind: str) -> list[Row]:
 def _key(kind: str, row: Row) -> tuple:
     """The row's key as stored: subject and day normalised, the round a number."""
     out = []
-    for c in KEYS[kind]:
+    for col in FILES[kind].columns[: FILES[kind].keys]:
+        c = col.csv
         v = row.values.get(c, "")
         try:
-            if c == "subject":
-                v = normalise_label(v, "subject", 32)
-            elif c in ("day", "session"):
-                v = normalise_label(v, c, 16)
+            if isinstance(col.domain, Label):
+                v = col.check(v)
         except ExperimentError as e:
             raise InputError(f"{row.where(c)}: {e}") from None
         if c in ("round", "trial") and v.isdigit():
@@ -364,7 +330,7 @@ def _apply(store: Store, kind: str, row: dict[str, str]) -> None:
             g("day"),
             g("comparison"),
             g("experienced"),
-            **{d: g(d) for d in ("forward", "backward", "left", "right")},
+            **{d: g(d) for d in scales.AMS_DIRECTIONS},
         )
     elif kind == "preference":
         store.record_preference(g("subject"), g("day"), g("comparison"), g("choice"))
@@ -381,12 +347,7 @@ def _apply(store: Store, kind: str, row: dict[str, str]) -> None:
 
 def _column_of(kind: str, err: ExperimentError) -> str | None:
     """The CSV column an error's field is read from (``misc score`` -> ``score``)."""
-    if err.field is None:
-        return None
-    name = err.field.split()[-1]
-    if name == "preference":
-        name = "choice"
-    return name if name in KINDS[kind] else None
+    return FILES[kind].header_of(err.field)
 
 
 def kind_of(path: Path) -> str:
@@ -545,11 +506,12 @@ def _tilt_row(row: dict[str, object]) -> dict[str, object]:
     """A stored tilt trial in the import format: signs written ``+1``/``-1``, no response time
     empty, numbers as Python writes them (shortest text that reads back the same)."""
     out = dict(row)
-    for c in ("direction", "reported_direction"):
-        out[c] = f"{out[c]:+d}" if out[c] else "0"
-    out["response_time_s"] = "" if out["response_time_s"] is None else repr(float(out["response_time_s"]))
-    for c in ("g_level_g", "tilt_rate_deg_s", "max_tilt_deg"):
-        out[c] = repr(float(out[c]))
+    for col in TABLES["tilt_trial"]:
+        v = out.get(col.name)
+        if isinstance(col.domain, Signs):
+            out[col.name] = f"{v:+d}" if v else "0"
+        elif isinstance(col.domain, Real):
+            out[col.name] = "" if v is None else repr(float(v))
     return out
 
 

@@ -61,3 +61,6 @@ PREFERENCES: tuple[str, ...] = ("first", "second", "none")
 #: Simulators of a session.
 SIMULATORS: tuple[str, ...] = ("dome", "centrifuge")
 COMPARISONS: tuple[str, ...] = ("R1", "R2")
+
+#: Axes of a tilt-detection trial.
+TILT_AXES: tuple[str, ...] = ("pitch", "roll")

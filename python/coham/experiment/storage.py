@@ -17,10 +17,8 @@ is written into it.
 
 from __future__ import annotations
 
-import re
 import sqlite3
 import time
-import unicodedata
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -30,7 +28,8 @@ from coham.errors import ConfigError
 from coham.experiment import scales
 from coham.experiment.errors import ExperimentError
 from coham.experiment.runs import check_run
-from coham.experiment.schema import MIGRATIONS, SCHEMA_VERSION, TABLES_V1
+from coham.experiment.schema import MIGRATIONS, SCHEMA_VERSION, TABLES, TABLES_V1, Column, check_sign
+from coham.experiment.schema import normalise_label as normalise_label
 
 #: ``PRAGMA application_id`` of a coham experiment database: ASCII "COHM" (0x434F484D).
 APPLICATION_ID = 0x434F484D
@@ -41,9 +40,6 @@ BUSY_TIMEOUT_S = 5.0
 BUSY_ATTEMPTS = 3
 #: The first 16 bytes of every SQLite 3 database file.
 SQLITE_MAGIC = b"SQLite format 3\x00"
-#: Characters dropped from subject codes and day labels: zero-width space, non-joiner, joiner,
-#: word joiner and the byte-order mark (invisible, so "S1" and "S\u200b1" look the same).
-ZERO_WIDTH = dict.fromkeys(map(ord, "\u200b\u200c\u200d\u2060\ufeff"))
 
 
 class SaveError(ExperimentError):
@@ -61,69 +57,9 @@ class Conflict(ExperimentError):
         self.what, self.stored, self.given = what, stored, given
 
 
-def _check(field: str, value: Any, allowed) -> None:
-    if value not in allowed:
-        shown = ", ".join(str(a) for a in allowed)
-        raise ExperimentError(f"{field}: expected one of {shown}; got {value!r}", field)
-
-
-def _score(field: str, value: Any, lo: int, hi: int) -> int:
-    try:
-        v = int(value)
-    except (TypeError, ValueError):
-        raise ExperimentError(f"{field}: expected an integer {lo}-{hi}, got {value!r}", field) from None
-    if str(value).strip() not in (str(v), f"{v}.0") or not lo <= v <= hi:
-        raise ExperimentError(f"{field}: expected an integer {lo}-{hi}, got {value!r}", field)
-    return v
-
-
-def normalise_label(value: Any, field: str = "subject", max_len: int = 32) -> str:
-    """A subject code or day label as stored: Unicode NFKC, zero-width characters dropped,
-    outer whitespace stripped and inner runs made one space, upper-case.
-
-    Codes are compared case-insensitively (``s1`` is ``S1``): one subject typed two ways must
-    not become two subjects, and upper case is how the paper writes them. Control and format
-    characters that remain are refused rather than kept invisibly.
-    """
-    text = unicodedata.normalize("NFKC", str(value)).translate(ZERO_WIDTH)
-    text = unicodedata.normalize("NFKC", " ".join(text.split()).upper())
-    bad = next((c for c in text if unicodedata.category(c)[0] == "C"), None)
-    if bad is not None:
-        raise ExperimentError(
-            f"{field}: character U+{ord(bad):04X} ({unicodedata.name(bad, 'unnamed')}) is not allowed "
-            f"in {value!r}",
-            field,
-        )
-    if not 1 <= len(text) <= max_len:
-        raise ExperimentError(f"{field}: expected 1-{max_len} characters, got {value!r}", field)
-    return text
-
-
-#: Axes of a tilt-detection trial.
-TILT_AXES: tuple[str, ...] = ("pitch", "roll")
-
-
-def _real(field: str, value: Any, lo: float, hi: float, what: str) -> float:
-    """A finite number in ``[lo, hi]``; refused naming the field and the range otherwise."""
-    try:
-        v = float(str(value).strip())
-    except (TypeError, ValueError):
-        raise ExperimentError(f"{field}: expected {what}, got {value!r}", field) from None
-    if not lo <= v <= hi:  # also refuses NaN
-        raise ExperimentError(f"{field}: expected {what}, got {value!r}", field)
-    return v
-
-
-def _sign(field: str, value: Any, allowed: tuple[int, ...]) -> int:
-    text = str(value).strip()
-    shown = " or ".join(f"{a:+d}" if a else "0" for a in allowed)
-    try:
-        v = int(text)
-    except ValueError:
-        raise ExperimentError(f"{field}: expected {shown}, got {value!r}", field) from None
-    if v not in allowed or text.lstrip("+-") not in ("0", "1"):
-        raise ExperimentError(f"{field}: expected {shown}, got {value!r}", field)
-    return v
+#: The declared columns whose checks the writes below apply (``schema.TABLES``).
+SUBJECT, DAY, SIMULATOR = TABLES["subject"]["code"], TABLES["session"]["day"], TABLES["session"]["simulator"]
+ROUND, TRIAL = TABLES["round"], TABLES["tilt_trial"]
 
 
 def check_tilt_trial(
@@ -146,19 +82,13 @@ def check_tilt_trial(
     reported direction +1/-1; no response has neither (empty time, direction 0), so a trial
     list not yet run (responses empty) is refused rather than read as "not detected".
     """
-    n = _score("trial", trial, 1, 9999)
-    cond = str(condition).strip().lower()
-    if not re.fullmatch(r"[a-z][a-z0-9_.-]{0,31}", cond):
-        raise ExperimentError(
-            f"condition: expected a lower-case name (e.g. static, yaw, centrifuge), got {condition!r}",
-            "condition",
-        )
-    ax = str(axis).strip().lower()
-    _check("axis", ax, TILT_AXES)
-    g = _real("g_level_g", g_level_g, 1.0, 15.0, "a G-level 1-15 [G]")
-    d = _sign("direction", direction, (1, -1))
-    rate = _real("tilt_rate_deg_s", tilt_rate_deg_s, 0.0, 90.0, "a tilt rate 0-90 [deg/s] (0: catch trial)")
-    top = _real("max_tilt_deg", max_tilt_deg, 0.0, 90.0, "a maximum tilt 0-90 [deg] (0: catch trial)")
+    n = TRIAL["trial"].check(trial)
+    cond = TRIAL["condition"].check(condition)
+    ax = TRIAL["axis"].check(str(axis).strip().lower())
+    g = TRIAL["g_level_g"].check(g_level_g)
+    d = TRIAL["direction"].check(direction)
+    rate = TRIAL["tilt_rate_deg_s"].check(tilt_rate_deg_s)
+    top = TRIAL["max_tilt_deg"].check(max_tilt_deg)
     if (rate == 0) != (top == 0):
         zero, other = (
             ("tilt_rate_deg_s", "max_tilt_deg") if rate == 0 else ("max_tilt_deg", "tilt_rate_deg_s")
@@ -177,7 +107,7 @@ def check_tilt_trial(
     det = int(text)
     rt_text = "" if response_time_s is None else str(response_time_s).strip()
     if det:
-        rt = _real("response_time_s", rt_text, 0.0, 3600.0, "a response time 0-3600 [s] when detected is 1")
+        rt = TRIAL["response_time_s"].check(rt_text)
     elif rt_text:
         raise ExperimentError(
             f"response_time_s: expected it empty when detected is 0, got {response_time_s!r}",
@@ -185,7 +115,7 @@ def check_tilt_trial(
         )
     else:
         rt = None
-    rep = _sign("reported_direction", reported_direction, (1, -1) if det else (0,))
+    rep = check_sign("reported_direction", reported_direction, (1, -1) if det else (0,))
     return (n, cond, ax, g, d, rate, top, rt, det, rep)
 
 
@@ -480,7 +410,7 @@ class Store:
         return self.conn.execute(sql, args).fetchone()
 
     def subject_id(self, code: str, create: bool = True) -> int:
-        code = normalise_label(code, "subject", 32)
+        code = SUBJECT.check(code)
         row = self._one("SELECT id FROM subject WHERE code = ?", (code,))
         if row:
             return int(row["id"])
@@ -489,8 +419,8 @@ class Store:
         return int(self.conn.execute("INSERT INTO subject (code) VALUES (?)", (code,)).lastrowid)
 
     def session_id(self, subject: str, day: str, simulator: str = "centrifuge", create: bool = True) -> int:
-        _check("simulator", simulator, scales.SIMULATORS)
-        day = normalise_label(day, "day", 16)
+        SIMULATOR.check(simulator)
+        day = DAY.check(day)
         sid = self.subject_id(subject, create=create)
         row = self._one(
             "SELECT id FROM session WHERE subject_id = ? AND day = ? AND simulator = ?", (sid, day, simulator)
@@ -499,7 +429,7 @@ class Store:
             return int(row["id"])
         if not create:
             raise ExperimentError(
-                f"session {normalise_label(subject)}/{day}/{simulator}: not in the database", "day"
+                f"session {SUBJECT.check(subject)}/{day}/{simulator}: not in the database", "day"
             )
         return int(
             self.conn.execute(
@@ -521,12 +451,12 @@ class Store:
         simulator: str = "centrifuge",
     ) -> int:
         """Add (or update) a scheduled round. Refused after an abort unless ``flown`` is False."""
-        _check("condition", condition, (*scales.CONDITIONS, "dome"))
+        ROUND["condition"].check(condition)
         if comparison in ("", None):
             comparison = None
         else:
-            _check("comparison", comparison, scales.COMPARISONS)
-        number = _score("round", number, 1, 99)
+            ROUND["comparison"].check(comparison)
+        number = ROUND["number"].check(number)
         with self.transaction():
             sess = self.session_id(subject, day, simulator)
             s = self._session(sess)
@@ -584,8 +514,9 @@ class Store:
         aborts the session (MISC >= 5): further rounds of the session are then refused, while
         the round in progress may still get its remaining rating. ``only_new``: a rating stored
         meanwhile is never replaced (the same value: nothing to do; another: :class:`Conflict`)."""
-        _check("point", point, scales.MISC_POINTS)
-        v = _score("misc score", score, 0, 10)
+        misc = TABLES["misc"]
+        misc["point"].check(point)
+        v = misc["score"].check(score)
         with self.transaction():
             rnd = self._round(subject, day, number, simulator)
             s = self._session(rnd["session_id"])
@@ -620,8 +551,8 @@ class Store:
                 )
             return aborts
 
-    def _comparison_session(self, subject: str, day: str, comparison: str) -> int:
-        _check("comparison", comparison, scales.COMPARISONS)
+    def _comparison_session(self, subject: str, day: str, comparison: str, table: str) -> int:
+        TABLES[table]["comparison"].check(comparison)
         return self.session_id(subject, day, "centrifuge", create=False)
 
     def record_aws(
@@ -634,11 +565,12 @@ class Store:
         score: Any,
         only_new: bool = False,
     ) -> None:
-        _check("condition", condition, scales.CONDITIONS)
-        _check("metric", metric, scales.AWS_METRICS)
-        v = _score("aws score", score, 0, 5)
+        aws = TABLES["aws"]
+        aws["condition"].check(condition)
+        aws["metric"].check(metric)
+        v = aws["score"].check(score)
         with self.transaction():
-            sess = self._comparison_session(subject, day, comparison)
+            sess = self._comparison_session(subject, day, comparison, "aws")
             keys = {"session_id": sess, "comparison": comparison, "condition": condition, "metric": metric}
             what = f"{subject}/{day} {comparison} AWS {metric} with {condition}"
             if only_new and self._stored_differs("aws", keys, {"score": v}, what):
@@ -650,10 +582,10 @@ class Store:
     def record_pbws(
         self, subject: str, day: str, comparison: str, category: str, choice: str, only_new: bool = False
     ) -> None:
-        _check("category", category, scales.PBWS_CATEGORIES)
-        _check("choice", choice, scales.CHOICES)
+        TABLES["pbws"]["category"].check(category)
+        TABLES["pbws"]["choice"].check(choice)
         with self.transaction():
-            sess = self._comparison_session(subject, day, comparison)
+            sess = self._comparison_session(subject, day, comparison, "pbws")
             keys = {"session_id": sess, "comparison": comparison, "category": category}
             what = f"{subject}/{day} {comparison} PBWS {category}"
             if only_new and self._stored_differs("pbws", keys, {"choice": choice}, what):
@@ -665,10 +597,10 @@ class Store:
     def record_alac(
         self, subject: str, day: str, comparison: str, condition: str, score: Any, only_new: bool = False
     ) -> None:
-        _check("condition", condition, scales.CONDITIONS)
-        v = _score("alac score", score, 0, 5)
+        TABLES["alac"]["condition"].check(condition)
+        v = TABLES["alac"]["score"].check(score)
         with self.transaction():
-            sess = self._comparison_session(subject, day, comparison)
+            sess = self._comparison_session(subject, day, comparison, "alac")
             keys = {"session_id": sess, "comparison": comparison, "condition": condition}
             what = f"{subject}/{day} {comparison} ALAC with {condition}"
             if only_new and self._stored_differs("alac", keys, {"score": v}, what):
@@ -680,7 +612,8 @@ class Store:
     def record_ams(
         self, subject: str, day: str, comparison: str, experienced: str, only_new: bool = False, **bands: str
     ) -> None:
-        _check("experienced", experienced, scales.AMS_EXPERIENCED)
+        ams = TABLES["ams"]
+        ams["experienced"].check(experienced)
         unknown = set(bands) - set(scales.AMS_DIRECTIONS)
         if unknown:
             raise ExperimentError(
@@ -689,10 +622,9 @@ class Store:
         values = []
         for d in scales.AMS_DIRECTIONS:
             b = bands.get(d, "none") or "none"
-            _check(f"ams {d}", b, scales.AMS_BANDS)
-            values.append(b)
+            values.append(ams[d].check(b))
         with self.transaction():
-            sess = self._comparison_session(subject, day, comparison)
+            sess = self._comparison_session(subject, day, comparison, "ams")
             given = dict(zip(("experienced", *scales.AMS_DIRECTIONS), (experienced, *values), strict=True))
             what = f"{subject}/{day} {comparison} AMS"
             if only_new and self._stored_differs(
@@ -707,9 +639,9 @@ class Store:
     def record_preference(
         self, subject: str, day: str, comparison: str, choice: str, only_new: bool = False
     ) -> None:
-        _check("preference", choice, scales.PREFERENCES)
+        TABLES["preference"]["choice"].check(choice)
         with self.transaction():
-            sess = self._comparison_session(subject, day, comparison)
+            sess = self._comparison_session(subject, day, comparison, "preference")
             what = f"{subject}/{day} {comparison} overall preference"
             if only_new and self._stored_differs(
                 "preference", {"session_id": sess, "comparison": comparison}, {"choice": choice}, what
@@ -732,14 +664,14 @@ class Store:
         """Add a comment. A comment is identified by session, comparison and text (outer spaces
         stripped): the same comment twice is refused, so a re-import cannot double it."""
         if comparison:
-            _check("comparison", comparison, scales.COMPARISONS)
+            TABLES["comment"]["comparison"].check(comparison)
         text = str(text).strip()
         if not text:
             raise ExperimentError("comment: expected some text, got an empty comment", "text")
         with self.transaction():
             if self.comment_id(subject, day, text, comparison) is not None:
                 raise ExperimentError(
-                    f"comment of {normalise_label(subject)}/{normalise_label(day, 'day', 16)}"
+                    f"comment of {SUBJECT.check(subject)}/{DAY.check(day)}"
                     f"{' ' + comparison if comparison else ''}: already recorded ({text[:40]!r})",
                     "text",
                 )
@@ -753,7 +685,7 @@ class Store:
         """Record (or overwrite) one tilt-detection trial; ``fields`` are the columns of
         ``tilt_trials.csv`` after subject, session and trial (see :func:`check_tilt_trial`)."""
         values = check_tilt_trial(trial, **fields)
-        session = normalise_label(session, "session", 16)
+        session = TRIAL["session"].check(session)
         with self.transaction():
             sid = self.subject_id(subject)
             self.conn.execute(
@@ -805,22 +737,22 @@ def _normalise_stored_labels(store: Store) -> None:
             f'sqlite3 {loc} "{fix}"'
         )
 
-    def norm(value: str, field: str, max_len: int) -> str:
+    def norm(value: str, column: Column) -> str:
         try:
-            return normalise_label(value, field, max_len)
+            return column.check(value)
         except ExperimentError as e:
             raise ConfigError(f"database {loc}: stored {e}; correct it first") from None
 
     codes: dict[str, tuple[int, str]] = {}
     for r in conn.execute("SELECT id, code FROM subject ORDER BY id").fetchall():
-        new = norm(r["code"], "subject", 32)
+        new = norm(r["code"], SUBJECT)
         if new in codes:
             fix = f"UPDATE subject SET code = '{new}-2' WHERE id = {r['id']}"
             raise clash("subjects", codes[new][1], r["code"], new, fix)
         codes[new] = (r["id"], r["code"])
     days: dict[tuple[int, str, str], str] = {}
     for r in conn.execute("SELECT id, subject_id, day, simulator FROM session ORDER BY id").fetchall():
-        key = (r["subject_id"], norm(r["day"], "day", 16), r["simulator"])
+        key = (r["subject_id"], norm(r["day"], DAY), r["simulator"])
         if key in days:
             fix = f"UPDATE session SET day = '{key[1]}B' WHERE id = {r['id']}"
             raise clash("days", days[key], r["day"], key[1], fix)

@@ -34,7 +34,8 @@ import pandas as pd
 
 from coham import _core, provenance
 from coham.config import default_config
-from coham.experiment.storage import TILT_AXES, ExperimentError
+from coham.experiment.errors import ExperimentError
+from coham.experiment.scales import TILT_AXES
 from coham.io import write_table, write_text
 
 #: Share of each drive limit the commanded motion may use (the rest is margin).
