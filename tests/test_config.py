@@ -6,7 +6,7 @@ import math
 
 import coham
 import pytest
-from coham.config import default_config, load_config, validate
+from coham.config import default_config, load_config, run_config, validate
 from coham.errors import ConfigError
 
 
@@ -38,6 +38,39 @@ def test_toml_overrides(tmp_path):
     assert cfg.g_scale.nz_g == (1.0, 5.0, 9.0)
     assert math.isinf(cfg.platform.yaw_acc_max_deg_s2)
     assert load_config(p, filter="coham", platform="desdemona").platform.yaw_acc_max_deg_s2 == 45.0
+
+
+def test_run_config_is_the_one_precedence(tmp_path):
+    """Preset defaults < the file's sections < options; --platform/--filter choose over the
+    file's preset/filter; the platform's name comes back with it."""
+    assert run_config() == (default_config("desdemona", "coham"), "desdemona")
+    assert run_config(platform="ideal", filter="rm") == (default_config("ideal", "rocketman"), "ideal")
+    p = tmp_path / "c.toml"
+    p.write_text('preset = "nastar"\nfilter = "coham-smooth"\n[platform]\ntilt_acc_max_deg_s2 = 50.0\n')
+    cfg, name = run_config(p)
+    assert (cfg.filter, name, cfg.platform.arm_radius_m, cfg.platform.tilt_acc_max_deg_s2) == (
+        "coham-smooth",
+        "nastar",
+        7.6,
+        50.0,
+    )
+    assert cfg == load_config(p)
+    cfg, name = run_config(p, "ideal", "rm", {"--conditioning": {"conditioning": {"mode": "off"}}})
+    assert (cfg.filter, name, cfg.platform.tilt_acc_max_deg_s2, cfg.conditioning.mode) == (
+        "rocketman",
+        "ideal",
+        50.0,
+        "off",
+    )
+    assert cfg == load_config(p, "ideal", "rm").replace(conditioning={"mode": "off"})
+    refused = r"^--conditioning: config field `conditioning\.mode`: expected one of"
+    with pytest.raises(ConfigError, match=refused):
+        run_config(p, options={"--conditioning": {"conditioning": {"mode": "sometimes"}}})
+    with pytest.raises(ConfigError, match=r"^platform: expected one of .*; got 'moon'$"):
+        run_config(platform="moon")
+    with pytest.raises(ConfigError, match=r"c\.toml: platform: expected one of"):
+        p.write_text('preset = "moon"\n')
+        run_config(p)
 
 
 @pytest.mark.parametrize(

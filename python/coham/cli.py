@@ -17,7 +17,7 @@ from coham import provenance
 from coham._version import __version__
 from coham.cli_common import console, echo, progress_runner, run_app
 from coham.cli_common import fail as _fail
-from coham.config import FILTERS, PLATFORMS, CueConfig, default_config, load_config, preset_of
+from coham.config import FILTERS, PLATFORMS, CueConfig, default_config, run_config
 from coham.cueing import cue, cue_chunks
 from coham.errors import CohamError, InputError
 from coham.io import read_run, read_table, write_csv_chunks, write_table, write_text
@@ -35,14 +35,14 @@ app = typer.Typer(
 )
 
 
-def _config(filter: str | None, platform: str | None, config: Path | None) -> tuple[CueConfig, str]:
-    """The config a command runs and its platform's name. Precedence: explicit CLI options, then
-    the file's fields, then the preset the file names, then Desdemona."""
-    if config is not None:
-        cfg = load_config(config, platform=platform, filter=filter)
-        return cfg, platform or preset_of(config)
-    name = platform or "desdemona"
-    return default_config(name, filter or "coham"), name
+def _config(
+    filter: str | None, platform: str | None, config: Path | None, conditioning: str | None = None
+) -> tuple[CueConfig, str]:
+    """The config a command runs and its platform's name, by :func:`coham.config.run_config`'s
+    precedence: explicit CLI options, then the file's fields, then the preset the file names,
+    then Desdemona; ``--conditioning`` (checked by the core) over all of them."""
+    options = {"--conditioning": {"conditioning": {"mode": conditioning}}} if conditioning is not None else {}
+    return run_config(config, platform, filter, options)
 
 
 RUNS_HELP = (
@@ -95,15 +95,6 @@ ConditioningOpt = Annotated[
         "COHAM in paper mode), on (every filter) or off; default: the config's (auto).",
     ),
 ]
-
-
-def _with_conditioning(cfg: CueConfig, mode: str | None) -> CueConfig:
-    """``cfg`` with ``[conditioning] mode`` set from the command line (checked by the core)."""
-    if mode is None:
-        return cfg
-    from coham.config import merge
-
-    return merge(cfg, {"conditioning": {"mode": mode}}, source="--conditioning")
 
 
 def _print_run_report(r: Any) -> None:
@@ -178,8 +169,7 @@ def cue_cmd(
     try:
         if output.resolve() == input.resolve():
             raise InputError(f"{output}: refusing to write the output onto the input log")
-        cfg, platform_name = _config(filter, platform, config)
-        cfg = _with_conditioning(cfg, conditioning)
+        cfg, platform_name = _config(filter, platform, config, conditioning)
         columns = column_mapping(map_, config)
         with console.status(f"reading {escape(str(input))}"):
             log = read_table(input)
@@ -598,8 +588,7 @@ def bound_cmd(
             raise InputError(f"{output}: refusing to write the output onto the input")
         if conditioning not in (None, "on", "off"):
             raise InputError(f"--conditioning: expected on or off, got {conditioning!r}")
-        cfg, platform_name = _config("rocketman", platform, config)
-        cfg = _with_conditioning(cfg, "off" if conditioning == "off" else "on")
+        cfg, platform_name = _config("rocketman", platform, config, "off" if conditioning == "off" else "on")
         options = {
             "resample_hz": resample,
             "columns": column_mapping(map_, config),

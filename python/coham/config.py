@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import dataclasses
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -207,15 +208,6 @@ def merge(base: CueConfig, overrides: dict[str, Any], source: str = "config") ->
         raise ConfigError(f"{source}: {e}") from None
 
 
-def preset_of(path: str | Path) -> str:
-    """The platform preset a TOML file names (``preset = ...``), else ``"desdemona"``."""
-    try:
-        doc = tomllib.loads(Path(path).read_text())
-    except (OSError, tomllib.TOMLDecodeError) as e:
-        raise ConfigError(f"{path}: {e}") from None
-    return str(doc.get("preset", "desdemona"))
-
-
 def columns_of(path: str | Path) -> dict[str, str]:
     """The ``[columns]`` table of a TOML file (canonical input column -> the log's header), or
     ``{}``. Unknown column names are refused by name."""
@@ -230,20 +222,37 @@ def columns_of(path: str | Path) -> dict[str, str]:
     return dict(cols)
 
 
-def load_config(path: str | Path, platform: str | None = None, filter: str | None = None) -> CueConfig:
-    """Read a TOML configuration over the defaults of its ``preset`` (or ``platform``).
+def run_config(
+    path: str | Path | None = None,
+    platform: str | None = None,
+    filter: str | None = None,
+    options: Mapping[str, Mapping[str, Any]] | None = None,
+) -> tuple[CueConfig, str]:
+    """The configuration a run uses and its platform preset's name, by coham's one precedence
+    (each layer over the one before):
 
-    ``platform`` and ``filter`` given here override ``preset`` and ``filter`` in the file.
-    ``[columns]`` is not cueing configuration and is left to :func:`columns_of` (checked there).
-    Errors name the file and the field.
+    1. the core's defaults of the platform preset (``platform``, else the file's ``preset``,
+       else ``"desdemona"``) and the filter (``filter``, else the file's ``filter``, else
+       ``"coham"``; ``"rm"`` means ``"rocketman"``);
+    2. the TOML file's sections (``path``; ``[columns]`` is checked, and left to
+       :func:`columns_of`);
+    3. ``options``: sections set on the command line, under the name of the option that set
+       them, which errors then name: ``{"--conditioning": {"conditioning": {"mode": "on"}}}``.
+
+    So ``--platform`` and ``--filter`` choose over the file's ``preset`` and ``filter``, and
+    the file's fields still apply over that preset's defaults. Errors name the file and the
+    field (or the option). :func:`load_config` and the command lines read configurations
+    through this function.
     """
-    path = Path(path)
-    try:
-        doc = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such config file") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: not valid TOML: {e}") from None
+    doc: dict[str, Any] = {}
+    if path is not None:
+        path = Path(path)
+        try:
+            doc = tomllib.loads(path.read_text())
+        except FileNotFoundError:
+            raise ConfigError(f"{path}: no such config file") from None
+        except tomllib.TOMLDecodeError as e:
+            raise ConfigError(f"{path}: not valid TOML: {e}") from None
     preset = platform or doc.pop("preset", "desdemona")
     doc.pop("preset", None)
     flt = filter or doc.pop("filter", "coham")
@@ -252,10 +261,24 @@ def load_config(path: str | Path, platform: str | None = None, filter: str | Non
         columns_of(path)  # checked here too, so a bad [columns] fails whichever command reads it
         doc.pop("columns")
     try:
-        base = default_config(preset, flt)
+        cfg = default_config(preset, flt)
     except ConfigError as e:
-        raise ConfigError(f"{path}: {e}") from None
-    return merge(base, doc, str(path))
+        raise ConfigError(f"{path}: {e}" if path is not None else str(e)) from None
+    if path is not None:
+        cfg = merge(cfg, doc, str(path))
+    for option, sections in (options or {}).items():
+        cfg = merge(cfg, dict(sections), source=option)
+    return cfg, str(preset)
+
+
+def load_config(path: str | Path, platform: str | None = None, filter: str | None = None) -> CueConfig:
+    """Read a TOML configuration over the defaults of its ``preset`` (or ``platform``).
+
+    ``platform`` and ``filter`` given here override ``preset`` and ``filter`` in the file
+    (:func:`run_config` states the precedence). ``[columns]`` is not cueing configuration and
+    is left to :func:`columns_of` (checked there). Errors name the file and the field.
+    """
+    return run_config(path, platform, filter)[0]
 
 
 def schema_table() -> list[tuple[str, str, str, str]]:
