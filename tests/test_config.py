@@ -127,3 +127,85 @@ def test_columns_table_is_read_apart_from_the_cueing_config(tmp_path):
     p.write_text("[columns]\nnz_g = 3\n")
     with pytest.raises(ConfigError, match=r"\[columns\] must map input columns to header names"):
         columns_of(p)
+
+
+def test_a_config_is_converted_once_and_handed_out_as_copies():
+    cfg = default_config("ideal", "coham-smooth")
+    assert default_config("ideal", "coham-smooth") is cfg, "the core's defaults are read once"
+    d = cfg.core_dict()
+    assert cfg.core_dict() is d and d == cfg.to_dict()
+    copy = cfg.to_dict()
+    copy["caz"]["half_width_deg"][0] = 99.0
+    copy["filter"] = "rocketman"
+    assert cfg.to_dict() == d and d["caz"]["half_width_deg"][0] == 5.0 and d["filter"] == "coham-smooth"
+    other = cfg.replace(caz={"half_width_deg": [4.0, 4.0]})
+    assert other.core_dict()["caz"]["half_width_deg"] == [4.0, 4.0] and other != cfg
+    assert cfg.with_filter("rm").core_dict()["filter"] == "rocketman"
+
+
+def _count_crossings(monkeypatch) -> dict[str, int]:
+    """Counts of the configuration's crossings into the core (validation, defaults, cueing)."""
+    from coham import _core
+    from coham.config import _defaults
+
+    _defaults.cache_clear()
+    counts = dict.fromkeys(("validate_config", "default_config", "cue_columns", "Cueing"), 0)
+    for name in counts:
+        real = getattr(_core, name)
+
+        def counted(*args, _real=real, _name=name, **kwargs):
+            counts[_name] += 1
+            return _real(*args, **kwargs)
+
+        monkeypatch.setattr(_core, name, counted)
+    return counts
+
+
+def test_one_run_validates_its_config_once(monkeypatch, tmp_path, pull_log):
+    """coham.cue and `coham cue`: the configuration is validated once and crosses into the
+    core as one dict (the core's own check of that dict aside)."""
+    from coham.cli import app
+    from typer.testing import CliRunner
+
+    counts = _count_crossings(monkeypatch)
+    coham.cue(pull_log, config={"caz": {"half_width_deg": [4.0, 4.0]}})
+    assert counts == {"validate_config": 1, "default_config": 1, "cue_columns": 1, "Cueing": 0}
+    cfg = default_config()
+    counts.update(dict.fromkeys(counts, 0))
+    coham.cue(pull_log, config=cfg)
+    coham.cue(pull_log)
+    assert counts == {"validate_config": 0, "default_config": 0, "cue_columns": 2, "Cueing": 0}
+
+    log = tmp_path / "log.csv"
+    pull_log.to_csv(log, index=False)
+    toml = tmp_path / "c.toml"
+    toml.write_text('preset = "nastar"\n[platform]\ntilt_acc_max_deg_s2 = 50.0\n[coham]\ng_floor_g = 1.9\n')
+    for out in ("o.csv", "o.parquet"):  # streamed (Cueing) and whole (cue_columns)
+        counts.update(dict.fromkeys(counts, 0))
+        args = ["cue", str(log), "-o", str(tmp_path / out), "--config", str(toml), "--conditioning", "on"]
+        r = CliRunner().invoke(app, args)
+        assert r.exit_code == 0, r.output
+        assert counts["validate_config"] == 1 and counts["cue_columns"] + counts["Cueing"] == 1, counts
+
+
+def test_run_config_validated_once_is_the_layers_validated_one_by_one(tmp_path):
+    from coham.config import merge
+
+    p = tmp_path / "c.toml"
+    p.write_text(
+        'preset = "nastar"\nfilter = "coham-smooth"\n[platform]\ntilt_acc_max_deg_s2 = 50.0\n'
+        "[caz]\ng_sim_g = [1.0, 2.0, 3.0]\nhalf_width_deg = [5.0, 4.0, 3.0]\n[coham]\ng_floor_g = 1.9\n"
+    )
+    options = {"--conditioning": {"conditioning": {"mode": "on"}}, "--x": {"coham": {"g_floor_g": 2.0}}}
+    cfg, _ = run_config(p, options=options)
+    layered = merge(merge(load_config(p), options["--conditioning"], "--conditioning"), options["--x"], "--x")
+    assert cfg == layered and cfg.core_dict() == layered.to_dict()
+    # A refusal names its layer: the file's field, else the option.
+    p.write_text("[coham]\ng_floor_g = -1.0\n")
+    with pytest.raises(ConfigError, match=r"c\.toml: config field `coham\.g_floor_g`"):
+        run_config(p, options={"--conditioning": {"conditioning": {"mode": "bogus"}}})
+    p.write_text("[coham]\ng_floor_g = 1.9\n")
+    with pytest.raises(ConfigError, match=r"^--conditioning: config field `conditioning\.mode`"):
+        run_config(p, options={"--conditioning": {"conditioning": {"mode": "bogus"}}})
+    with pytest.raises(ConfigError, match=r"^--x: unknown section \[nope\]"):
+        run_config(p, options={"--x": {"nope": {}}})

@@ -198,15 +198,11 @@ def cue_cmd(
                 input_options = out.attrs.get("input_options")
         for w in caught:
             err_console.print(f"[bold yellow]warning:[/] {escape(str(w.message))}", highlight=False)
+        config_dict = cfg.to_dict()  # the run's record and its report read the same dict
         meta = provenance.make(
-            cfg.filter,
-            platform_name,
-            cfg.to_dict(),
-            input,
-            1.0 / dt_s,
-            input_options=input_options,
+            cfg.filter, platform_name, config_dict, input, 1.0 / dt_s, input_options=input_options
         )
-        report = InputReport(dt_s, cfg.to_dict())
+        report = InputReport(dt_s, config_dict)
         with console.status(f"cueing and writing {samples:,} samples"):
             if output.suffix.lower() == ".csv":
 

@@ -41,6 +41,7 @@ section, generated from it).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
@@ -112,6 +113,16 @@ _SECTION_FIELDS: dict[str, tuple[str, ...]] = {
 class _CueConfigMethods:
     """Methods of :class:`CueConfig` (its fields come from the schema)."""
 
+    def core_dict(self) -> dict[str, Any]:
+        """:meth:`to_dict`, built once per configuration and kept: what this package hands to
+        the core on a run's path (a configuration crosses into Rust as this one dict). Read
+        only: change a copy (:meth:`to_dict` gives a fresh one)."""
+        d = self.__dict__.get("_core_dict")
+        if d is None:
+            d = self.to_dict()
+            object.__setattr__(self, "_core_dict", d)  # frozen: the fields; this is a cache
+        return d
+
     def to_dict(self) -> dict[str, Any]:
         """Nested dict with the core's field names (what ``coham._core`` and TOML accept)."""
         d: dict[str, Any] = {"filter": self.filter}
@@ -176,6 +187,13 @@ def default_config(platform: str = "desdemona", filter: str = "coham") -> CueCon
     filter = "rocketman" if filter == "rm" else filter
     _check_choice("platform", platform, PLATFORMS)
     _check_choice("filter", filter, FILTERS)
+    return _defaults(platform, filter)
+
+
+@functools.cache
+def _defaults(platform: str, filter: str) -> CueConfig:
+    """The core's defaults, read from the core once per platform and filter (a CueConfig is
+    frozen, so one object serves every caller)."""
     return CueConfig.from_dict(_core.default_config(platform, filter))
 
 
@@ -192,6 +210,16 @@ def validate(config: CueConfig | dict[str, Any], dt_s: float = 0.01) -> CueConfi
 def merge(base: CueConfig, overrides: dict[str, Any], source: str = "config") -> CueConfig:
     """``base`` with the sections of a nested dict (e.g. parsed TOML) laid over it, validated."""
     d = base.to_dict()
+    _lay_over(d, overrides, source)
+    try:
+        return validate(d)
+    except ConfigError as e:
+        raise ConfigError(f"{source}: {e}") from None
+
+
+def _lay_over(d: dict[str, Any], overrides: dict[str, Any], source: str) -> None:
+    """Lay the sections of ``overrides`` over the nested dict ``d`` (in place), refusing an
+    unknown section or one that is not a table, naming ``source``."""
     for section, values in overrides.items():
         if section == "filter":
             d["filter"] = values
@@ -202,10 +230,6 @@ def merge(base: CueConfig, overrides: dict[str, Any], source: str = "config") ->
         if not isinstance(values, dict):
             raise ConfigError(f"{source}: `{section}` must be a [table] of fields, got {values!r}")
         d[section] = {**d[section], **values}
-    try:
-        return validate(d)
-    except ConfigError as e:
-        raise ConfigError(f"{source}: {e}") from None
 
 
 def columns_of(path: str | Path) -> dict[str, str]:
@@ -261,14 +285,26 @@ def run_config(
         columns_of(path)  # checked here too, so a bad [columns] fails whichever command reads it
         doc.pop("columns")
     try:
-        cfg = default_config(preset, flt)
+        base = default_config(preset, flt)
     except ConfigError as e:
         raise ConfigError(f"{path}: {e}" if path is not None else str(e)) from None
-    if path is not None:
-        cfg = merge(cfg, doc, str(path))
-    for option, sections in (options or {}).items():
-        cfg = merge(cfg, dict(sections), source=option)
-    return cfg, str(preset)
+    layers = ([(str(path), doc)] if path is not None else []) + [
+        (option, dict(sections)) for option, sections in (options or {}).items()
+    ]
+    if not layers:
+        return base, str(preset)
+    # Validated once: every layer laid over the defaults, then the core's check. Only when
+    # that refuses are the layers validated one by one, so that the error names the layer.
+    d = base.to_dict()
+    try:
+        for source, sections in layers:
+            _lay_over(d, sections, source)
+        return validate(d), str(preset)
+    except ConfigError:
+        cfg = base
+        for source, sections in layers:
+            cfg = merge(cfg, sections, source)
+        return cfg, str(preset)
 
 
 def load_config(path: str | Path, platform: str | None = None, filter: str | None = None) -> CueConfig:

@@ -132,7 +132,7 @@ def cue(
     )
     cfg = resolve_config(filter, platform, config)
     try:
-        cols = _core.cue_columns(cfg.to_dict(), p.dt_s, p.nz_g, p.stick_pitch_lbf)
+        cols = _core.cue_columns(cfg.core_dict(), p.dt_s, p.nz_g, p.stick_pitch_lbf)
     except (KeyError, TypeError, ValueError) as e:
         raise ConfigError(e.args[0] if e.args else str(e)) from None
     inputs = {"t_s": p.t_s, "nz_g": p.nz_g, "stick_pitch_lbf": p.stick_pitch_lbf}
@@ -194,7 +194,7 @@ def cue_chunks(
     )
     cfg = resolve_config(filter, platform, config)
     try:
-        core = _core.Cueing(cfg.to_dict(), p.dt_s, float(p.nz_g[0]), float(p.stick_pitch_lbf[0]))
+        core = _core.Cueing(cfg.core_dict(), p.dt_s, float(p.nz_g[0]), float(p.stick_pitch_lbf[0]))
     except (KeyError, TypeError, ValueError) as e:
         raise ConfigError(e.args[0] if e.args else str(e)) from None
     inputs = [("t_s", p.t_s), ("nz_g", p.nz_g), ("stick_pitch_lbf", p.stick_pitch_lbf)]
@@ -309,7 +309,7 @@ def cue_batch(
         except ConfigError as e:
             raise ConfigError(f"configs[{i}]: {e}") from None
     cfgs = tuple(resolved)
-    return cue_prepared(p, [c.to_dict() for c in cfgs], columns, cfgs)
+    return cue_prepared(p, [c.core_dict() for c in cfgs], columns, cfgs)
 
 
 def cue_prepared(
@@ -363,7 +363,9 @@ class Cueing:
     ) -> None:
         self.config = resolve_config(filter, platform, config)
         try:
-            self._core = _core.Cueing(self.config.to_dict(), float(dt_s), float(nz_g), float(stick_pitch_lbf))
+            self._core = _core.Cueing(
+                self.config.core_dict(), float(dt_s), float(nz_g), float(stick_pitch_lbf)
+            )
         except (KeyError, TypeError, ValueError) as e:
             raise ConfigError(e.args[0] if e.args else str(e)) from None
 
