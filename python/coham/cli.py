@@ -13,10 +13,11 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from coham import __version__, provenance
-from coham.cli_common import console, echo, run_app
+from coham import provenance
+from coham._version import __version__
+from coham.cli_common import console, echo, progress_runner, run_app
 from coham.cli_common import fail as _fail
-from coham.config import FILTERS, PLATFORMS, CueConfig, default_config, load_config, preset_of
+from coham.config import FILTERS, PLATFORMS, CueConfig, default_config, run_config
 from coham.cueing import cue, cue_chunks
 from coham.errors import CohamError, InputError
 from coham.io import read_run, read_table, write_csv_chunks, write_table, write_text
@@ -34,14 +35,14 @@ app = typer.Typer(
 )
 
 
-def _config(filter: str | None, platform: str | None, config: Path | None) -> tuple[CueConfig, str]:
-    """The config a command runs and its platform's name. Precedence: explicit CLI options, then
-    the file's fields, then the preset the file names, then Desdemona."""
-    if config is not None:
-        cfg = load_config(config, platform=platform, filter=filter)
-        return cfg, platform or preset_of(config)
-    name = platform or "desdemona"
-    return default_config(name, filter or "coham"), name
+def _config(
+    filter: str | None, platform: str | None, config: Path | None, conditioning: str | None = None
+) -> tuple[CueConfig, str]:
+    """The config a command runs and its platform's name, by :func:`coham.config.run_config`'s
+    precedence: explicit CLI options, then the file's fields, then the preset the file names,
+    then Desdemona; ``--conditioning`` (checked by the core) over all of them."""
+    options = {"--conditioning": {"conditioning": {"mode": conditioning}}} if conditioning is not None else {}
+    return run_config(config, platform, filter, options)
 
 
 RUNS_HELP = (
@@ -94,15 +95,6 @@ ConditioningOpt = Annotated[
         "COHAM in paper mode), on (every filter) or off; default: the config's (auto).",
     ),
 ]
-
-
-def _with_conditioning(cfg: CueConfig, mode: str | None) -> CueConfig:
-    """``cfg`` with ``[conditioning] mode`` set from the command line (checked by the core)."""
-    if mode is None:
-        return cfg
-    from coham.config import merge
-
-    return merge(cfg, {"conditioning": {"mode": mode}}, source="--conditioning")
 
 
 def _print_run_report(r: Any) -> None:
@@ -177,8 +169,7 @@ def cue_cmd(
     try:
         if output.resolve() == input.resolve():
             raise InputError(f"{output}: refusing to write the output onto the input log")
-        cfg, platform_name = _config(filter, platform, config)
-        cfg = _with_conditioning(cfg, conditioning)
+        cfg, platform_name = _config(filter, platform, config, conditioning)
         columns = column_mapping(map_, config)
         with console.status(f"reading {escape(str(input))}"):
             log = read_table(input)
@@ -207,15 +198,11 @@ def cue_cmd(
                 input_options = out.attrs.get("input_options")
         for w in caught:
             err_console.print(f"[bold yellow]warning:[/] {escape(str(w.message))}", highlight=False)
+        config_dict = cfg.to_dict()  # the run's record and its report read the same dict
         meta = provenance.make(
-            cfg.filter,
-            platform_name,
-            cfg.to_dict(),
-            input,
-            1.0 / dt_s,
-            input_options=input_options,
+            cfg.filter, platform_name, config_dict, input, 1.0 / dt_s, input_options=input_options
         )
-        report = InputReport(dt_s, cfg.to_dict())
+        report = InputReport(dt_s, config_dict)
         with console.status(f"cueing and writing {samples:,} samples"):
             if output.suffix.lower() == ".csv":
 
@@ -597,8 +584,7 @@ def bound_cmd(
             raise InputError(f"{output}: refusing to write the output onto the input")
         if conditioning not in (None, "on", "off"):
             raise InputError(f"--conditioning: expected on or off, got {conditioning!r}")
-        cfg, platform_name = _config("rocketman", platform, config)
-        cfg = _with_conditioning(cfg, "off" if conditioning == "off" else "on")
+        cfg, platform_name = _config("rocketman", platform, config, "off" if conditioning == "off" else "on")
         options = {
             "resample_hz": resample,
             "columns": column_mapping(map_, config),
@@ -670,26 +656,6 @@ def example_log_path() -> Path:
     return Path(str(resources.files("coham") / "data" / "example_pulls.csv"))
 
 
-def _progress_runner(label: str):
-    """A rich progress bar and the callback that drives it."""
-    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-
-    bar = Progress(
-        TextColumn(label),
-        BarColumn(),
-        TextColumn("{task.percentage:>3.0f}%"),
-        TimeRemainingColumn(),
-        console=console,
-        transient=True,
-    )
-    task = bar.add_task(label, total=1)
-
-    def update(done: int, total: int) -> None:
-        bar.update(task, completed=done, total=total)
-
-    return bar, update
-
-
 @app.command("simulate")
 def simulate_cmd(
     output: Annotated[
@@ -725,7 +691,7 @@ def simulate_cmd(
     try:
         sc = load_scenario(scenario)
         cfg, platform = _config(None, platform, config)
-        bar, update = _progress_runner(f"flying {sc.name} x{rounds}")
+        bar, update = progress_runner(f"flying {sc.name} x{rounds}")
         with bar:
             names = tuple(f.strip() for f in filters.split(",") if f.strip())
             df, summary = simulate(
@@ -807,7 +773,7 @@ def figures_cmd(
         source = _experiment_source(experiment, dataset)
         formats = tuple(f.strip().lower() for f in fmt.split(",") if f.strip())
         count = (len(FIGURES) if runs else 0) + (len(RATING_FIGURES) if source is not None else 0)
-        bar, update = _progress_runner(f"drawing {count} figures")
+        bar, update = progress_runner(f"drawing {count} figures")
         with bar:
             paths = figures(
                 runs or None,
@@ -1204,7 +1170,7 @@ def demo_cmd(
             from coham.sim import load_scenario, simulate
 
             sc = load_scenario("canyon")
-            bar, update = _progress_runner("flying one canyon round")
+            bar, update = progress_runner("flying one canyon round")
             with bar:
                 df, summary = simulate(sc, platform="desdemona", progress=update)
             meta = provenance.make(

@@ -41,11 +41,14 @@ section, generated from it).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from coham import _core
+from coham.columns import check_names
 from coham.errors import ConfigError
 
 PLATFORMS: tuple[str, ...] = tuple(_core.PLATFORMS)
@@ -109,6 +112,16 @@ _SECTION_FIELDS: dict[str, tuple[str, ...]] = {
 
 class _CueConfigMethods:
     """Methods of :class:`CueConfig` (its fields come from the schema)."""
+
+    def core_dict(self) -> dict[str, Any]:
+        """:meth:`to_dict`, built once per configuration and kept: what this package hands to
+        the core on a run's path (a configuration crosses into Rust as this one dict). Read
+        only: change a copy (:meth:`to_dict` gives a fresh one)."""
+        d = self.__dict__.get("_core_dict")
+        if d is None:
+            d = self.to_dict()
+            object.__setattr__(self, "_core_dict", d)  # frozen: the fields; this is a cache
+        return d
 
     def to_dict(self) -> dict[str, Any]:
         """Nested dict with the core's field names (what ``coham._core`` and TOML accept)."""
@@ -174,6 +187,13 @@ def default_config(platform: str = "desdemona", filter: str = "coham") -> CueCon
     filter = "rocketman" if filter == "rm" else filter
     _check_choice("platform", platform, PLATFORMS)
     _check_choice("filter", filter, FILTERS)
+    return _defaults(platform, filter)
+
+
+@functools.cache
+def _defaults(platform: str, filter: str) -> CueConfig:
+    """The core's defaults, read from the core once per platform and filter (a CueConfig is
+    frozen, so one object serves every caller)."""
     return CueConfig.from_dict(_core.default_config(platform, filter))
 
 
@@ -190,6 +210,16 @@ def validate(config: CueConfig | dict[str, Any], dt_s: float = 0.01) -> CueConfi
 def merge(base: CueConfig, overrides: dict[str, Any], source: str = "config") -> CueConfig:
     """``base`` with the sections of a nested dict (e.g. parsed TOML) laid over it, validated."""
     d = base.to_dict()
+    _lay_over(d, overrides, source)
+    try:
+        return validate(d)
+    except ConfigError as e:
+        raise ConfigError(f"{source}: {e}") from None
+
+
+def _lay_over(d: dict[str, Any], overrides: dict[str, Any], source: str) -> None:
+    """Lay the sections of ``overrides`` over the nested dict ``d`` (in place), refusing an
+    unknown section or one that is not a table, naming ``source``."""
     for section, values in overrides.items():
         if section == "filter":
             d["filter"] = values
@@ -200,26 +230,11 @@ def merge(base: CueConfig, overrides: dict[str, Any], source: str = "config") ->
         if not isinstance(values, dict):
             raise ConfigError(f"{source}: `{section}` must be a [table] of fields, got {values!r}")
         d[section] = {**d[section], **values}
-    try:
-        return validate(d)
-    except ConfigError as e:
-        raise ConfigError(f"{source}: {e}") from None
-
-
-def preset_of(path: str | Path) -> str:
-    """The platform preset a TOML file names (``preset = ...``), else ``"desdemona"``."""
-    try:
-        doc = tomllib.loads(Path(path).read_text())
-    except (OSError, tomllib.TOMLDecodeError) as e:
-        raise ConfigError(f"{path}: {e}") from None
-    return str(doc.get("preset", "desdemona"))
 
 
 def columns_of(path: str | Path) -> dict[str, str]:
     """The ``[columns]`` table of a TOML file (canonical input column -> the log's header), or
     ``{}``. Unknown column names are refused by name."""
-    from coham.logs import INPUT_COLUMNS
-
     try:
         doc = tomllib.loads(Path(path).read_text())
     except (OSError, tomllib.TOMLDecodeError) as e:
@@ -227,29 +242,41 @@ def columns_of(path: str | Path) -> dict[str, str]:
     cols = doc.get("columns", {})
     if not isinstance(cols, dict) or not all(isinstance(v, str) for v in cols.values()):
         raise ConfigError(f'{path}: [columns] must map input columns to header names, e.g. nz_g = "Nz"')
-    unknown = [k for k in cols if k not in INPUT_COLUMNS]
-    if unknown:
-        raise ConfigError(
-            f"{path}: [columns]: unknown column(s) {', '.join(map(repr, unknown))}; expected one of "
-            f"{', '.join(INPUT_COLUMNS)}"
-        )
+    check_names(cols, f"{path}: [columns]", ConfigError)
     return dict(cols)
 
 
-def load_config(path: str | Path, platform: str | None = None, filter: str | None = None) -> CueConfig:
-    """Read a TOML configuration over the defaults of its ``preset`` (or ``platform``).
+def run_config(
+    path: str | Path | None = None,
+    platform: str | None = None,
+    filter: str | None = None,
+    options: Mapping[str, Mapping[str, Any]] | None = None,
+) -> tuple[CueConfig, str]:
+    """The configuration a run uses and its platform preset's name, by coham's one precedence
+    (each layer over the one before):
 
-    ``platform`` and ``filter`` given here override ``preset`` and ``filter`` in the file.
-    ``[columns]`` is not cueing configuration and is left to :func:`columns_of` (checked there).
-    Errors name the file and the field.
+    1. the core's defaults of the platform preset (``platform``, else the file's ``preset``,
+       else ``"desdemona"``) and the filter (``filter``, else the file's ``filter``, else
+       ``"coham"``; ``"rm"`` means ``"rocketman"``);
+    2. the TOML file's sections (``path``; ``[columns]`` is checked, and left to
+       :func:`columns_of`);
+    3. ``options``: sections set on the command line, under the name of the option that set
+       them, which errors then name: ``{"--conditioning": {"conditioning": {"mode": "on"}}}``.
+
+    So ``--platform`` and ``--filter`` choose over the file's ``preset`` and ``filter``, and
+    the file's fields still apply over that preset's defaults. Errors name the file and the
+    field (or the option). :func:`load_config` and the command lines read configurations
+    through this function.
     """
-    path = Path(path)
-    try:
-        doc = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such config file") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: not valid TOML: {e}") from None
+    doc: dict[str, Any] = {}
+    if path is not None:
+        path = Path(path)
+        try:
+            doc = tomllib.loads(path.read_text())
+        except FileNotFoundError:
+            raise ConfigError(f"{path}: no such config file") from None
+        except tomllib.TOMLDecodeError as e:
+            raise ConfigError(f"{path}: not valid TOML: {e}") from None
     preset = platform or doc.pop("preset", "desdemona")
     doc.pop("preset", None)
     flt = filter or doc.pop("filter", "coham")
@@ -260,8 +287,34 @@ def load_config(path: str | Path, platform: str | None = None, filter: str | Non
     try:
         base = default_config(preset, flt)
     except ConfigError as e:
-        raise ConfigError(f"{path}: {e}") from None
-    return merge(base, doc, str(path))
+        raise ConfigError(f"{path}: {e}" if path is not None else str(e)) from None
+    layers = ([(str(path), doc)] if path is not None else []) + [
+        (option, dict(sections)) for option, sections in (options or {}).items()
+    ]
+    if not layers:
+        return base, str(preset)
+    # Validated once: every layer laid over the defaults, then the core's check. Only when
+    # that refuses are the layers validated one by one, so that the error names the layer.
+    d = base.to_dict()
+    try:
+        for source, sections in layers:
+            _lay_over(d, sections, source)
+        return validate(d), str(preset)
+    except ConfigError:
+        cfg = base
+        for source, sections in layers:
+            cfg = merge(cfg, sections, source)
+        return cfg, str(preset)
+
+
+def load_config(path: str | Path, platform: str | None = None, filter: str | None = None) -> CueConfig:
+    """Read a TOML configuration over the defaults of its ``preset`` (or ``platform``).
+
+    ``platform`` and ``filter`` given here override ``preset`` and ``filter`` in the file
+    (:func:`run_config` states the precedence). ``[columns]`` is not cueing configuration and
+    is left to :func:`columns_of` (checked there). Errors name the file and the field.
+    """
+    return run_config(path, platform, filter)[0]
 
 
 def schema_table() -> list[tuple[str, str, str, str]]:
