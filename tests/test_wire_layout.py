@@ -97,8 +97,8 @@ def c_fields() -> dict[str, list[str]]:
 def c_layout(tmp_path_factory) -> tuple[dict[str, dict[str, tuple[int, int]]], dict[str, int]]:
     """Every struct field's (offset, size) and every #define's value, from the compiled header."""
     cc = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
-    if cc is None:
-        pytest.skip("no C compiler (cc) to compile coham_wire.h with")
+    # The project's set-up needs a C compiler (make test builds the C examples): none is a failure.
+    assert cc is not None, "no C compiler (cc, gcc or clang) on PATH to compile coham_wire.h with"
     defines = re.findall(r"^#define (COHAM_WIRE_\w+) ", HEADER.read_text(), re.M)
     lines = ["#include <stdio.h>", '#include "coham_wire.h"', "int main(void) {"]
     for struct_name, fields in c_fields().items():
