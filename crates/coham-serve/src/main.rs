@@ -36,6 +36,7 @@ Options (defaults in brackets):
   --record-flush-ms MS   record flush interval [200]
   --report-s S           counters on stderr every S seconds, 0 for exit only [10]
   --realtime             try SCHED_FIFO and mlockall for the thread that steps the core
+  --print-config         print the resolved configuration (JSON, the TOML layout) and exit
   -h, --help             this text
 Signals: SIGINT/SIGTERM end the server; SIGUSR1 requests a soft stop (the platform ramps to
 the safe state and holds), SIGUSR2 releases it (ramps back into cueing).
@@ -101,6 +102,7 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
     let mut start = StartState::Baseline;
     let (mut filter, mut platform, mut config_path, mut record) = (None, None, None, None);
     let (mut flush_ms, mut report_s, mut realtime) = (200.0, 10.0, false);
+    let mut print_config = false;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         let mut value = || {
@@ -141,6 +143,7 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
             "--record-flush-ms" => flush_ms = number(a, &value()?)?,
             "--report-s" => report_s = number(a, &value()?)?,
             "--realtime" => realtime = true,
+            "--print-config" => print_config = true,
             other => {
                 let shown: String = other.chars().take(60).collect();
                 return Err(format!("unknown option {shown:?} (see --help)"));
@@ -162,6 +165,19 @@ fn parse(args: &[String]) -> Result<Option<Options>, String> {
         platform.as_deref(),
         filter.as_deref(),
     )?;
+    if print_config {
+        // What the server would run, validated as it would be (the core's ranges and relations
+        // at the cycle rate), in the layout of `coham.config.CueConfig.to_dict()`.
+        coham_core::Cue::try_build(&resolved.config, 1.0 / rate_hz).map_err(|e| e.to_string())?;
+        println!(
+            "{}",
+            serde_json::json!({
+                "platform": resolved.platform,
+                "config": config::to_json(&resolved.config),
+            })
+        );
+        std::process::exit(0);
+    }
     if let Some(r) = &record {
         if r.extension().and_then(|e| e.to_str()) != Some("csv") {
             return Err(format!("--record {}: expected a .csv file", r.display()));
