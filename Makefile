@@ -139,7 +139,7 @@ bench-latency:
 # Instruction counts of 200 000 steps per filter (deterministic, unlike timings on a shared VM).
 bench-instructions:
 	cargo build --release -p coham-core --example steps
-	@for f in rocketman coham coham-smooth predictive; do \
+	@for f in $$(target/release/examples/steps --names); do \
 	  valgrind --tool=callgrind --callgrind-out-file=/dev/null target/release/examples/steps $$f 2>&1 \
 	    | awk -v f=$$f '/Collected/ {printf "%-13s %8.0f instructions/step\n", f, $$4 / 200000}'; done
 

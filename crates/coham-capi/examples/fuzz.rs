@@ -54,7 +54,13 @@ const PRESETS: [&CStr; 5] = [
     c"dlr_longarm",
     c"ideal",
 ];
-const FILTERS: [&CStr; 4] = [c"rocketman", c"coham", c"coham-smooth", c"predictive"];
+/// Every filter of the core's registry, by name, in id order.
+fn filter_names() -> Vec<CString> {
+    coham_core::FilterKind::NAMES
+        .iter()
+        .map(|n| CString::new(*n).unwrap())
+        .collect()
+}
 
 /// Every number field of the schema, addressed as the C ABI addresses it (`section.name`).
 fn number_fields() -> Vec<CString> {
@@ -285,13 +291,14 @@ struct Tally {
     configs_tried: u64,
     configs_accepted: u64,
     steps: u64,
-    per_filter_steps: [u64; 4],
+    per_filter_steps: [u64; coham_core::FilterKind::ALL.len()],
     violations: u64,
 }
 
 fn campaign(seed: u64, steps: u64) -> Tally {
     let mut rng = Rng(seed);
     let fields = number_fields();
+    let filters = filter_names();
     let mut t = Tally::default();
     let mut cfg = Box::new(CohamConfig {
         opaque: [0; COHAM_CONFIG_WORDS],
@@ -302,14 +309,14 @@ fn campaign(seed: u64, steps: u64) -> Tally {
     let mut err = [0 as c_char; 256];
     while t.steps < steps {
         t.configs_tried += 1;
-        let (p, f) = (rng.below(PRESETS.len()), rng.below(FILTERS.len()));
+        let (p, f) = (rng.below(PRESETS.len()), rng.below(filters.len()));
         // SAFETY: valid pointers and sizes; NUL-terminated names.
         let r = unsafe {
             coham_config_default(
                 &mut *cfg,
                 size_of::<CohamConfig>(),
                 PRESETS[p].as_ptr(),
-                FILTERS[f].as_ptr(),
+                filters[f].as_ptr(),
             )
         };
         assert_eq!(r, CohamResult::CohamOk);
@@ -407,7 +414,7 @@ fn campaign(seed: u64, steps: u64) -> Tally {
                     eprintln!(
                         "VIOLATION seed {seed} config #{} ({} on {}, dt {dt_s:e} s) step {i}: {what}; input nz {nz} stick {stick}",
                         t.configs_tried,
-                        FILTERS[f].to_str().unwrap(),
+                        filters[f].to_str().unwrap(),
                         PRESETS[p].to_str().unwrap()
                     );
                     for name in &fields {
@@ -458,22 +465,24 @@ fn main() {
         total.configs_accepted += t.configs_accepted;
         total.steps += t.steps;
         total.violations += t.violations;
-        for k in 0..4 {
-            total.per_filter_steps[k] += t.per_filter_steps[k];
+        for (k, n) in t.per_filter_steps.iter().enumerate() {
+            total.per_filter_steps[k] += n;
         }
     }
     let secs = start.elapsed().as_secs_f64();
+    let per_filter: Vec<String> = coham_core::FilterKind::NAMES
+        .iter()
+        .zip(total.per_filter_steps)
+        .map(|(name, n)| format!("{name} {n}"))
+        .collect();
     println!(
         "fuzz: {} steps in {secs:.1} s ({:.2} M steps/s), {} of {} random configurations accepted; \
-         steps per filter: rocketman {}, coham {}, coham-smooth {}, predictive {}; violations: {}",
+         steps per filter: {}; violations: {}",
         total.steps,
         total.steps as f64 / secs / 1e6,
         total.configs_accepted,
         total.configs_tried,
-        total.per_filter_steps[0],
-        total.per_filter_steps[1],
-        total.per_filter_steps[2],
-        total.per_filter_steps[3],
+        per_filter.join(", "),
         total.violations
     );
     if total.violations > 0 {

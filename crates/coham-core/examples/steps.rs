@@ -1,12 +1,16 @@
 //! A fixed run of 200 000 steps of one filter (1 kHz, Desdemona, the benchmark's pull pattern),
 //! for deterministic instruction counts under `valgrind --tool=callgrind` (`make
 //! bench-instructions`): a shared VM's timings spread +-10 %, instruction counts do not.
-//! Usage: `steps FILTER` (rocketman, coham, coham-smooth, predictive).
+//! Usage: `steps FILTER` (a name of the filter registry); `steps --names` lists the names.
 
 use coham_core::{Cue, CueConfig, CueInput, CueState, FilterKind};
 use std::hint::black_box;
 fn main() {
     let name = std::env::args().nth(1).unwrap();
+    if name == "--names" {
+        println!("{}", FilterKind::NAMES.join(" "));
+        return;
+    }
     let filter = FilterKind::from_name(&name).unwrap();
     let cue = Cue::try_build(
         &CueConfig {

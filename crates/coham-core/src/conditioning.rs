@@ -42,7 +42,8 @@ use libm::tan;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u8)]
 pub enum ConditioningMode {
-    /// `coham-smooth` and `predictive` conditioned; Rocket Man and COHAM in paper mode.
+    /// Every filter conditioned but the paper's ([`crate::filters::FilterInfo::paper`]: Rocket
+    /// Man and COHAM run in paper mode): `coham-smooth` and `predictive`.
     Auto,
     /// Every filter conditioned.
     On,
@@ -59,9 +60,8 @@ impl ConditioningMode {
         match self {
             ConditioningMode::On => true,
             ConditioningMode::Off => false,
-            ConditioningMode::Auto => {
-                matches!(filter, FilterKind::CohamSmooth | FilterKind::Predictive)
-            }
+            // Every filter but the paper's (the registry's `paper`: they run as written).
+            ConditioningMode::Auto => !filter.info().paper,
         }
     }
 

@@ -57,7 +57,7 @@ pub use config::{CueConfig, InputLimits};
 pub use cue::{ArmSample, Cue, CueInput, CueState};
 pub use error::ConfigError;
 pub use filters::{CohamConfig, CohamSmoothConfig};
-pub use filters::{FilterKind, PredictiveConfig};
+pub use filters::{FilterInfo, FilterKind, PredictiveConfig};
 pub use platform::{PlatformConfig, TiltAxis};
 pub use table::Table;
 

@@ -31,8 +31,8 @@ fn preset_name(name: &str) -> Result<&'static str, String> {
 fn filter_kind(name: &str) -> Result<FilterKind, String> {
     FilterKind::from_name(name).ok_or_else(|| {
         format!(
-            "unknown filter {name:?}; expected one of {}, or rm",
-            FilterKind::NAMES.join(", ")
+            "unknown filter {name:?}; expected one of {}",
+            FilterKind::accepted()
         )
     })
 }

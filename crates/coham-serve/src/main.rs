@@ -29,7 +29,7 @@ Options (defaults in brackets):
   --ramp-s S             soft stop, resume, start and fault ramps, 1 to 5 s [3]
   --start STATE          the drive's state at the start: baseline, rest, or
                          ARM_DEG_S,CABIN_DEG (a host may report it in a control packet) [baseline]
-  --filter F             rocketman (rm), coham, coham-smooth, predictive [coham, or the file's]
+  --filter F             rocketman (or rm), coham, coham-smooth, predictive [coham, or the file's]
   --platform P           desdemona, nastar, envihab, dlr_longarm, ideal [desdemona, or the file's]
   --config FILE          TOML as for `coham cue --config`
   --record FILE.csv      every cycle in the run format, provenance in FILE.csv.json
@@ -253,5 +253,28 @@ fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::from(2)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::HELP;
+    use coham_core::{FilterKind, PlatformConfig};
+
+    /// The help's lists are the core's: the filter registry's names and aliases, the presets.
+    #[test]
+    fn help_lists_the_registry_s_filters_and_the_presets() {
+        assert!(
+            HELP.contains(&format!(
+                "--filter F             {} [",
+                FilterKind::accepted()
+            )),
+            "--filter in HELP: write the registry's names and aliases ({})",
+            FilterKind::accepted()
+        );
+        assert!(HELP.contains(&format!(
+            "--platform P           {} [",
+            PlatformConfig::PRESETS.join(", ")
+        )));
     }
 }

@@ -5,8 +5,16 @@
 //! `try_build(config, dt_s)` (all validation and discretisation) -> `step(&self, &mut State,
 //! &FilterInput) -> FilterOutput`, which cannot fail and does not allocate, plus `steady` for a
 //! run that starts trimmed. [`AnyFilter`] is the closed set the cueing can run, chosen at run
-//! time by [`FilterKind`]; adding a filter means a module here, a variant in [`filter_set!`]'s
-//! list and its config section in [`crate::CueConfig`].
+//! time by [`FilterKind`]; adding a filter means a module here, an entry in [`filter_set!`]'s
+//! list and its config section in [`crate::CueConfig`] (docs/extending-filters.md).
+//!
+//! **The filter registry.** [`filter_set!`]'s list is the one declaration of each filter: its
+//! name and aliases, how figures and tables name it, its column prefix, the config sections of
+//! its own that its build reads, the study conditions that name it, whether it is one of the
+//! paper's algorithms as written, whether it states guarantees, and its doc
+//! ([`FilterInfo`], [`FilterKind::INFO`]). The bindings expose it (`coham._core.filters()`), and
+//! the Python package, the CLI, the sweeps, the experiment tools, the bound and the figures read
+//! it instead of lists of their own.
 //!
 //! | filter | module | what it does |
 //! |---|---|---|
@@ -99,10 +107,78 @@ pub trait Filter: Sized {
     fn step(&self, state: &mut Self::State, input: &FilterInput) -> FilterOutput;
 }
 
-/// Declares [`FilterKind`], [`AnyFilter`] and [`AnyFilterState`] from one list of
-/// `Variant(Type, "name", "doc")`, so the set of filters is written once.
+/// One filter's entry in the registry: what the rest of the toolkit needs to know of it, declared
+/// once in [`filter_set!`]'s list ([`FilterKind::INFO`], in id order).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FilterInfo {
+    /// The filter.
+    pub kind: FilterKind,
+    /// Its name, as config files, the CLI, provenance and the C ABI spell it.
+    pub name: &'static str,
+    /// Other names [`FilterKind::from_name`] accepts (`rm` for Rocket Man).
+    pub aliases: &'static [&'static str],
+    /// How figures, legends and tables name it.
+    pub label: &'static str,
+    /// Its column prefix where one table holds several filters' runs (`coham simulate`:
+    /// `rm_theta_cabin_deg`), also its key in a simulation's summary.
+    pub prefix: &'static str,
+    /// The config sections of its own that its build reads (beyond those every filter's cue
+    /// reads: a section no filter lists here, such as `[platform]` or `[caz]`, applies to every
+    /// filter). A sweep crosses a field of such a section only with the filters that list it.
+    pub sections: &'static [&'static str],
+    /// The study conditions of `coham experiment` that name it (a round of condition `rm` is
+    /// cued with Rocket Man); each condition names one filter.
+    pub conditions: &'static [&'static str],
+    /// One of the paper's algorithms as written: `conditioning.mode = "auto"` leaves its input
+    /// unconditioned ("paper mode"; the golden cases reproduce the paper's numbers).
+    pub paper: bool,
+    /// It states guarantees on a limited platform (cabin inside the CAZ where Rocket Man can
+    /// follow the arm, drive limits kept, no chatter), which `coham corpus score` checks.
+    pub guaranteed: bool,
+    /// What it does, in one sentence.
+    pub doc: &'static str,
+}
+
+/// The names [`FilterKind::from_name`] accepts, for messages and help:
+/// `rocketman (or rm), coham, coham-smooth, predictive`.
+#[derive(Clone, Copy, Debug)]
+pub struct AcceptedNames;
+
+impl core::fmt::Display for AcceptedNames {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        for (i, info) in FilterKind::INFO.iter().enumerate() {
+            if i > 0 {
+                f.write_str(", ")?;
+            }
+            f.write_str(info.name)?;
+            for (j, alias) in info.aliases.iter().enumerate() {
+                f.write_str(if j == 0 { " (or " } else { ", " })?;
+                f.write_str(alias)?;
+            }
+            if !info.aliases.is_empty() {
+                f.write_str(")")?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Declares [`FilterKind`] with its registry ([`FilterInfo`]), [`AnyFilter`] and
+/// [`AnyFilterState`] from one list of entries
+/// `Variant(Type) { name, aliases, label, prefix, sections, conditions, paper, guaranteed, doc }`,
+/// so each filter is declared once.
 macro_rules! filter_set {
-    ($($variant:ident($ty:ty, $name:literal, $doc:literal)),+ $(,)?) => {
+    ($($variant:ident($ty:ty) {
+        name: $name:literal,
+        aliases: [$($alias:literal),* $(,)?],
+        label: $label:literal,
+        prefix: $prefix:literal,
+        sections: [$($section:literal),* $(,)?],
+        conditions: [$($condition:literal),* $(,)?],
+        paper: $paper:literal,
+        guaranteed: $guaranteed:literal,
+        doc: $doc:literal $(,)?
+    }),+ $(,)?) => {
         /// Which filter the cueing runs.
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         #[repr(u8)]
@@ -115,6 +191,24 @@ macro_rules! filter_set {
             pub const ALL: &'static [FilterKind] = &[$(FilterKind::$variant),+];
             /// Their names, in id order.
             pub const NAMES: &'static [&'static str] = &[$($name),+];
+            /// The registry: every filter's entry, in id order.
+            pub const INFO: &'static [FilterInfo] = &[$(FilterInfo {
+                kind: FilterKind::$variant,
+                name: $name,
+                aliases: &[$($alias),*],
+                label: $label,
+                prefix: $prefix,
+                sections: &[$($section),*],
+                conditions: &[$($condition),*],
+                paper: $paper,
+                guaranteed: $guaranteed,
+                doc: $doc,
+            }),+];
+
+            /// This filter's entry in the registry.
+            pub const fn info(&self) -> &'static FilterInfo {
+                &Self::INFO[*self as usize]
+            }
 
             /// The name [`FilterKind::from_name`] accepts.
             pub const fn name(&self) -> &'static str {
@@ -126,12 +220,18 @@ macro_rules! filter_set {
                 Self::ALL.get(index).copied()
             }
 
-            /// Parse a name of [`FilterKind::NAMES`], or `"rm"` for Rocket Man.
+            /// Parse a name of [`FilterKind::NAMES`] or an alias of the registry (`"rm"` for
+            /// Rocket Man): the one place a filter's name is resolved.
             pub fn from_name(name: &str) -> Option<Self> {
-                if name == "rm" {
-                    return Some(FilterKind::RocketMan);
-                }
-                Self::NAMES.iter().position(|n| *n == name).and_then(Self::from_index)
+                Self::INFO
+                    .iter()
+                    .find(|i| i.name == name || i.aliases.contains(&name))
+                    .map(|i| i.kind)
+            }
+
+            /// The accepted names and aliases, for messages (`rocketman (or rm), coham, ...`).
+            pub const fn accepted() -> AcceptedNames {
+                AcceptedNames
             }
 
             /// This filter's bit in a filter mask (see [`crate::columns::Column::filters`]).
@@ -197,15 +297,58 @@ macro_rules! filter_set {
 }
 
 filter_set! {
-    RocketMan(RocketMan, "rocketman", "Conventional cueing: the cabin follows the true alignment angle."),
-    Coham(Coham, "coham", "COHAM: lead, then lag, the true angle within the Coherent Alignment Zone (the paper)."),
-    CohamSmooth(CohamSmooth, "coham-smooth", "COHAM with a smooth lookup and drive-aware shaping that keeps the cabin inside the CAZ."),
-    Predictive(Predictive, "predictive", "Receding-horizon optimisation of the cabin path on a forecast of the true angle."),
+    RocketMan(RocketMan) {
+        name: "rocketman",
+        aliases: ["rm"],
+        label: "Rocket Man",
+        prefix: "rm",
+        sections: [],
+        conditions: ["rm"],
+        paper: true,
+        guaranteed: false,
+        doc: "Conventional cueing: the cabin follows the true alignment angle.",
+    },
+    Coham(Coham) {
+        name: "coham",
+        aliases: [],
+        label: "COHAM",
+        prefix: "coham",
+        sections: ["coham"],
+        conditions: ["coham"],
+        paper: true,
+        guaranteed: false,
+        doc: "COHAM: lead, then lag, the true angle within the Coherent Alignment Zone (the paper).",
+    },
+    CohamSmooth(CohamSmooth) {
+        name: "coham-smooth",
+        aliases: [],
+        label: "COHAM-smooth",
+        prefix: "smooth",
+        sections: ["coham_smooth"],
+        conditions: [],
+        paper: false,
+        guaranteed: true,
+        doc: "COHAM with a smooth lookup and drive-aware shaping that keeps the cabin inside the CAZ.",
+    },
+    Predictive(Predictive) {
+        name: "predictive",
+        aliases: [],
+        label: "predictive",
+        prefix: "predictive",
+        // Its own section, and coham-smooth's: it builds coham-smooth (its fallback and start)
+        // and takes the tube guard's margin and lead threshold from it.
+        sections: ["predictive", "coham_smooth"],
+        conditions: [],
+        paper: false,
+        guaranteed: true,
+        doc: "Receding-horizon optimisation of the cabin path on a forecast of the true angle.",
+    },
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::schema::{self, Field};
 
     #[test]
     fn names_round_trip() {
@@ -215,5 +358,75 @@ mod tests {
         }
         assert_eq!(FilterKind::from_name("rm"), Some(FilterKind::RocketMan));
         assert_eq!(FilterKind::from_name("washout"), None);
+    }
+
+    /// Every entry in id order; every name and alias resolves to its filter and is unique among
+    /// all names and aliases; labels, prefixes and conditions are unique too.
+    #[test]
+    fn the_registry_round_trips_and_its_names_are_unique() {
+        assert_eq!(FilterKind::INFO.len(), FilterKind::ALL.len());
+        let mut spellings: [&str; 32] = [""; 32];
+        let mut n = 0;
+        for (i, info) in FilterKind::INFO.iter().enumerate() {
+            assert_eq!(info.kind as usize, i);
+            assert_eq!(info.kind.info(), info);
+            assert_eq!(info.name, FilterKind::NAMES[i]);
+            for s in core::iter::once(&info.name).chain(info.aliases) {
+                assert_eq!(FilterKind::from_name(s), Some(info.kind), "{s}");
+                assert!(!spellings[..n].contains(s), "{s} names two filters");
+                spellings[n] = s;
+                n += 1;
+            }
+            for other in &FilterKind::INFO[..i] {
+                assert_ne!(info.label, other.label);
+                assert_ne!(info.prefix, other.prefix);
+                for c in info.conditions {
+                    assert!(
+                        !other.conditions.contains(c),
+                        "condition {c} names two filters"
+                    );
+                }
+            }
+            assert!(!info.label.is_empty() && !info.doc.is_empty());
+            // A prefix is an identifier (`rm_theta_cabin_deg`), not the start of another one.
+            assert!(info
+                .prefix
+                .bytes()
+                .all(|b| b.is_ascii_lowercase() || b == b'_'));
+        }
+    }
+
+    /// Every section a filter lists is a section of the schema (and holds numbers).
+    #[test]
+    fn listed_sections_are_schema_sections() {
+        for info in FilterKind::INFO {
+            for section in info.sections {
+                let mut found = false;
+                schema::fields(|f| {
+                    if let Field::Number(x) = f {
+                        found |= x.section == *section;
+                    }
+                });
+                assert!(found, "{}: no section [{section}] in the schema", info.name);
+            }
+        }
+    }
+
+    #[test]
+    fn accepted_names_list_names_and_aliases() {
+        struct Buf([u8; 128], usize);
+        impl core::fmt::Write for Buf {
+            fn write_str(&mut self, s: &str) -> core::fmt::Result {
+                self.0[self.1..self.1 + s.len()].copy_from_slice(s.as_bytes());
+                self.1 += s.len();
+                Ok(())
+            }
+        }
+        let mut b = Buf([0; 128], 0);
+        core::fmt::write(&mut b, format_args!("{}", FilterKind::accepted())).unwrap();
+        assert_eq!(
+            core::str::from_utf8(&b.0[..b.1]).unwrap(),
+            "rocketman (or rm), coham, coham-smooth, predictive"
+        );
     }
 }
