@@ -6,10 +6,11 @@ import doctest
 
 import coham.config
 import coham.cueing
+import coham.filters
 import pytest
 
 
-@pytest.mark.parametrize("module", [coham.config, coham.cueing])
+@pytest.mark.parametrize("module", [coham.config, coham.cueing, coham.filters])
 def test_docstring_examples(module):
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert result.attempted > 0 and result.failed == 0

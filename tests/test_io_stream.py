@@ -43,7 +43,7 @@ def test_the_native_writer_prints_what_printf_prints():
         _core.format_csv([np.array(["a"])])
 
 
-@pytest.mark.parametrize("filter", ["rocketman", "coham", "coham-smooth", "predictive"])
+@pytest.mark.parametrize("filter", coham.filters.NAMES)  # every filter of the registry
 def test_cue_in_chunks_is_cue_bit_for_bit(filter):
     log = pd.read_csv(EXAMPLE).iloc[:4000]
     ref = coham.cue(log, filter=filter)

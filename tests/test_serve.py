@@ -51,7 +51,7 @@ def stop(proc) -> str:
     return proc.stop()
 
 
-@pytest.mark.parametrize("filter", ["rocketman", "coham", "coham-smooth", "predictive"])
+@pytest.mark.parametrize("filter", coham.filters.NAMES)  # every filter of the registry
 def test_lockstep_gives_the_commands_of_coham_cue(filter, tmp_path):
     log = pd.read_csv(EXAMPLE).iloc[:3000]
     record = tmp_path / "live.csv"

@@ -6,6 +6,7 @@ Simulators Through Allowing Small, Unperceived G-Vector Misalignments") on a rea
 
 from importlib.metadata import PackageNotFoundError, version
 
+from coham import filters  # the filter registry, from the core
 from coham.config import CueConfig, default_config, load_config
 from coham.cueing import OUTPUT_COLUMNS, Batch, Cueing, cue, cue_batch, decode_flags, output_columns
 from coham.errors import CohamError, ConfigError, InputError, InputWarning
@@ -52,6 +53,7 @@ __all__ = [
     "decode_flags",
     "default_config",
     "figures",
+    "filters",
     "load_config",
     "output_columns",
     "report",

@@ -8,6 +8,8 @@ import numpy.typing as npt
 
 __all__ = [
     "default_config",
+    "filters",
+    "filter_name",
     "validate_config",
     "config_schema",
     "config_ranges",
@@ -30,6 +32,7 @@ __all__ = [
     "TIME_FAULT_NAME",
     "PLATFORMS",
     "FILTERS",
+    "FILTERS_ACCEPTED",
     "G0_M_S2",
     "DT_MIN_S",
     "DT_MAX_S",
@@ -40,12 +43,23 @@ TIME_FAULT: int
 TIME_FAULT_NAME: str
 PLATFORMS: list[str]
 FILTERS: list[str]
+#: The names and aliases the core accepts, for messages: ``rocketman (or rm), coham, ...``.
+FILTERS_ACCEPTED: str
 G0_M_S2: float
 DT_MIN_S: float
 DT_MAX_S: float
 
 def default_config(platform: str = "desdemona", filter: str = "coham") -> dict[str, Any]:
     """Default nested config dict of a platform preset and filter."""
+
+def filters() -> list[dict[str, Any]]:
+    """The filter registry, in id order: ``id``, ``name``, ``aliases``, ``label``, ``prefix``,
+    ``sections``, ``conditions`` (lists of str), ``paper``, ``guaranteed`` (bool), ``doc``
+    (:mod:`coham.filters` wraps it)."""
+
+def filter_name(filter: str) -> str:
+    """The registry's name of a filter name or alias (``"rm"`` -> ``"rocketman"``); ValueError
+    listing the accepted names and aliases otherwise."""
 
 def validate_config(config: dict[str, Any], dt_s: float) -> dict[str, Any]:
     """Validate (raises ValueError/TypeError/KeyError naming the field); returns it completed."""

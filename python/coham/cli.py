@@ -19,6 +19,7 @@ from coham.cli_common import fail as _fail
 from coham.config import FILTERS, PLATFORMS, CueConfig, default_config, load_config, preset_of
 from coham.cueing import cue, cue_chunks
 from coham.errors import CohamError, InputError
+from coham.filters import ACCEPTED, PREFIXES, REGISTRY
 from coham.io import read_run, read_table, write_csv_chunks, write_table, write_text
 from coham.metrics import METRIC_KEYS, METRIC_LABELS, json_safe, summarize
 from coham.metrics.comparison import compare_runs
@@ -86,12 +87,15 @@ PrefilterOpt = Annotated[
         "conditioning (--conditioning) is the one the live server and the C ABI share.",
     ),
 ]
+#: Which filters auto conditioning conditions, and which it leaves in paper mode (the registry).
+_CONDITIONED = " and ".join(f.name for f in REGISTRY if not f.paper)  # coham-smooth and predictive
+_PAPER_MODE = " and ".join(f.label for f in REGISTRY if f.paper)  # Rocket Man and COHAM
 ConditioningOpt = Annotated[
     str | None,
     typer.Option(
         "--conditioning",
-        help="Input conditioning in the core: auto (coham-smooth and predictive; Rocket Man and "
-        "COHAM in paper mode), on (every filter) or off; default: the config's (auto).",
+        help=f"Input conditioning in the core: auto ({_CONDITIONED}; {_PAPER_MODE} in paper mode), "
+        "on (every filter) or off; default: the config's (auto).",
     ),
 ]
 
@@ -153,7 +157,7 @@ def cue_cmd(
     ],
     filter: Annotated[
         str | None,
-        typer.Option("--filter", help=f"One of: {', '.join(FILTERS)}, or rm (default coham, or the file's)."),
+        typer.Option("--filter", help=f"One of: {ACCEPTED} (default coham, or the file's)."),
     ] = None,
     platform: Annotated[str | None, _platform_option()] = None,
     config: Annotated[
@@ -577,8 +581,8 @@ def bound_cmd(
         typer.Option(
             "--conditioning",
             help="For a log: the arm's input conditioning, on (default: the bound of the filters "
-            "that run conditioned, coham-smooth and predictive by default) or off (the raw input, "
-            "as Rocket Man and COHAM in paper mode see it).",
+            f"that run conditioned, {_CONDITIONED} by default) or off (the raw input, "
+            f"as {_PAPER_MODE} in paper mode see it).",
         ),
     ] = None,
 ) -> None:
@@ -714,7 +718,9 @@ def simulate_cmd(
     filters: Annotated[
         str,
         typer.Option(
-            "--filters", help="Comma-separated filters to cue (prefixes rm, coham, smooth, predictive)."
+            "--filters",
+            help=f"Comma-separated filters to cue, among {ACCEPTED} (their columns prefixed "
+            f"{', '.join(f.prefix + '_' for f in REGISTRY)}).",
         ),
     ] = "rocketman,coham",
 ) -> None:
@@ -752,8 +758,9 @@ def simulate_cmd(
         f"{summary['realtime_factor']:.0f}x real time) and {json_path}"
     )
     console.print(f"aircraft G peaks above 2 G: {', '.join(f'{g:.1f}' for g in summary['g_peaks_g'])}")
-    if "rm" in summary and "coham" in summary:
-        console.print(_comparison({platform: (summary["rm"], summary["coham"])}))
+    rm, co = PREFIXES["rocketman"], PREFIXES["coham"]  # a simulation's summary: one per prefix
+    if rm in summary and co in summary:
+        console.print(_comparison({platform: (summary[rm], summary[co])}))
 
 
 def _experiment_source(experiment: Path | None, dataset: str | None):
@@ -902,9 +909,7 @@ def serve_cmd(
             "--start", help="The drive's state at the start: baseline, rest, or ARM_DEG_S,CABIN_DEG."
         ),
     ] = "baseline",
-    filter: Annotated[
-        str | None, typer.Option("--filter", help=f"One of: {', '.join(FILTERS)}, or rm.")
-    ] = None,
+    filter: Annotated[str | None, typer.Option("--filter", help=f"One of: {ACCEPTED}.")] = None,
     platform: Annotated[str | None, _platform_option()] = None,
     config: Annotated[Path | None, typer.Option("--config", help="TOML as for `coham cue --config`.")] = None,
     record: Annotated[
@@ -1226,7 +1231,7 @@ def demo_cmd(
             )
             console.print(f"wrote {path} and {out_dir / 'canyon.json'}")
             runs["ideal"] = _cue_flight_summaries(df, "ideal")
-            runs["desdemona"] = (summary["rm"], summary["coham"])
+            runs["desdemona"] = (summary[PREFIXES["rocketman"]], summary[PREFIXES["coham"]])
             flight, source, stem = _flight_log(df), path, "desdemona"
         console.print(_comparison(runs))
         console.print(_onset_comparison(runs))

@@ -5,7 +5,8 @@ the C ABI. Defaults come from the core too: use :func:`default_config`.
 TOML layout (every section and key optional; unknown keys are refused)::
 
     preset = "desdemona"        # base platform preset (see PLATFORMS)
-    filter = "coham"            # "rocketman" (or "rm"), "coham", "coham-smooth", "predictive"
+    filter = "coham"            # a filter of coham.filters.REGISTRY: "rocketman" (or "rm"),
+                                # "coham", "coham-smooth", "predictive"
 
     [platform]                  # PlatformConfig fields, e.g.
     tilt_rate_max_deg_s = 60.0
@@ -14,10 +15,10 @@ TOML layout (every section and key optional; unknown keys are refused)::
     g_sim_g = [1.0, 3.0]
     half_width_deg = [5.0, 5.0]
 
-    [coham]                     # COHAM (and coham-smooth) parameters
+    [coham]                     # COHAM's parameters (coham only)
     g_floor_g = 1.8
 
-    [coham_smooth]              # coham-smooth only
+    [coham_smooth]              # coham-smooth, and predictive (which builds coham-smooth)
     [predictive]                # predictive only
 
     [g_scale]                   # Calc Gact table: aircraft Nz [G] -> simulator G [G]
@@ -47,9 +48,11 @@ from typing import Any
 
 from coham import _core
 from coham.errors import ConfigError
+from coham.filters import NAMES, canonical
 
 PLATFORMS: tuple[str, ...] = tuple(_core.PLATFORMS)
-FILTERS: tuple[str, ...] = tuple(_core.FILTERS)
+#: The filters' names, in id order (the registry's: :mod:`coham.filters`).
+FILTERS: tuple[str, ...] = NAMES
 #: The core's schema: one dict per field (``section``, ``name``, ``kind``, ``unit``, ``doc``...).
 SCHEMA: tuple[dict[str, Any], ...] = tuple(_core.config_schema())
 
@@ -131,10 +134,9 @@ class _CueConfigMethods:
         return cls(filter=d["filter"], **sections)
 
     def with_filter(self, filter: str) -> CueConfig:
-        """The same configuration running another filter (``"rm"`` means ``"rocketman"``)."""
-        filter = "rocketman" if filter == "rm" else filter
-        _check_choice("filter", filter, FILTERS)
-        return dataclasses.replace(self, filter=filter)
+        """The same configuration running another filter (a name or alias of
+        :data:`coham.filters.REGISTRY`: ``"rm"`` means ``"rocketman"``)."""
+        return dataclasses.replace(self, filter=canonical(filter))
 
     def replace(self, **sections: dict[str, Any]) -> CueConfig:
         """A copy with some fields changed, validated: ``cfg.replace(coham={"g_floor_g": 2.0})``."""
@@ -171,10 +173,8 @@ def default_config(platform: str = "desdemona", filter: str = "coham") -> CueCon
     >>> cfg.caz.half_width_deg, cfg.coham.g_floor_g, cfg.platform.arm_radius_m
     ((5.0, 5.0), 1.8, 4.0)
     """
-    filter = "rocketman" if filter == "rm" else filter
     _check_choice("platform", platform, PLATFORMS)
-    _check_choice("filter", filter, FILTERS)
-    return CueConfig.from_dict(_core.default_config(platform, filter))
+    return CueConfig.from_dict(_core.default_config(platform, canonical(filter)))
 
 
 def validate(config: CueConfig | dict[str, Any], dt_s: float = 0.01) -> CueConfig:

@@ -76,9 +76,10 @@ def cue(
         (aliases such as ``time``, ``nz``, ``stick``; unit suffixes such as ``time [ms]``,
         ``Nz [m/s^2]``, ``stick [N]``; date-time or duration time, read as seconds from the
         first sample).
-    filter : {"rocketman", "coham", "coham-smooth", "predictive"}, optional
-        The cueing filter (``"rm"`` for Rocket Man); default: the filter of ``config``, else
-        ``"coham"``.
+    filter : str, optional
+        The cueing filter, a name or alias of :data:`coham.filters.REGISTRY` (``"rocketman"``
+        or ``"rm"``, ``"coham"``, ``"coham-smooth"``, ``"predictive"``); default: the filter of
+        ``config``, else ``"coham"``.
     platform : str
         Platform preset (see :data:`coham.config.PLATFORMS`), used when ``config`` is not a
         :class:`~coham.config.CueConfig`.

@@ -27,15 +27,9 @@ import pandas as pd
 
 from coham import provenance
 from coham.errors import InputError
+from coham.filters import PREFIXES  # each filter's column prefix in a simulate run: the registry's
 from coham.io import read_run
 
-#: Column prefix of each filter in a simulate run (and in :func:`combine`).
-PREFIXES: dict[str, str] = {
-    "rocketman": "rm",
-    "coham": "coham",
-    "coham-smooth": "smooth",
-    "predictive": "predictive",
-}
 #: A column every cueing run has (used to recognise a filter's columns).
 MARKER = "theta_cabin_deg"
 #: The log's columns in a cue output.
@@ -52,8 +46,8 @@ class Run:
         Unique among the runs read together: the filter, with the file's stem when two runs
         share a filter.
     filter : str
-        ``rocketman``, ``coham``, ``coham-smooth``, ``predictive`` or ``bound-<objective>``
-        (or the file's stem for a file without provenance).
+        A filter's name (:data:`coham.filters.NAMES`) or ``bound-<objective>`` (or the file's
+        stem for a file without provenance).
     data : DataFrame
         ``t_s``, the log's ``nz_g`` and ``stick_pitch_lbf`` where known, and the cueing columns
         without prefix.

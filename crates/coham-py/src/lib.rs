@@ -108,7 +108,8 @@ impl Visitor for FromDict<'_, '_> {
                     f.options
                 ))
             })?;
-            let name = if f.name == "filter" {
+            let is_filter = f.section.is_empty() && f.name == "filter";
+            let name = if is_filter {
                 FilterKind::from_name(&name)
                     .map(|k| k.name().to_owned())
                     .unwrap_or(name)
@@ -116,10 +117,14 @@ impl Visitor for FromDict<'_, '_> {
                 name
             };
             *index = f.options.iter().position(|o| *o == name).ok_or_else(|| {
-                PyValueError::new_err(format!(
-                    "config field `{}`: expected one of {}, got '{name}'",
-                    dotted(f.section, f.name),
+                let options = if is_filter {
+                    FilterKind::accepted().to_string()
+                } else {
                     f.options.join(", ")
+                };
+                PyValueError::new_err(format!(
+                    "config field `{}`: expected one of {options}, got '{name}'",
+                    dotted(f.section, f.name),
                 ))
             })?;
         }
@@ -243,9 +248,39 @@ fn filter_kind(filter: &str) -> PyResult<FilterKind> {
     FilterKind::from_name(filter).ok_or_else(|| {
         PyValueError::new_err(format!(
             "filter: expected one of {}, got '{filter}'",
-            FilterKind::NAMES.join(", ")
+            FilterKind::accepted()
         ))
     })
+}
+
+/// The filter registry (`FilterKind::INFO`, in id order): one dict per filter with `id`,
+/// `name`, `aliases`, `label`, `prefix`, `sections`, `conditions`, `paper`, `guaranteed`, `doc`.
+#[pyfunction]
+fn filters<'py>(py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    FilterKind::INFO
+        .iter()
+        .map(|f| {
+            let d = PyDict::new(py);
+            d.set_item("id", f.kind as usize)?;
+            d.set_item("name", f.name)?;
+            d.set_item("aliases", f.aliases.to_vec())?;
+            d.set_item("label", f.label)?;
+            d.set_item("prefix", f.prefix)?;
+            d.set_item("sections", f.sections.to_vec())?;
+            d.set_item("conditions", f.conditions.to_vec())?;
+            d.set_item("paper", f.paper)?;
+            d.set_item("guaranteed", f.guaranteed)?;
+            d.set_item("doc", f.doc)?;
+            Ok(d)
+        })
+        .collect()
+}
+
+/// The registry's name of the filter `filter` names (a name or an alias: `rm` -> `rocketman`);
+/// ValueError listing the accepted names and aliases otherwise.
+#[pyfunction]
+fn filter_name(filter: &str) -> PyResult<&'static str> {
+    Ok(filter_kind(filter)?.name())
 }
 
 /// The default configuration for a platform preset and filter, as a nested dict.
@@ -1207,6 +1242,8 @@ fn format_csv<'py>(
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(format_csv, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
+    m.add_function(wrap_pyfunction!(filters, m)?)?;
+    m.add_function(wrap_pyfunction!(filter_name, m)?)?;
     m.add_function(wrap_pyfunction!(validate_config, m)?)?;
     m.add_function(wrap_pyfunction!(config_schema, m)?)?;
     m.add_function(wrap_pyfunction!(conditioning_info, m)?)?;
@@ -1231,6 +1268,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("TIME_FAULT_NAME", flags::TIME_FAULT_NAME)?;
     m.add("PLATFORMS", PlatformConfig::PRESETS.to_vec())?;
     m.add("FILTERS", FilterKind::NAMES.to_vec())?;
+    m.add("FILTERS_ACCEPTED", FilterKind::accepted().to_string())?;
     m.add("G0_M_S2", kin::G0_M_S2)?;
     m.add("DT_MIN_S", coham_core::cue::DT_MIN_S)?;
     m.add("DT_MAX_S", coham_core::cue::DT_MAX_S)?;

@@ -25,6 +25,7 @@ from scipy import sparse
 
 from coham.cueing import output_columns
 from coham.errors import ConfigError, InputError
+from coham.filters import PREFIXES, known
 from coham.io import INPUT_COLUMNS
 from coham.logs import uniform_dt_s
 
@@ -242,7 +243,7 @@ def run_data(run: pd.DataFrame) -> RunData:
         raise InputError(f"bound: expected a DataFrame of a cued run, got {type(run).__name__}")
     missing = [c for c in REQUIRED_COLUMNS if c not in run.columns]
     if missing:
-        prefixed = any(str(c).startswith(("rm_", "coham_")) for c in run.columns)
+        prefixed = any(str(c).startswith(tuple(f"{p}_" for p in PREFIXES.values())) for c in run.columns)
         hint = " (a `coham simulate` run? take one filter with run_from_simulation first)" if prefixed else ""
         raise InputError(
             f"bound: missing column(s) {', '.join(missing)}; expected the output of `coham cue`{hint}"
@@ -460,9 +461,11 @@ def run_from_simulation(df: pd.DataFrame, prefix: str = "rm") -> pd.DataFrame:
     ----------
     df : DataFrame
         A ``coham simulate`` output: flight columns and, per filter, the ``coham cue`` columns
-        prefixed ``rm_`` and ``coham_``.
+        under the filter's prefix (:data:`coham.filters.PREFIXES`: ``rm_``, ``coham_``,
+        ``smooth_``, ``predictive_``).
     prefix : str
-        ``"rm"`` or ``"coham"``.
+        The filter's prefix (``"rm"``, ``"coham"``, ``"smooth"``, ``"predictive"``), or its
+        name or alias (``"coham-smooth"``).
 
     Returns
     -------
@@ -477,12 +480,15 @@ def run_from_simulation(df: pd.DataFrame, prefix: str = "rm") -> pd.DataFrame:
     """
     if not isinstance(df, pd.DataFrame):
         raise InputError(f"run_from_simulation: expected a DataFrame, got {type(df).__name__}")
-    tag = f"{prefix}_"
+    name = known(prefix) if prefix not in PREFIXES.values() else None
+    tag = f"{PREFIXES[name] if name else prefix}_"
     cols = [c for c in df.columns if isinstance(c, str) and c.startswith(tag)]
     if not cols:
+        have = [p for p in PREFIXES.values() if any(str(c).startswith(f"{p}_") for c in df.columns)]
         raise InputError(
             f"run_from_simulation: no column starts with {tag!r}; expected a `coham simulate` run "
-            f"(prefixes rm_ and coham_)"
+            f"(prefixes {', '.join(p + '_' for p in PREFIXES.values())}; this one has "
+            f"{', '.join(p + '_' for p in have) or 'none'})"
         )
     for c in ("t_s", "nz_pilot_g"):
         if c not in df.columns:

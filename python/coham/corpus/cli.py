@@ -14,6 +14,7 @@ from rich.table import Table
 from coham.cli_common import console
 from coham.cli_common import fail as _fail
 from coham.errors import CohamError, InputError
+from coham.filters import GUARANTEED, NAMES  # GUARANTEED: the filters the guarantees are stated for
 
 app = typer.Typer(
     help="The corpus of realistic logs (docs/corpus.md): make it, score the filters over it or "
@@ -25,10 +26,9 @@ app = typer.Typer(
 )
 
 DEFAULT_DIR = Path("out/corpus")
-#: The filters scored by default (Rocket Man, the reference, is always run).
-DEFAULT_FILTERS = ("coham", "coham-smooth", "predictive")
-#: The filters the guarantees are stated for.
-GUARANTEED = ("coham-smooth", "predictive")
+#: The filters scored by default: every filter of the registry (Rocket Man, the reference, is
+#: always run).
+DEFAULT_FILTERS = tuple(f for f in NAMES if f != "rocketman")
 
 
 @app.command("make")
@@ -120,7 +120,7 @@ def score_cmd(
     filter: Annotated[
         list[str] | None,
         typer.Option(
-            "--filter", help="A filter to score (repeatable; default coham, coham-smooth, predictive)."
+            "--filter", help=f"A filter to score (repeatable; default {', '.join(DEFAULT_FILTERS)})."
         ),
     ] = None,
     platform: Annotated[str, typer.Option("--platform", help="Platform preset.")] = "desdemona",

@@ -33,6 +33,7 @@ import numpy as np
 import pandas as pd
 
 from coham.errors import InputError
+from coham.filters import canonical
 
 #: Seconds before and after a Rocket Man excursion beyond the CAZ where a filter is excused.
 EXCUSE_BEFORE_S = 1.0
@@ -226,7 +227,7 @@ def score_log(
     df = read_log(log)
     options = {**log.read_options, **(cue_options or {})}
     cfg = merge(coham.default_config(platform), dict(config or {}))
-    filters = list(dict.fromkeys(["rocketman", *filters]))
+    filters = list(dict.fromkeys(["rocketman", *(canonical(f) for f in filters)]))  # rm: rocketman
     runs, times = {}, {}
     for f in filters:
         t0 = time.perf_counter()

@@ -30,14 +30,16 @@ def _round_motion(
     """Head motion and cueing run of one round, per condition (rm, coham)."""
     from coham.config import default_config
     from coham.cueing import cue
+    from coham.experiment.scales import CONDITIONS
+    from coham.filters import CONDITION_FILTER
     from coham.perception.head import head_columns
     from coham.sim import load_scenario, simulate
 
     df, _ = simulate(load_scenario(scenario), seed=seed, platform=platform, filters=("rocketman",))
     log = {"t_s": df["t_s"], "nz_g": df["nz_pilot_g"], "stick_pitch_lbf": df["stick_pitch_lbf"]}
     out = {}
-    for condition, filter in (("rm", "rocketman"), ("coham", "coham")):
-        cfg = default_config(platform, filter)
+    for condition in CONDITIONS:
+        cfg = default_config(platform, CONDITION_FILTER[condition])
         run = cue(log, config=cfg)
         meta = {"platform": {"name": platform, **cfg.to_dict()["platform"]}}
         motion, _ = head_columns(run, meta)

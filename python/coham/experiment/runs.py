@@ -13,9 +13,10 @@ from pathlib import Path
 
 from coham.errors import InputError
 from coham.experiment.storage import ExperimentError
+from coham.filters import CONDITION_FILTER
 
-#: The filter that cues each condition (``coham cue --filter``).
-FILTER_OF = {"rm": "rocketman", "coham": "coham"}
+#: The filter that cues each condition (``coham cue --filter``): the registry's conditions.
+FILTER_OF: dict[str, str] = CONDITION_FILTER
 #: Columns the objective measures read: the aircraft's G and the cabin's angle and rate (in a
 #: ``coham simulate`` run prefixed by the condition, ``rm_theta_cabin_deg``).
 G_COLUMNS = ("nz_cg_g", "nz_g")
@@ -54,13 +55,14 @@ def _filter_mismatch(path: Path, meta: dict, condition: str) -> str | None:
 
 
 def check_run(path: Path, condition: str) -> str:
-    """Refuse ``path`` unless it is a cueing run of ``condition`` (``rm``: filter rocketman,
-    ``coham``: filter coham). Returns a note for the user ("" when fully checked)."""
+    """Refuse ``path`` unless it is a cueing run of ``condition`` (the filter the registry's
+    condition names: ``rm``: rocketman, ``coham``: coham). Returns a note for the user ("" when
+    fully checked)."""
     from coham.io import read_meta
 
     if condition not in FILTER_OF:
         raise ExperimentError(
-            f"a {condition} round takes no cueing run; only rm and coham rounds do", "round"
+            f"a {condition} round takes no cueing run; only {' and '.join(FILTER_OF)} rounds do", "round"
         )
     if not path.is_file():
         raise ExperimentError(f"{path}: no such file")

@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from coham.errors import InputError
+from coham.filters import known
 from coham.metrics.summary import GAP_KEYS, METRIC_KEYS, gap_closed, median_or_none, onset_ratios, summarize
 
 #: Per-onset measures compared run by run.
@@ -34,8 +35,8 @@ def compare_runs(
     runs : list of (label, DataFrame, provenance or None)
         The runs, e.g. from :func:`coham.io.read_run`; labels must be unique.
     reference : str, optional
-        Label of the reference run; default: the first run labelled ``rocketman`` (or ``rm``),
-        else the first run.
+        Label of the reference run; default: the first run labelled ``rocketman`` (or an alias
+        of it, ``rm``), else the first run.
 
     Returns
     -------
@@ -61,7 +62,7 @@ def compare_runs(
     if len(hashes) > 1:
         raise InputError("compare: the runs were made from different input files (their sha256 differ)")
     if reference is None:
-        reference = next((lab for lab in labels if lab in ("rocketman", "rm")), labels[0])
+        reference = next((lab for lab in labels if known(lab) == "rocketman"), labels[0])
     if reference not in labels:
         raise InputError(f"compare: no run labelled {reference!r} (runs: {', '.join(labels)})")
     summaries = {lab: summarize(df) for lab, df, _ in runs}

@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from coham._core import FLAG_NAMES
+from coham.filters import BY_NAME
 
 #: Input noise is measured above this frequency [Hz]: above what a pilot commands and an aircraft
 #: answers (about 1.5 Hz), with margin; where buffet and sensor noise live.
@@ -218,6 +219,13 @@ def input_report(run: pd.DataFrame, config: Mapping[str, Any] | None = None) -> 
     return rep.result()
 
 
+def _paper(filter: str | None) -> bool:
+    """Is ``filter`` one of the paper's (the registry's ``paper``), which auto conditioning
+    leaves unconditioned?"""
+    info = BY_NAME.get(filter) if filter else None
+    return info is not None and info.paper
+
+
 def warnings_of(rep: Mapping[str, Any], filter: str | None = None) -> list[str]:
     """The warnings of a report, each with its fix, one sentence each."""
     out = []
@@ -231,7 +239,7 @@ def warnings_of(rep: Mapping[str, Any], filter: str | None = None) -> list[str]:
         out.append(
             f"the input is noisy (Nz {_g(rep.get('nz_noise_g'))} G RMS, stick "
             f"{_g(rep.get('stick_noise_lbf'))} lbf RMS above {NOISE_BAND_HZ:g} Hz) and was not conditioned"
-            f"{' (' + filter + ' runs in paper mode)' if filter in ('rocketman', 'coham') else ''}: "
+            f"{' (' + filter + ' runs in paper mode)' if _paper(filter) else ''}: "
             "the drives chase the noise; condition it with --conditioning on (config: [conditioning] "
             'mode = "on"; docs/conditioning.md)'
         )
@@ -294,7 +302,7 @@ def report_lines(rep: Mapping[str, Any], filter: str | None = None) -> list[str]
             f"delay {1000 * cond['nz_lag_s']:.0f} ms)"
         )
     else:
-        c = "not conditioned" + (" (paper mode)" if filter in ("rocketman", "coham") else "")
+        c = "not conditioned" + (" (paper mode)" if _paper(filter) else "")
     rate = rep.get("rate_hz")
     lines.append(f"input: {rep['samples']:,} samples at {rate:g} Hz; {noise}; {c}")
     f = rep["fault_samples"]

@@ -27,8 +27,8 @@ import pandas as pd
 from coham import _core
 from coham.adapters.jsbsim_f16 import AircraftError
 from coham.config import CueConfig, default_config
+from coham.filters import ACCEPTED, PAPER, PREFIXES, known  # PREFIXES: rm_theta_cabin_deg, ...
 from coham.metrics import g_peaks, summarize
-from coham.runs import PREFIXES  # each filter's column prefix (rm_theta_cabin_deg, ...)
 from coham.sim.flight import ADAPTER_FIELDS, ENVELOPE, FLIGHT_COLUMNS, fly
 from coham.sim.scenario import Scenario
 
@@ -42,8 +42,9 @@ __all__ = [
     "simulate",
 ]
 
-#: The filters a simulation cues by default (the paper's two; the figures and report show them).
-DEFAULT_FILTERS = ("rocketman", "coham")
+#: The filters a simulation cues by default (the paper's two, the registry's ``paper``: Rocket
+#: Man and COHAM; the figures and report show them).
+DEFAULT_FILTERS: tuple[str, ...] = PAPER
 
 
 def cue_columns(filter: str) -> tuple[str, ...]:
@@ -85,8 +86,9 @@ def simulate(
     filters: tuple[str, ...] = DEFAULT_FILTERS,
     engine: str = "jsbsim",
 ) -> tuple[pd.DataFrame, dict[str, Any]]:
-    """Fly ``scenario`` and cue it with ``filters`` (Rocket Man and COHAM by default; any of
-    rocketman, coham, coham-smooth, predictive, each under its :data:`PREFIXES` column prefix).
+    """Fly ``scenario`` and cue it with ``filters`` (Rocket Man and COHAM by default; any
+    filters of :data:`coham.filters.REGISTRY`, by name or alias, each under its column prefix,
+    :data:`coham.filters.PREFIXES`).
     Returns the run and its summary.
 
     ``engine``: ``"jsbsim"`` flies the pilot and the Nz law inside JSBSim, ``"python"`` the
@@ -97,11 +99,12 @@ def simulate(
     (flown time over the wall time of flying and cueing). The same seed gives the same run,
     sample for sample.
     """
-    filters = tuple("rocketman" if f == "rm" else f for f in filters)
-    unknown = [f for f in filters if f not in PREFIXES]
-    if unknown or not filters or len(set(filters)) != len(filters):
+    names = tuple(known(f) or f for f in filters)  # the core resolves aliases (rm)
+    unknown = [f for f in names if f not in PREFIXES]
+    if unknown or not names or len(set(names)) != len(names):
         got = ", ".join(filters) or "none"
-        raise AircraftError(f"filters: expected distinct names among {', '.join(PREFIXES)}, got {got}")
+        raise AircraftError(f"filters: expected distinct names among {ACCEPTED}, got {got}")
+    filters = names
     sim_filters = tuple((PREFIXES[f], f) for f in filters)
     if rounds < 1:
         raise AircraftError(f"rounds: expected at least 1, got {rounds}")

@@ -13,17 +13,19 @@ import numpy as np
 import pandas as pd
 
 from coham.errors import InputError
+from coham.filters import BY_NAME, PAPER
 from coham.metrics import find_onsets
 from coham.runs import Run, combine, label_uniquely, read_runs, split
 from coham.runs import view as view
 from coham.viz import style
 
-FILTERS = ("rm", "coham")
+#: The column prefixes of the filters the paper's figures and the report compare: the paper's
+#: two (Rocket Man and COHAM, from the registry: ``rm``, ``coham``).
+FILTERS = tuple(BY_NAME[f].prefix for f in PAPER)
 #: Kept for older callers; :mod:`coham.viz.style` is the one mapping.
-LABEL = {"rm": style.label("rocketman"), "coham": style.label("coham")}
+LABEL = {BY_NAME[f].prefix: style.label(f) for f in PAPER}
 COLOR = {
-    "rm": style.color("rocketman"),
-    "coham": style.color("coham"),
+    **{BY_NAME[f].prefix: style.color(f) for f in PAPER},
     "true": style.SIGNAL_COLOR["theta_true"],
     "lead": style.SIGNAL_COLOR["lead"],
     "lag": style.SIGNAL_COLOR["lag"],

@@ -4,11 +4,17 @@ The palette is Okabe and Ito's (2008), chosen because it stays distinguishable u
 common colour-vision deficiencies and in greyscale print; the mapping lives here only, so a
 filter is drawn in the same colour in the matplotlib figures, the HTML report and the rating
 charts. θ_true is black (a reference, not a filter), never a near-copy of Rocket Man's blue.
+
+The filters themselves and how legends name them come from the core's registry
+(:mod:`coham.filters`); only their colours are kept here, by name (a test checks every filter
+of the registry has one).
 """
 
 from __future__ import annotations
 
 import hashlib
+
+from coham import filters as _filters
 
 #: Okabe-Ito colours by name.
 OKABE_ITO: dict[str, str] = {
@@ -30,15 +36,10 @@ FILTER_COLOR: dict[str, str] = {
     "predictive": OKABE_ITO["reddish_purple"],
     "bound": "#555555",
 }
-#: Filter -> how legends and tables name it.
-FILTER_LABEL: dict[str, str] = {
-    "rocketman": "Rocket Man",
-    "coham": "COHAM",
-    "coham-smooth": "COHAM-smooth",
-    "predictive": "predictive",
-}
-#: Experiment conditions (``coham experiment``) are filters under short names.
-CONDITION_FILTER: dict[str, str] = {"rm": "rocketman", "coham": "coham"}
+#: Filter -> how legends and tables name it (the registry's labels).
+FILTER_LABEL: dict[str, str] = {f.name: f.label for f in _filters.REGISTRY}
+#: Experiment conditions (``coham experiment``) are filters under short names (the registry's).
+CONDITION_FILTER: dict[str, str] = _filters.CONDITION_FILTER
 
 #: Signals that are not a filter's output.
 SIGNAL_COLOR: dict[str, str] = {
