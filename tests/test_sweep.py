@@ -37,6 +37,8 @@ def spec_file(tmp_path: Path, grid: str, filters: str = '["coham", "coham-smooth
 
 
 GRID = '"caz.half_width_deg" = [3.0, 5.0]\n"coham.lp2_natural_freq_rad_s" = [0.5, 1.0, 2.0]'
+#: A field every filter reads (16 runs with the two filters of spec_file).
+EIGHT_CAZ = '"caz.half_width_deg" = [3.0, 3.5, 4.0, 4.5, 5.0, 5.5, 6.0, 6.5]'
 
 
 @pytest.mark.parametrize(
@@ -87,9 +89,13 @@ def test_grid_and_random_points_and_stable_ids(tmp_path):
 def test_a_row_is_cue_and_summary_of_its_config(tmp_path):
     sp = load(spec_file(tmp_path, GRID))
     r = sweep(sp, tmp_path / "res.parquet", workers=2, batch_size=4)
-    assert (r["runs"], r["skipped"], r["batches"]) == (12, 0, 3)
+    # COHAM: 2 CAZ x 3 LP2 frequencies; coham-smooth does not read [coham]: 2 CAZ only.
+    assert (r["runs"], r["skipped"], r["batches"]) == (8, 0, 2)
     runs, onsets = read_results(tmp_path / "res.parquet")
-    assert len(runs) == 12 and runs["run_id"].is_unique
+    assert len(runs) == 8 and runs["run_id"].is_unique
+    smooth = runs[runs["filter"] == "coham-smooth"]
+    assert sorted(smooth["caz.half_width_deg"]) == [3.0, 5.0]
+    assert smooth["coham.lp2_natural_freq_rad_s"].isna().all(), "a field it does not read: NaN"
     assert set(runs["worker"]) <= {"0", "1"} and len(set(runs["worker"])) >= 1
     row = runs[(runs["filter"] == "coham") & (runs["caz.half_width_deg"] == 3.0)].iloc[0]
     cfg = coham.default_config("desdemona", "coham").replace(
@@ -102,10 +108,10 @@ def test_a_row_is_cue_and_summary_of_its_config(tmp_path):
     mine = onsets[onsets["run_id"] == row["run_id"]]
     assert len(mine) == len(s["onsets"]) == row["onsets"]
     meta = json.loads((tmp_path / "res.parquet" / "sweep.json").read_text())
-    assert meta["runs"] == 12 and meta["inputs"][str(tmp_path / "short.csv")]["sha256"]
+    assert meta["runs"] == 8 and meta["inputs"][str(tmp_path / "short.csv")]["sha256"]
     with pytest.raises(InputError, match="--resume extends it"):
         sweep(sp, tmp_path / "res.parquet", workers=1)
-    assert sweep(sp, tmp_path / "res.parquet", workers=1, resume=True)["skipped"] == 12
+    assert sweep(sp, tmp_path / "res.parquet", workers=1, resume=True)["skipped"] == 8
 
 
 @pytest.fixture()
@@ -172,7 +178,7 @@ def _parts(out: Path) -> int:
 
 def test_a_killed_worker_loses_nothing(cluster, tmp_path):
     address, workers = cluster
-    spec = spec_file(tmp_path, '"coham.lp2_natural_freq_rad_s" = [0.3, 0.5, 0.7, 1.0, 1.5, 2.0, 3.0, 4.0]')
+    spec = spec_file(tmp_path, EIGHT_CAZ)
     out = tmp_path / "res.parquet"
     driver = subprocess.Popen(
         [*COHAM, "sweep", str(spec), "-o", str(out), "--scheduler", address, "--batch-size", "1"]
@@ -188,7 +194,7 @@ def test_a_killed_worker_loses_nothing(cluster, tmp_path):
 
 
 def test_resume_after_a_kill_neither_loses_nor_repeats(tmp_path):
-    spec = spec_file(tmp_path, '"coham.lp2_natural_freq_rad_s" = [0.3, 0.5, 0.7, 1.0, 1.5, 2.0, 3.0, 4.0]')
+    spec = spec_file(tmp_path, EIGHT_CAZ)
     out = tmp_path / "res.parquet"
     driver = subprocess.Popen(
         [*COHAM, "sweep", str(spec), "-o", str(out), "--workers", "1", "--batch-size", "1"]
@@ -356,9 +362,12 @@ def test_spec_refusals_and_duplicate_runs(tmp_path):
     assert sp.filters == ("rocketman", "coham")
     digest = "same content"
     runs = expand(sp, {str(EXAMPLE): digest, str(copy): digest})
-    # Two filters x two distinct damping values (0.7 twice is one point); the copy adds nothing
-    # (same content). (Rocket Man's runs differ by their full config, though it ignores coham.*.)
-    assert len(runs) == 4 and len({r.run_id for r in runs}) == 4
+    # COHAM x two distinct damping values (0.7 twice is one point), Rocket Man once: it does not
+    # read [coham], so the field is not crossed with it; the copy adds nothing (same content).
+    assert len(runs) == 3 and len({r.run_id for r in runs}) == 3
+    assert [(r.filter, r.params, r.not_read) for r in runs if r.filter == "rocketman"] == [
+        ("rocketman", {}, ("coham.lp2_damping",))
+    ]
 
 
 def test_perception_measures_in_the_rows(tmp_path):
@@ -437,3 +446,91 @@ def test_sweeps_it_cannot_hold_are_refused_with_their_size(tmp_path):
         parse({**base, "optuna": {"trials": MAX_RUNS + 1, "caz.half_width_deg": [3.0, 6.0]}}, "s", tmp_path)
     # At the limit's side: a sweep that fits is taken.
     assert parse({**base, "grid": {"caz.half_width_deg": [3.0, 4.0]}}, "s", tmp_path).grid
+
+
+def test_a_field_is_crossed_only_with_the_filters_that_read_it(tmp_path):
+    """Issue 23: a field of a section some filters list as their own (the core's registry,
+    coham.filters) varies only their runs: a sweep of coham_smooth.* does not multiply Rocket
+    Man's or COHAM's runs; a shared section (caz) is crossed with every filter. In a filter's
+    row a swept field it does not read is NaN, and its config keeps the default."""
+    from collections import Counter
+
+    import numpy as np
+    from coham.filters import NAMES, reads
+    from coham.sweep.engine import run_batch
+    from coham.sweep.spec import points_of, swept
+
+    short = tmp_path / "short.csv"
+    pd.read_csv(EXAMPLE).iloc[:600].to_csv(short, index=False)
+    doc = {
+        "sweep": {"inputs": [str(short)], "filters": list(NAMES)},
+        "grid": {"caz.half_width_deg": [3.0, 5.0], "coham_smooth.guard_margin_deg": [0.05, 0.1, 0.2]},
+        "random": {"n": 4, "seed": 1, "predictive.tube_margin_deg": [0.0, 0.5]},
+    }
+    sp = parse(doc, "s", tmp_path)
+    runs = expand(sp, {str(short): "digest"})
+    assert Counter(r.filter for r in runs) == {
+        "rocketman": 2,
+        "coham": 2,
+        "coham-smooth": 6,
+        "predictive": 24,
+    }
+    defaults = {f: coham.default_config("desdemona", f).to_dict() for f in NAMES}
+    for r in runs:
+        assert set(r.params) == {k for k in swept(sp) if reads(r.filter, k)}
+        assert set(r.not_read) == set(swept(sp)) - set(r.params)
+        for k in r.not_read:
+            section, _, name = k.partition(".")
+            assert r.config[section][name] == defaults[r.filter][section][name]
+    # Every filter's points from the registry alone: the grid of the fields it reads, times the
+    # random samples if it reads a random field.
+    for f in NAMES:
+        g = np.prod([len(v) for k, v in sp.grid.items() if reads(f, k)])
+        n = sp.random_n if any(reads(f, k) for k in sp.random_ranges) else 1
+        assert len(points_of(sp, f)) == g * n, f
+    rm = [r for r in runs if r.filter == "rocketman"]
+    rows, _ = run_batch(rm, {str(short): str(short)})
+    for row in rows:
+        assert np.isnan(row["coham_smooth.guard_margin_deg"]) and np.isnan(row["predictive.tube_margin_deg"])
+        assert row["caz.half_width_deg"] in (3.0, 5.0)
+    # A field none of the sweep's filters reads is refused, naming those that do.
+    with pytest.raises(
+        ConfigError,
+        match=r"coham_smooth.guard_margin_deg: none of the sweep's filters \(rocketman, coham\) reads "
+        r"\[coham_smooth\]; it is read by coham-smooth, predictive",
+    ):
+        parse(
+            {"sweep": {"inputs": [str(short)], "filters": ["rm", "coham"]},
+             "grid": {"coham_smooth.guard_margin_deg": [0.1]}},
+            "s", tmp_path,
+        )  # fmt: skip
+    # The size check counts each filter's own points.
+    base = {"sweep": {"scenarios": [{"name": "canyon", "seeds": [1, 2]}], "filters": ["rm", "coham-smooth"]}}
+    grid = {
+        "caz.half_width_deg": [3.0 + 0.001 * k for k in range(1000)],
+        "coham_smooth.guard_margin_deg": [0.001 * k for k in range(200)],
+    }
+    with pytest.raises(
+        ConfigError,
+        match=r"402,000 runs \(1000 x 200 grid points, 2 filter\(s\) \(points of the fields each reads: "
+        r"rocketman 1,000\), 2 input\(s\)\)",
+    ):
+        parse({**base, "grid": grid}, "s", tmp_path)
+
+
+def test_optuna_searches_each_filter_over_the_fields_it_reads(tmp_path):
+    """A filter that reads none of an [optuna] search's fields has one configuration: it runs
+    one trial (its defaults), not `trials` copies of it."""
+    short = tmp_path / "short.csv"
+    pd.read_csv(EXAMPLE).iloc[:600].to_csv(short, index=False)
+    p = tmp_path / "opt.toml"
+    p.write_text(
+        '[sweep]\ninputs = ["short.csv"]\nfilters = ["rm", "coham-smooth"]\n'
+        '[optuna]\ntrials = 3\nseed = 1\nparallel = 1\n"coham_smooth.acc_reserve_norm" = [0.0, 0.5]\n'
+    )
+    r = sweep(load(p), tmp_path / "opt.parquet", workers=1)
+    assert (r["runs"], r["batches"]) == (4, 4)
+    runs, _ = read_results(tmp_path / "opt.parquet")
+    assert sorted(runs.groupby("filter").size().items()) == [("coham-smooth", 3), ("rocketman", 1)]
+    assert runs[runs["filter"] == "rocketman"]["coham_smooth.acc_reserve_norm"].isna().all()
+    assert runs[runs["filter"] == "coham-smooth"]["coham_smooth.acc_reserve_norm"].between(0.0, 0.5).all()

@@ -1068,6 +1068,8 @@ def sweep_pareto_cmd(
     y: Annotated[str, typer.Option("--y", help="Measure on y (lower is better).")] = "peak_cabin_rate_deg_s",
 ) -> None:
     """The sweep's trade-off: every run, and the Pareto front per filter (printed too)."""
+    import pandas as pd
+
     from coham.sweep import read_results
     from coham.sweep.pareto import pareto_figure, pareto_front
 
@@ -1091,7 +1093,8 @@ def sweep_pareto_cmd(
         table.add_column(escape(col))
     for filt, d in runs.groupby("filter", sort=True):
         for _, r in pareto_front(d, x, y).iterrows():
-            table.add_row(str(filt), *(f"{r[c]:g}" for c in [*swept, x, y]))
+            # A swept field the filter does not read is NaN in its rows (coham.sweep.spec).
+            table.add_row(str(filt), *(f"{r[c]:g}" if pd.notna(r[c]) else "-" for c in [*swept, x, y]))
     console.print(table)
     console.print(f"wrote {escape(str(output))}")
 

@@ -4,9 +4,9 @@ workers, results streamed to Parquet as each batch finishes.
 Output layout (``-o RESULTS.parquet`` is a Parquet dataset, a folder):
 
 - ``RESULTS.parquet/runs/part-*.parquet``: one row per run (``run_id``, ``filter``, ``input``,
-  ``platform``, each swept field by its dotted name, ``worker``, ``coham summary``'s whole-run
-  measures, and ``config``: the run's full configuration as JSON); each part carries the
-  sweep's provenance;
+  ``platform``, each swept field by its dotted name, NaN where the run's filter does not read
+  it, ``worker``, ``coham summary``'s whole-run measures, and ``config``: the run's full
+  configuration as JSON); each part carries the sweep's provenance;
 - ``RESULTS.parquet/onsets/part-*.parquet``: one row per run and G onset;
 - ``RESULTS.parquet/flights/``: the flown logs (the cueing does not act on the aircraft, so one
   flight serves every configuration);
@@ -35,6 +35,7 @@ import pandas as pd
 
 from coham import provenance
 from coham.errors import CohamError, InputError
+from coham.filters import reads
 from coham.io import write_table, write_text
 from coham.metrics import METRIC_KEYS, json_safe
 from coham.sweep.spec import Run, Spec, expand, runs_for
@@ -108,6 +109,7 @@ def _rows(run: Run, s: dict[str, Any]) -> tuple[dict[str, Any], list[dict[str, A
     """A run's row and onset rows from its summary."""
     row = {"run_id": run.run_id, "filter": run.filter, "input": run.input, "platform": run.platform}
     row.update(run.params)
+    row.update(dict.fromkeys(run.not_read, float("nan")))  # swept fields its filter does not read
     row["worker"] = _worker_name()
     row.update({k: s[k] for k in (*METRIC_KEYS, *EXTRA_KEYS)})
     row["onsets"] = len(s["onsets"])
@@ -322,10 +324,11 @@ def _write_batch(out: Path, rows: list[dict], onsets: list[dict], meta: dict) ->
 
 
 def _optimise(spec, out, logs, digests, record, scheduler, workers, resume, progress, t0) -> dict[str, Any]:
-    """Adaptive search ([optuna]): per filter, a multi-objective TPE study (Optuna) whose trials
-    (one configuration on every input; objectives the means over the inputs) run as tasks on
-    the Dask cluster, ``parallel`` at a time. Rows go to the results like a grid's, with the
-    trial number; ``--resume`` tells the study the trials already there and goes on."""
+    """Adaptive search ([optuna]): per filter, a multi-objective TPE study (Optuna) over the
+    fields it reads, whose trials (one configuration on every input; objectives the means over
+    the inputs) run as tasks on the Dask cluster, ``parallel`` at a time; a filter that reads
+    none of the fields runs one trial, its defaults. Rows go to the results like a grid's, with
+    the trial number; ``--resume`` tells the study the trials already there and goes on."""
     try:
         import optuna
     except ImportError:
@@ -342,10 +345,14 @@ def _optimise(spec, out, logs, digests, record, scheduler, workers, resume, prog
     str_logs = {k: str(p) for k, p in logs.items()}
     n_workers = len(client.scheduler_info()["workers"]) or 1
     parallel = spec.optuna_parallel or 2 * n_workers
-    total = spec.optuna_trials * len(spec.filters)
+    # Each filter searches the fields it reads; one that reads none has one configuration.
+    searched = {f: {k: d for k, d in dists.items() if reads(f, k)} for f in spec.filters}
+    trials = {f: spec.optuna_trials if searched[f] else 1 for f in spec.filters}
+    total = sum(trials.values())
     finished = skipped = 0
     try:
         for filter in spec.filters:
+            mine_dists = searched[filter]
             mine = existing[existing["filter"] == filter] if len(existing) else existing
             if len(mine) and "trial" not in mine.columns:
                 raise InputError(f"{out}: holds a grid's runs, not an [optuna] search's; use another output")
@@ -362,19 +369,21 @@ def _optimise(spec, out, logs, digests, record, scheduler, workers, resume, prog
                     number = max(number, int(g["trial"].iloc[0]) + 1)
                     try:  # a trial of other fields or outside the present ranges informs nothing
                         values = [float(g[k].mean()) for k in spec.optuna_objectives]
-                        params = {k: float(g[k].iloc[0]) for k in dists}
-                        trial = optuna.trial.create_trial(params=params, distributions=dists, values=values)
+                        params = {k: float(g[k].iloc[0]) for k in mine_dists}
+                        trial = optuna.trial.create_trial(
+                            params=params, distributions=mine_dists, values=values
+                        )
                     except (KeyError, ValueError):
                         continue
                     study.add_trial(trial)
                 skipped += n_done
             # `trials` counts the trials in the results: a gap a kill left is run again.
-            target = number + max(0, spec.optuna_trials - n_done)
+            target = number + max(0, trials[filter] - n_done)
             pending: dict[Any, Any] = {}
             futures = as_completed()
             while number < target or pending:
                 while number < target and len(pending) < parallel:
-                    trial = study.ask(dists)
+                    trial = study.ask(mine_dists)
                     runs = runs_for(spec, filter, dict(trial.params), digests)
                     if len(mine) and set(r.run_id for r in runs) <= set(mine["run_id"]):
                         # The same configuration again: its values are known, nothing to run.

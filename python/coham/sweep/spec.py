@@ -19,7 +19,16 @@ seed = 1
 Every run is one (input, filter, configuration); its ``run_id`` is a hash of the input's
 content, the filter and the full resolved configuration, so the same run always has the same id
 (``--resume`` skips ids already in the results) and a changed input or default is a new run.
-Grid points and random samples combine: each random sample is crossed with the grid. An
+Grid points and random samples combine: each random sample is crossed with the grid.
+
+**A field is crossed only with the filters that read it** (:func:`coham.filters.reads`, from
+the registry's ``sections``): a field of a section some filter lists as its own (``[coham]``:
+coham; ``[coham_smooth]``: coham-smooth and predictive; ``[predictive]``: predictive) varies
+only the runs of the filters that list it, so a sweep of ``coham_smooth.*`` does not multiply
+Rocket Man's or COHAM's runs; every other section (``[platform]``, ``[caz]``, ``[g_scale]``,
+``[stick_law]``, ``[input_limits]``, ``[conditioning]``) is crossed with every filter. In a
+filter's row a swept field it does not read is NaN (its ``config`` holds the default). A field
+none of the sweep's filters reads is refused. An
 ``[optuna]`` section (``trials``, ``objectives``, ``seed``, ``parallel`` and field ranges)
 searches instead (multi-objective TPE), on the same cluster.
 ``caz.half_width_deg`` sets a constant CAZ (every point of the ``[caz]`` table).
@@ -38,12 +47,24 @@ from typing import Any
 
 import numpy as np
 
-from coham.config import FILTERS, PLATFORMS, SCHEMA, CueConfig, default_config, validate
+from coham.config import PLATFORMS, SCHEMA, CueConfig, default_config, validate
 from coham.errors import ConfigError
+from coham.filters import ACCEPTED, known, readers, reads
 
 SWEEP_FIELDS = ("inputs", "scenarios", "filters", "platform", "perception")
 #: Each table section's x list (not sweepable as one number).
 TABLE_X = {f["section"]: f["x_name"] for f in SCHEMA if f["kind"] == "table"}
+#: Every field a sweep may name, dotted (numbers, and tables by their lists).
+FIELDS = frozenset(
+    name
+    for f in SCHEMA
+    if f["section"]
+    for name in (
+        (f"{f['section']}.{f['x_name']}", f"{f['section']}.{f['y_name']}")
+        if f["kind"] == "table"
+        else (f"{f['section']}.{f['name']}",)
+    )
+)
 
 
 @dataclass(frozen=True)
@@ -54,9 +75,10 @@ class Run:
     input: str  # a log's path, or "scenario:NAME:SEED"
     filter: str
     platform: str
-    params: dict[str, float]  # the swept fields, by dotted name
+    params: dict[str, float]  # the swept fields its filter reads, by dotted name
     config: dict[str, Any] = field(repr=False)  # the full resolved config (CueConfig.to_dict())
     perception: bool = False  # add the perception measures to its row
+    not_read: tuple[str, ...] = ()  # the sweep's other fields (its filter does not read them): NaN in its row
 
 
 @dataclass(frozen=True)
@@ -91,15 +113,34 @@ class Spec:
 MAX_RUNS = 250_000
 
 
-def _size_check(source: str, grid: dict[str, tuple[float, ...]], n: int, filters: int, inputs: int) -> None:
-    """Refuse a sweep larger than :data:`MAX_RUNS`, saying how large it is and why."""
-    points = math.prod(len(v) for v in grid.values()) * max(n, 1)
-    runs = points * filters * inputs
+def _points_of(filter: str, grid: dict[str, tuple[float, ...]], n: int, random: tuple[str, ...]) -> int:
+    """How many points a filter runs: the grid and the random samples of the fields it reads."""
+    g = math.prod(len(v) for k, v in grid.items() if reads(filter, k))
+    return g * (max(n, 1) if any(reads(filter, k) for k in random) else 1)
+
+
+def _size_check(
+    source: str,
+    grid: dict[str, tuple[float, ...]],
+    n: int,
+    filters: list[str],
+    inputs: int,
+    random: tuple[str, ...] = (),
+) -> None:
+    """Refuse a sweep larger than :data:`MAX_RUNS`, saying how large it is and why (each filter
+    crossed with the fields it reads)."""
+    per_filter = {f: _points_of(f, grid, n, random) for f in filters}
+    runs = sum(per_filter.values()) * inputs
     if runs > MAX_RUNS:
         parts = [" x ".join(str(len(v)) for v in grid.values()) + " grid points"] if grid else []
         if n:
             parts.append(f"{n:,} random samples")
-        parts += [f"{filters} filter(s)", f"{inputs} input(s)"]
+        parts.append(f"{len(filters)} filter(s)")
+        full = math.prod(len(v) for v in grid.values()) * max(n, 1)
+        fewer = [f"{f} {p:,}" for f, p in per_filter.items() if p != full]
+        if fewer:
+            parts[-1] += f" (points of the fields each reads: {', '.join(fewer)})"
+        parts.append(f"{inputs} input(s)")
         raise ConfigError(
             f"{source}: the sweep has {runs:,} runs ({', '.join(parts)}); this driver holds at most "
             f"{MAX_RUNS:,} (about 4.9 KB each): split it into several sweeps, or sample the space "
@@ -173,10 +214,13 @@ def parse(doc: dict[str, Any], source: str, base: Path) -> Spec:
     filters = sw.get("filters", ["coham"])
     if not isinstance(filters, list) or not filters:
         raise ConfigError(f"{source}: sweep.filters: expected a non-empty list")
-    filters = list(dict.fromkeys("rocketman" if f == "rm" else f for f in filters))  # once each
+    names = []
     for f in filters:
-        if f not in FILTERS:
-            raise ConfigError(f"{source}: sweep.filters: unknown filter {f!r}; expected {', '.join(FILTERS)}")
+        name = known(f) if isinstance(f, str) else None  # the core resolves aliases (rm)
+        if name is None:
+            raise ConfigError(f"{source}: sweep.filters: unknown filter {f!r}; expected one of {ACCEPTED}")
+        names.append(name)
+    filters = list(dict.fromkeys(names))  # once each
     platform = sw.get("platform", "desdemona")
     if platform not in PLATFORMS:
         raise ConfigError(f"{source}: sweep.platform: unknown {platform!r}; expected {', '.join(PLATFORMS)}")
@@ -190,7 +234,8 @@ def parse(doc: dict[str, Any], source: str, base: Path) -> Spec:
         raise ConfigError(f"{source}: {both} in both [grid] and [random]: sweep each field one way")
     if ranges and n == 0:
         raise ConfigError(f"{source}: [random] has ranges but n = 0")
-    _size_check(source, grid, n if ranges else 0, len(filters), len(resolved) + len(scenarios))
+    _read_by_some(source, [*grid, *ranges, *(k for k in doc.get("optuna") or {} if "." in k)], filters)
+    _size_check(source, grid, n if ranges else 0, filters, len(resolved) + len(scenarios), tuple(ranges))
     opt = dict(doc.get("optuna") or {})
     o_trials, o_seed, o_par = opt.pop("trials", 0), opt.pop("seed", 0), opt.pop("parallel", 0)
     o_obj = opt.pop("objectives", ["peak_cabin_rate_deg_s", "max_abs_mismatch_deg"])
@@ -222,15 +267,29 @@ def parse(doc: dict[str, Any], source: str, base: Path) -> Spec:
         tuple(resolved), tuple(scenarios), tuple(filters), platform, grid, n, seed, ranges, source,
         o_trials, tuple(o_obj), o_seed, o_par, o_ranges, perception,
     )  # fmt: skip
-    # Every point for every filter through the core's checks now, before anything is flown.
+    # Every point for every filter through the core's checks now, before anything is flown
+    # (each filter with the fields it reads; every field is read by one of them).
     for filter in filters:
         base = default_config(platform, filter)
-        for p in points(spec):
+        for p in points_of(spec, filter):
             _apply(base, p, source)
         for name, (lo, hi) in o_ranges.items():
-            _apply(base, {name: lo}, source)
-            _apply(base, {name: hi}, source)
+            if reads(filter, name):
+                _apply(base, {name: lo}, source)
+                _apply(base, {name: hi}, source)
     return spec
+
+
+def _read_by_some(source: str, names: list[str], filters: list[str]) -> None:
+    """Refuse a swept field that is unknown, or that none of the sweep's filters reads."""
+    for name in names:
+        if name not in FIELDS:
+            raise ConfigError(f"{source}: unknown config field {name!r} (see docs/configuration.md)")
+        if not any(reads(f, name) for f in filters):
+            raise ConfigError(
+                f"{source}: {name}: none of the sweep's filters ({', '.join(filters)}) reads "
+                f"[{name.partition('.')[0]}]; it is read by {', '.join(readers(name))}"
+            )
 
 
 def load(path: str | Path) -> Spec:
@@ -286,28 +345,51 @@ def points(spec: Spec) -> list[dict[str, float]]:
     return [{**g, **r} for r in samples for g in grid]
 
 
+def swept(spec: Spec) -> tuple[str, ...]:
+    """Every field the sweep varies, dotted, in the order of its sections."""
+    return (*spec.grid, *spec.random_ranges, *spec.optuna_ranges)
+
+
+def points_of(spec: Spec, filter: str) -> list[dict[str, float]]:
+    """The parameter points ``filter`` runs: :func:`points` with only the fields it reads
+    (:func:`coham.filters.reads`), each distinct point once, in order."""
+    keep = {k for k in swept(spec) if reads(filter, k)}
+    out: dict[tuple[tuple[str, float], ...], dict[str, float]] = {}
+    for p in points(spec):
+        mine = {k: v for k, v in p.items() if k in keep}
+        out.setdefault(tuple(mine.items()), mine)
+    return list(out.values())
+
+
 def runs_for(spec: Spec, filter: str, params: dict[str, float], digests: dict[str, str]) -> list[Run]:
-    """The runs of one parameter point for one filter: one per input."""
+    """The runs of one parameter point for one filter: one per input (the point's fields that
+    the filter does not read are left out)."""
+    params = {k: v for k, v in params.items() if reads(filter, k)}
+    not_read = tuple(k for k in swept(spec) if k not in params)
     cfg = _apply(default_config(spec.platform, filter), params, spec.source).to_dict()
     inputs = list(spec.inputs) + [f"scenario:{n}:{s}" for n, s in spec.scenarios]
     return [
-        Run(run_id(digests[i], filter, cfg), i, filter, spec.platform, params, cfg, spec.perception)
+        Run(run_id(digests[i], filter, cfg), i, filter, spec.platform, params, cfg, spec.perception, not_read)
         for i in inputs
     ]
 
 
 def expand(spec: Spec, digests: dict[str, str]) -> list[Run]:
     """Every run of the sweep; ``digests`` maps each input (log path or flight key) to the
-    sha256 of its content. A point a filter's config refuses is an error naming the point. Runs
+    sha256 of its content. Each filter runs the points of the fields it reads
+    (:func:`points_of`). A point a filter's config refuses is an error naming the point. Runs
     that are the same (a repeated grid value, two inputs of one content) are kept once."""
     runs: dict[str, Run] = {}
+    names = swept(spec)
     for filter in spec.filters:
         base = default_config(spec.platform, filter)
-        cfgs = [(p, _apply(base, p, spec.source).to_dict()) for p in points(spec)]
+        cfgs = [(p, _apply(base, p, spec.source).to_dict()) for p in points_of(spec, filter)]
         for inp in list(spec.inputs) + [f"scenario:{n}:{s}" for n, s in spec.scenarios]:
             for p, cfg in cfgs:
+                not_read = tuple(k for k in names if k not in p)
                 r = Run(
-                    run_id(digests[inp], filter, cfg), inp, filter, spec.platform, p, cfg, spec.perception
-                )
+                    run_id(digests[inp], filter, cfg), inp, filter, spec.platform, p, cfg, spec.perception,
+                    not_read,
+                )  # fmt: skip
                 runs.setdefault(r.run_id, r)  # the same run (a repeated value, a copied log) once
     return list(runs.values())
