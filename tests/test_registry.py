@@ -171,3 +171,13 @@ def test_reads_follows_the_registry_s_sections():
     assert filters.readers("coham.lp2_damping") == ("coham",)
     assert filters.readers("caz.half_width_deg") == filters.NAMES
 
+
+def test_the_guide_to_adding_a_filter_names_files_that_exist():
+    from pathlib import Path
+
+    root = Path(__file__).parents[1]
+    text = (root / "docs" / "extending-filters.md").read_text()
+    paths = set(re.findall(r"`((?:crates|python|tests|docs)/[\w./-]+)`", text))
+    assert len(paths) >= 4, paths
+    for p in paths:
+        assert (root / p).exists(), p
