@@ -4,6 +4,7 @@ Rocket Man and COHAM cueing (Mkhoyan et al., "Mitigating Coriolis Effects in Cen
 Simulators Through Allowing Small, Unperceived G-Vector Misalignments") on a real-time Rust core.
 """
 
+from coham import filters  # the filter registry, from the core
 from coham._version import __version__ as __version__
 from coham.config import CueConfig, default_config, load_config
 from coham.cueing import OUTPUT_COLUMNS, Batch, Cueing, cue, cue_batch, decode_flags, output_columns
@@ -46,6 +47,7 @@ __all__ = [
     "decode_flags",
     "default_config",
     "figures",
+    "filters",
     "load_config",
     "output_columns",
     "report",

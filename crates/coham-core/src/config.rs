@@ -406,4 +406,20 @@ mod tests {
         });
         assert!(n > 20, "the schema lists every field ({n})");
     }
+
+    /// Every section a filter lists is a section of the schema (and holds numbers).
+    #[test]
+    fn listed_sections_are_schema_sections() {
+        for info in FilterKind::INFO {
+            for section in info.sections {
+                let mut found = false;
+                fields(|f| {
+                    if let Field::Number(x) = f {
+                        found |= x.section == *section;
+                    }
+                });
+                assert!(found, "{}: no section [{section}] in the schema", info.name);
+            }
+        }
+    }
 }
