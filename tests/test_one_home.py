@@ -6,13 +6,14 @@ from __future__ import annotations
 
 import coham
 import numpy as np
-import pandas as pd
 import pytest
 from coham import _core
 from coham.bound import path_frame
 from coham.perception import canal as canal_model
 from coham.perception.head import HEAD_COLUMNS
 from scipy import signal
+
+from tests.test_perception import _log
 
 
 @pytest.mark.parametrize("axis", [0, 1, 2])
@@ -34,12 +35,6 @@ def test_the_cores_canal_is_scipys_bilinear_filter(axis):
 def test_the_canal_refuses_a_time_constant_naming_it():
     with pytest.raises(ValueError, match="tau_short_s"):
         _core.linear_canal(np.zeros(3), 0.01, 6.1, 0.0)
-
-
-def _log(n=2500, dt=0.01):
-    t = np.arange(n) * dt
-    nz = 1.0 + 3.0 * np.clip(np.sin(np.pi * t / 8.0), 0, None) ** 2
-    return pd.DataFrame({"t_s": t, "nz_g": nz, "stick_pitch_lbf": 6.0 * (nz > 2)})
 
 
 @pytest.mark.parametrize("axis", ["pitch", "roll"])
