@@ -61,7 +61,7 @@ def _number(cell: str) -> tuple[float, float | None]:
 
 
 def _close(got: str, want: str, is_ratio: bool, where: str) -> None:
-    if want in ("–", ""):
+    if want in ("–", "") or not re.match(r"-?[\d.]", want):  # a dash, or words (the input row)
         assert got == want, where
         return
     (g, gr), (w, wr) = _number(got), _number(want)

@@ -145,11 +145,20 @@ def cue_cmd(
         typer.Argument(help="Log with t_s, nz_g, stick_pitch_lbf, aliases or --map (.csv or .parquet)."),
     ],
     output: Annotated[
-        Path, typer.Option("-o", "--output", help="Where to write the cueing (.csv or .parquet).")
+        Path,
+        typer.Option(
+            "-o",
+            "--output",
+            help="Where to write the cueing (.csv or .parquet); with --filter all, a directory.",
+        ),
     ],
     filter: Annotated[
         str | None,
-        typer.Option("--filter", help=f"One of: {ACCEPTED} (default coham, or the file's)."),
+        typer.Option(
+            "--filter",
+            help=f"One of: {ACCEPTED} (default coham, or the file's); or all: every filter and "
+            "the bound, their comparison and one report, into the directory -o names.",
+        ),
     ] = None,
     platform: Annotated[str | None, _platform_option()] = None,
     config: Annotated[
@@ -163,13 +172,21 @@ def cue_cmd(
     conditioning: ConditioningOpt = None,
 ) -> None:
     """Cue a recorded log: cabin and centrifuge commands with Coriolis measures, then what
-    happened to the log (faults, noise, conditioning, drive limits, CAZ) with warnings."""
+    happened to the log (faults, noise, conditioning, drive limits, CAZ) with warnings. With
+    ``--filter all``: every filter and the peak-rate bound on the log, each run written into the
+    directory ``-o`` names, their comparison printed (and in comparison.json), and one report of
+    all of them (report.html)."""
     import warnings
 
     from coham.cli_common import err_console
     from coham.logs import column_mapping
     from coham.metrics.inputs import InputReport
 
+    if filter == "all":
+        _cue_all(
+            input, output, platform, config, resample, map_, nz_units, gaps, nz_prefilter_hz, conditioning
+        )
+        return
     try:
         if output.resolve() == input.resolve():
             raise InputError(f"{output}: refusing to write the output onto the input log")
@@ -457,9 +474,15 @@ def _runs_table(c: dict[str, Any], title: str) -> Table:
     """Every run's whole-run measures, each with its ratio to the reference, and gap closed."""
     ref = c["reference"]
     table = Table(title=escape(title), title_justify="left")
-    table.add_column("measure")
+    table.add_column("measure", overflow="fold")
     for lab in c["runs"]:
-        table.add_column(escape(lab + (" (ref)" if lab == ref else "")), justify="right")
+        table.add_column(escape(lab + (" (ref)" if lab == ref else "")), justify="right", overflow="fold")
+    # Where the runs differ in more than their filter, a row says how (and a warning, too).
+    described = c.get("described", {})
+    for key in ("platform", "input"):
+        values = [described.get(lab, {}).get(key, "") for lab in c["runs"]]
+        if len(set(values)) > 1:
+            table.add_row(key, *(escape(v) for v in values))
     for k in METRIC_KEYS:
         cells = []
         for lab, s in c["runs"].items():
@@ -515,7 +538,16 @@ def compare_cmd(
         echo(json.dumps(json_safe(c), indent=2, allow_nan=False))
         return
     console.print(_runs_table(c, f"{len(c['runs'])} runs, whole run (value and ratio to {c['reference']})"))
+    _print_differences(c)
     _print_input_lines(read)
+
+
+def _print_differences(c: dict[str, Any]) -> None:
+    """Warn where the compared runs differ in platform or input handling (not only in filter)."""
+    from coham.cli_common import err_console
+
+    for d in c.get("differences", []):
+        err_console.print(f"[bold yellow]warning:[/] {escape(d)}", highlight=False, soft_wrap=True)
 
 
 def _print_input_lines(read: list[tuple[str, Any, dict[str, Any] | None]]) -> None:
@@ -1118,30 +1150,126 @@ def _cue_flight_summaries(df, platform: str) -> tuple[dict[str, Any], dict[str, 
     )
 
 
-def _every_filter(log: Any, platform: str, out_dir: Path, input_path: Path | None, stem: str) -> Table:
-    """Cue ``log`` with every filter on ``platform``, solve the peak-rate bound, write each run
-    with its provenance (``out_dir/STEM_<filter>.parquet``) and return the comparison table."""
+def _every_filter(
+    log: Any,
+    platform: str | None,
+    out_dir: Path,
+    input_path: Path | None,
+    stem: str,
+    *,
+    config: Path | None = None,
+    options: dict[str, Any] | None = None,
+    conditioning: str | None = None,
+    bound_on_log: bool = False,
+) -> tuple[dict[str, Any], list[Path], list[tuple[str, Any, dict[str, Any] | None]]]:
+    """Cue ``log`` with every filter of the registry (each with its own configuration by the
+    one precedence: ``config``, ``platform``, ``conditioning``), solve the peak-rate bound, write
+    each run with its provenance (``out_dir/STEM_<filter>.parquet``) and compare them with
+    Rocket Man as the reference. The bound is on Rocket Man's run as it was cued, or with
+    ``bound_on_log`` on the log read as ``coham bound`` reads it (conditioned unless
+    ``conditioning`` is off). Returns the comparison, the paths written and the runs."""
     from coham.bound import solve_bound
 
-    runs = []
-    cfg0 = default_config(platform)
+    opts = {k: v for k, v in (options or {}).items() if v is not None}
+    runs, paths = [], []
     for name in FILTERS:
-        with console.status(f"cueing with {name} on {platform}"):
-            cfg = cfg0.with_filter(name)
-            out = cue(log, config=cfg)
+        cfg, platform_name = _config(name, platform, config, conditioning)
+        with console.status(f"cueing with {name} on {platform_name}"):
+            out = cue(log, config=cfg, source=str(input_path or "log"), **opts)
         dt_s = float(out.t_s.iloc[1] - out.t_s.iloc[0])
-        meta = provenance.make(name, platform, cfg.to_dict(), input_path, 1.0 / dt_s)
-        write_table(out, out_dir / f"{stem}_{name}.parquet", meta)
-        runs.append((name, out, meta))
-    with console.status(f"solving the peak-rate bound on {platform}"):
-        path, info = solve_bound(
-            runs[0][1], "peak-rate", tilt=cfg0.platform, caz=(cfg0.caz.g_sim_g, cfg0.caz.half_width_deg)
+        meta = provenance.make(
+            name,
+            platform_name,
+            cfg.to_dict(),
+            input_path,
+            1.0 / dt_s,
+            input_options=out.attrs.get("input_options"),
         )
-    meta = provenance.make(info["filter"], platform, cfg0.to_dict(), input_path, None, bound=json_safe(info))
-    write_table(path, out_dir / f"{stem}_{info['filter']}.parquet", meta)
+        paths.append(write_table(out, out_dir / f"{stem}_{name}.parquet", meta))
+        runs.append((name, out, meta))
+    bcfg, platform_name = _config(
+        "rocketman", platform, config, ("off" if conditioning == "off" else "on") if bound_on_log else "off"
+    )
+    with console.status(f"solving the peak-rate bound on {platform_name}"):
+        brun = _bound_input(log, bcfg, opts, str(input_path or "log")) if bound_on_log else runs[0][1]
+        path, info = solve_bound(
+            brun, "peak-rate", tilt=bcfg.platform, caz=(bcfg.caz.g_sim_g, bcfg.caz.half_width_deg)
+        )
+    meta = provenance.make(
+        info["filter"],
+        platform_name,
+        bcfg.to_dict(),
+        input_path,
+        None,
+        bound=json_safe(info),
+        input_options=brun.attrs.get("input_options"),
+    )
+    paths.append(write_table(path, out_dir / f"{stem}_{info['filter']}.parquet", meta))
     runs.append((info["filter"], path, meta))
-    c = compare_runs(runs, "rocketman")
-    return _runs_table(c, f"every filter and the bound on {platform} (value and ratio to Rocket Man)")
+    return compare_runs(runs, "rocketman"), paths, runs
+
+
+def _cue_all(
+    input: Path,
+    out_dir: Path,
+    platform: str | None,
+    config: Path | None,
+    resample: float | None,
+    map_: list[str] | None,
+    nz_units: str | None,
+    gaps: str,
+    nz_prefilter_hz: float | None,
+    conditioning: str | None,
+) -> None:
+    """``coham cue LOG --filter all -o DIR``: every filter and the bound on the log, the
+    comparison printed and written (DIR/comparison.json), one report of every run."""
+    from coham.logs import column_mapping
+    from coham.viz.html import report
+
+    try:
+        if out_dir.suffix.lower() in (".csv", ".parquet"):
+            raise InputError(
+                f"-o {out_dir}: with --filter all, expected a directory (every run goes into it)"
+            )
+        if out_dir.exists() and not out_dir.is_dir():
+            raise InputError(f"-o {out_dir}: with --filter all, expected a directory; this is a file")
+        options = {
+            "resample_hz": resample,
+            "columns": column_mapping(map_, config),
+            "nz_units": nz_units,
+            "gaps": gaps,
+            "nz_prefilter_hz": nz_prefilter_hz,
+        }
+        with console.status(f"reading {escape(str(input))}"):
+            log = read_table(input)
+        c, paths, runs = _every_filter(
+            log,
+            platform,
+            out_dir,
+            input,
+            input.stem,
+            config=config,
+            options=options,
+            conditioning=conditioning,
+            bound_on_log=True,
+        )
+        comparison = write_text(
+            json.dumps(json_safe(c), indent=2, allow_nan=False), out_dir / "comparison.json"
+        )
+        with console.status("writing the report"):
+            html = report(paths, out_dir / "report.html")
+    except CohamError as e:
+        raise _fail(e) from None
+    platform_name = _config(None, platform, config)[1]
+    console.print(
+        _runs_table(c, f"every filter and the bound on {platform_name} (value and ratio to Rocket Man)")
+    )
+    _print_differences(c)
+    _print_input_lines(runs)
+    for p in paths:
+        console.print(f"wrote {escape(str(p))}", soft_wrap=True, highlight=False)
+    console.print(f"wrote {escape(str(comparison))}", soft_wrap=True, highlight=False)
+    console.print(f"report: {escape(str(html.resolve()))}", soft_wrap=True, highlight=False)
 
 
 @app.command("demo")
@@ -1204,14 +1332,20 @@ def demo_cmd(
             flight, source, stem = _flight_log(df), path, "desdemona"
         console.print(_comparison(runs))
         console.print(_onset_comparison(runs))
-        console.print(_every_filter(flight, "desdemona", out_dir, source, stem))
+        c, every, _ = _every_filter(flight, "desdemona", out_dir, source, stem)
+        console.print(
+            _runs_table(c, "every filter and the bound on desdemona (value and ratio to Rocket Man)")
+        )
     except CohamError as e:
         raise _fail(e) from None
     if not log:
         from coham.viz.html import report
 
+        # Every run the demo compared: the flight (Rocket Man and COHAM, with the aircraft's
+        # columns), then the others of the same log (coham-smooth, predictive, the bound).
+        others = [p for p in every if not p.stem.endswith(("_rocketman", "_coham"))]
         with console.status("writing the report"):
-            html_path = report(path, out_dir / "report.html")
+            html_path = report([path, *others], out_dir / "report.html")
         console.print(f"report: {html_path.resolve()}")
 
 

@@ -6,6 +6,7 @@ converts units at the edge (rad -> deg) and names the columns.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -55,7 +56,7 @@ def resolve_config(
 
 
 def cue(
-    log: pd.DataFrame | Mapping[str, Any],
+    log: pd.DataFrame | Mapping[str, Any] | str | os.PathLike,
     filter: str | None = None,
     platform: str = "desdemona",
     config: CueConfig | Mapping[str, Any] | None = None,
@@ -70,8 +71,9 @@ def cue(
 
     Parameters
     ----------
-    log : DataFrame or dict of arrays
-        Columns ``t_s`` [s] (uniform), ``nz_g`` [G, +1 in level flight] and
+    log : DataFrame, dict of arrays, or a file's path
+        A log file (.csv or .parquet, read as ``coham cue`` reads it), or columns ``t_s`` [s]
+        (uniform), ``nz_g`` [G, +1 in level flight] and
         ``stick_pitch_lbf`` [lbf, positive = aft/pull], or headers :mod:`coham.logs` recognises
         (aliases such as ``time``, ``nz``, ``stick``; unit suffixes such as ``time [ms]``,
         ``Nz [m/s^2]``, ``stick [N]``; date-time or duration time, read as seconds from the
@@ -122,6 +124,8 @@ def cue(
     >>> round(float(out["theta_cabin_deg"].iloc[-1]), 2), round(float(out["theta_true_deg"].iloc[-1]), 2)
     (49.42, 44.42)
     """
+    if isinstance(log, str | os.PathLike) and source == "log":
+        source = str(log)
     p = prepare_log(
         as_frame(log),
         source=source,

@@ -351,16 +351,21 @@ def write_text(text: str, path: str | Path) -> Path:
     return path
 
 
-def as_frame(log: pd.DataFrame | Mapping[str, Any]) -> pd.DataFrame:
-    """Accept a DataFrame or a dict of equal-length arrays."""
+def as_frame(log: pd.DataFrame | Mapping[str, Any] | str | os.PathLike) -> pd.DataFrame:
+    """Accept a DataFrame, a dict of equal-length arrays, or the path of a log file (.csv or
+    .parquet, read as the command line reads it: :func:`read_table`)."""
     if isinstance(log, pd.DataFrame):
         return log
+    if isinstance(log, str | os.PathLike):
+        return read_table(log)
     if isinstance(log, Mapping):
         try:
             return pd.DataFrame({k: np.asarray(v) for k, v in log.items()}, copy=False)
         except ValueError as e:
             raise InputError(f"log: columns must have equal lengths ({e})") from None
-    raise InputError(f"log: expected a pandas DataFrame or a dict of arrays, got {type(log).__name__}")
+    raise InputError(
+        f"log: expected a pandas DataFrame, a dict of arrays or a file's path, got {type(log).__name__}"
+    )
 
 
 def check_log(df: pd.DataFrame, source: str = "log") -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:

@@ -13,11 +13,55 @@ import numpy as np
 import pandas as pd
 
 from coham.errors import InputError
-from coham.filters import known
+from coham.filters import BY_NAME, known
 from coham.metrics.summary import GAP_KEYS, METRIC_KEYS, gap_closed, median_or_none, onset_ratios, summarize
 
 #: Per-onset measures compared run by run.
 ONSET_KEYS = ("peak_cabin_rate_deg_s", "peak_coriolis_deg_s2")
+#: The measures a filter reduces relative to the reference (the cabin's motion and the
+#: cross-coupling): their ratios are given. The mismatch and the time at or beyond the CAZ are
+#: not (Rocket Man aligns by construction: its mismatch is only what the drive cannot follow, so
+#: a ratio to it says nothing).
+RATIO_KEYS = (
+    "peak_cabin_rate_deg_s",
+    "rms_cabin_rate_deg_s",
+    "peak_cabin_acc_deg_s2",
+    "max_rate_step_deg_s",
+    "peak_coriolis_deg_s2",
+    "rms_coriolis_deg_s2",
+)
+#: A ratio whose reference is below this fraction of the largest run's value is left out (the
+#: reference is near zero: the ratio would be noise).
+NEAR_ZERO = 0.01
+
+
+def input_handling(meta: dict[str, Any] | None) -> str:
+    """How a run's input was handled, in words, from its provenance: conditioned (the cut-offs)
+    or raw, and a prefilter or resampling where the log was read with one."""
+    m = meta or {}
+    cfg = m.get("config") or {}
+    cond = cfg.get("conditioning") or {}
+    mode = cond.get("mode", "auto")
+    info = BY_NAME.get(str(m.get("filter")))
+    on = mode == "on" or (mode == "auto" and info is not None and not info.paper)
+    cut = "/".join(f"{float(cond.get(k, 5.0)):g}" for k in ("nz_cutoff_hz", "stick_cutoff_hz"))
+    parts = [f"conditioned {cut} Hz" if on else "raw"]
+    opts = m.get("input_options") or {}
+    if opts.get("nz_prefilter_hz"):
+        parts.append(f"prefilter {opts['nz_prefilter_hz']} Hz")
+    if opts.get("resample_hz"):
+        parts.append(f"resampled {opts['resample_hz']} Hz")
+    return ", ".join(parts)
+
+
+def describe(meta: dict[str, Any] | None) -> dict[str, str]:
+    """``platform`` (its preset name, or the arm radius and tilt limits where none is named) and
+    ``input`` (:func:`input_handling`) of a run, from its provenance ("unknown" without one)."""
+    if not meta:
+        return {"platform": "unknown", "input": "unknown"}
+    p = meta.get("platform") or {}
+    name = p.get("name") or f"{p.get('arm_radius_m', '?')} m arm"
+    return {"platform": str(name), "input": input_handling(meta)}
 
 
 def is_bound(label: str) -> bool:
@@ -65,11 +109,25 @@ def compare_runs(
         reference = next((lab for lab in labels if known(lab) == "rocketman"), labels[0])
     if reference not in labels:
         raise InputError(f"compare: no run labelled {reference!r} (runs: {', '.join(labels)})")
+    # The reference first, then the filters in the registry's order, then the others (bounds)
+    # in the order given.
+    order = {name: i for i, name in enumerate(BY_NAME)}
+    runs = sorted(runs, key=lambda r: (r[0] != reference, order.get(known(r[0]) or "", len(order))))
     summaries = {lab: summarize(df) for lab, df, _ in runs}
     ref = summaries[reference]
+    largest = {k: max(abs(float(s[k])) for s in summaries.values()) for k in METRIC_KEYS}
     out: dict[str, Any] = {"reference": reference, "runs": summaries, "ratios": {}, "onset_ratio_median": {}}
+    out["described"] = {lab: describe(m) for lab, _, m in runs}
+    out["differences"] = _differences(out["described"])
     for lab, s in summaries.items():
-        out["ratios"][lab] = {k: (s[k] / ref[k] if ref[k] else None) for k in METRIC_KEYS}
+        out["ratios"][lab] = {
+            k: (
+                s[k] / ref[k]
+                if k in RATIO_KEYS and ref[k] and abs(ref[k]) >= NEAR_ZERO * largest[k]
+                else None
+            )
+            for k in METRIC_KEYS
+        }
         out["onset_ratio_median"][lab] = {k: median_or_none(onset_ratios(ref, s, k)) for k in ONSET_KEYS}
     bound = next((lab for lab in labels if is_bound(lab)), None)
     out["bound"] = bound
@@ -91,6 +149,20 @@ def compare_runs(
                             vals.append(g)
                 per[k] = median_or_none(vals)
             out["gap_closed"][lab] = {"whole_run": whole, "onset_median": per}
+    return out
+
+
+def _differences(described: dict[str, dict[str, str]]) -> list[str]:
+    """What differs between the runs besides their filter, one sentence per aspect (empty when
+    they share platform and input handling)."""
+    out = []
+    for aspect, what in (("platform", "platforms"), ("input", "input handling")):
+        groups: dict[str, list[str]] = {}
+        for lab, d in described.items():
+            groups.setdefault(d[aspect], []).append(lab)
+        if len(groups) > 1:
+            by = "; ".join(f"{', '.join(labs)}: {value}" for value, labs in groups.items())
+            out.append(f"the runs differ in {what} ({by}), so a ratio compares more than the filters")
     return out
 
 
