@@ -9,7 +9,7 @@ RUST_SRC := $(shell find crates -name '*.rs' -o -name 'Cargo.toml') Cargo.toml C
 CC ?= cc
 SAN := -fsanitize=address,undefined -fno-omit-frame-pointer
 
-.PHONY: all install install-capi capi-install-check browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve bench-ramp bench-sweep bench-batch bench-corpus corpus golden header snapshots test-env fuzz-py clean
+.PHONY: all install install-capi capi-install-check browser demo test rust-test c-example c-serve-example fuzz fuzz-ci py-test lint fmt bench bench-rust bench-py bench-sim bench-latency bench-filters bench-bound bench-instructions bench-solvers bench-serve bench-ramp bench-sweep bench-batch bench-corpus bench-cli corpus golden header snapshots test-env fuzz-py clean
 
 all: test
 
@@ -169,6 +169,10 @@ bench-sim: install
 
 bench-py: install
 	$(BIN)/python benchmarks/bench_cue.py
+
+# The command line's fixed cost: `coham --version`, `--help`, `cue`/`summary` on a tiny log.
+bench-cli: install
+	$(BIN)/python benchmarks/bench_cli_startup.py
 
 golden: install
 	$(BIN)/python tools/gen_golden.py

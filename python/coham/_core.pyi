@@ -24,6 +24,8 @@ __all__ = [
     "theta_true_from_g_rad",
     "observer_block",
     "linear_canal",
+    "sosfilt",
+    "filtfilt_first_order",
     "cabin_motion",
     "CANAL_TAU_LONG_S",
     "CANAL_TAU_SHORT_S",
@@ -162,6 +164,17 @@ def solve_horizon(
     problem: dict[str, Any], max_iterations: int = 40, tolerance: float = 1e-9
 ) -> dict[str, Any]:
     """Solve one horizon problem (a dict as ``predictive_trace`` gives) with the core's solver."""
+
+def sosfilt(
+    sos: list[list[float]] | npt.NDArray[np.float64],
+    x: npt.NDArray[np.float64],
+    zi: list[list[float]],
+) -> tuple[npt.NDArray[np.float64], list[list[float]]]:
+    """``scipy.signal.sosfilt(sos, x, zi=zi)`` (transposed direct form II); returns ``(y, zf)``."""
+
+def filtfilt_first_order(x: npt.NDArray[np.float64], rows: int, a: float) -> npt.NDArray[np.float64]:
+    """``scipy.signal.filtfilt([1 - a], [1, -a], x, padtype="constant")`` along each of ``rows``
+    rows of the flattened ``x``."""
 
 def linear_canal(
     omega_rad_s: npt.NDArray[np.float64],

@@ -18,14 +18,8 @@ from coham._version import __version__
 from coham.cli_common import console, echo, progress_runner, run_app
 from coham.cli_common import fail as _fail
 from coham.config import FILTERS, PLATFORMS, CueConfig, default_config, run_config
-from coham.cueing import cue, cue_chunks
 from coham.errors import CohamError, InputError
 from coham.filters import ACCEPTED, PREFIXES, REGISTRY
-from coham.io import read_run, read_table, write_csv_chunks, write_table, write_text
-from coham.metrics import METRIC_KEYS, METRIC_LABELS, json_safe, summarize
-from coham.metrics.comparison import compare_runs
-from coham.metrics.summary import REQUIRED as SUMMARY_REQUIRED
-from coham.runs import read_runs
 
 app = typer.Typer(
     help="Motion cueing for centrifuge flight simulators: Rocket Man and COHAM.",
@@ -179,6 +173,8 @@ def cue_cmd(
     import warnings
 
     from coham.cli_common import err_console
+    from coham.cueing import cue, cue_chunks
+    from coham.io import read_table, write_csv_chunks, write_table
     from coham.logs import column_mapping
     from coham.metrics.inputs import InputReport
 
@@ -247,6 +243,8 @@ def cue_cmd(
 
 
 def _summary_table(title: str, s: dict[str, Any]) -> Table:
+    from coham.metrics import METRIC_KEYS, METRIC_LABELS
+
     table = Table(title=escape(title), title_justify="left")
     table.add_column("measure")
     table.add_column("value", justify="right")
@@ -286,6 +284,7 @@ def _onset_table(onsets: list[dict[str, Any]]) -> Table:
 def summary_columns(name: str) -> bool:
     """Is this a column `coham summary` reads (any filter's prefix in a simulate run): the
     measures' columns and, of a `coham perceive` run, the perceived ones?"""
+    from coham.metrics.summary import REQUIRED as SUMMARY_REQUIRED
     from coham.runs import MARKER, PREFIXES
 
     base = name
@@ -333,8 +332,10 @@ def summary_cmd(
     ] = False,
 ) -> None:
     """Peak and RMS cabin rate, peak acceleration, peak Ω·θ̇, mismatch: per run and per onset."""
+    from coham.metrics import json_safe, summarize
     from coham.perception import metrics as perception_metrics
     from coham.perception import perceive_run
+    from coham.runs import read_runs
 
     try:
         # Only the columns a summary reads (unless --perception runs the models on the head's
@@ -401,8 +402,10 @@ def perceive_cmd(
     and gains the perceived ones (a simulate run: under each filter's prefix), so `coham summary`
     reads it; its head motion comes from the core's omega_head_*/f_head_* columns, or, for older
     runs, is computed from its cabin and arm columns with the same formulas."""
+    from coham.io import write_table
     from coham.perception import metrics as perception_metrics
     from coham.perception import perceive_file
+    from coham.runs import read_runs
 
     try:
         with console.status(f"perceiving {input}"):
@@ -427,6 +430,8 @@ def _ratio(a: float, b: float) -> str:
 
 def _comparison(runs: dict[str, tuple[dict[str, Any], dict[str, Any]]]) -> Table:
     """Whole-run table; ``runs`` maps a label (platform) to (Rocket Man, COHAM) summaries."""
+    from coham.metrics import METRIC_KEYS, METRIC_LABELS
+
     table = Table(title="Rocket Man vs COHAM, whole run", title_justify="left")
     table.add_column("measure")
     for label in runs:
@@ -472,6 +477,8 @@ def _fmt(x: float | None, digits: int = 2) -> str:
 
 def _runs_table(c: dict[str, Any], title: str) -> Table:
     """Every run's whole-run measures, each with its ratio to the reference, and gap closed."""
+    from coham.metrics import METRIC_KEYS, METRIC_LABELS
+
     ref = c["reference"]
     table = Table(title=escape(title), title_justify="left")
     table.add_column("measure", overflow="fold")
@@ -509,6 +516,8 @@ def _runs_table(c: dict[str, Any], title: str) -> Table:
 def _read_runs(paths: list[Path]) -> list[tuple[str, Any, dict[str, Any] | None]]:
     """(label, table, provenance) of every filter run in ``paths`` (a simulate run gives one
     per filter), labelled uniquely; runs of different logs are refused."""
+    from coham.runs import read_runs
+
     return [(r.label, r.data, r.meta) for r in read_runs(paths)]
 
 
@@ -529,6 +538,9 @@ def compare_cmd(
 ) -> None:
     """Compare runs of one log side by side: ratios to the reference and, with a bound among
     them, the gap each filter closes towards it. Labels come from each file's provenance."""
+    from coham.metrics import json_safe
+    from coham.metrics.comparison import compare_runs
+
     try:
         read = _read_runs(runs)
         c = compare_runs(read, reference)
@@ -611,7 +623,9 @@ def bound_cmd(
     one of the paths it optimises over). A log is read as `coham cue` reads it (the same input
     options, recorded in the provenance); a run's own true angle is used as it is."""
     from coham.bound import OBJECTIVES, solve_bound
+    from coham.io import read_run, write_table
     from coham.logs import column_mapping
+    from coham.metrics import json_safe
 
     try:
         if objective not in OBJECTIVES:
@@ -671,6 +685,7 @@ def _bound_input(df: Any, cfg: CueConfig, options: dict[str, Any] | None = None,
     Rocket Man on the platform and conditioning of ``cfg`` (the true angle does not depend on
     the filter, only on the arm's input)."""
     from coham.bound import REQUIRED_COLUMNS, run_from_simulation
+    from coham.cueing import cue
 
     opts = {k: v for k, v in (options or {}).items() if v is not None}
     is_run = all(c in df.columns for c in REQUIRED_COLUMNS)
@@ -724,6 +739,7 @@ def simulate_cmd(
 ) -> None:
     """Fly a scenario with the JSBSim F-16 and a pilot model; cue it with RM and COHAM (or
     ``--filters``)."""
+    from coham.io import write_table, write_text
     from coham.sim import load_scenario, simulate
 
     try:
@@ -977,6 +993,7 @@ def bridge_cmd(
     """Forward a flight simulator's own UDP output to `coham serve` as wire-format input
     (mappings and their sign conventions: coham.serve.bridge; X-Plane: use `coham serve --clock
     internal`). Ctrl-C stops it."""
+    from coham.io import write_text
     from coham.serve.bridge import jsbsim_bridge, jsbsim_output_xml, xplane_bridge
 
     def hostport(flag: str, v: str) -> tuple[str, int]:
@@ -1143,6 +1160,9 @@ def _flight_log(df) -> dict[str, Any]:
 
 def _cue_flight_summaries(df, platform: str) -> tuple[dict[str, Any], dict[str, Any]]:
     """Cue a simulated flight again on another platform (the flight does not depend on it)."""
+    from coham.cueing import cue
+    from coham.metrics import summarize
+
     log = _flight_log(df)
     return (
         summarize(cue(log, filter="rocketman", platform=platform)),
@@ -1169,6 +1189,10 @@ def _every_filter(
     ``bound_on_log`` on the log read as ``coham bound`` reads it (conditioned unless
     ``conditioning`` is off). Returns the comparison, the paths written and the runs."""
     from coham.bound import solve_bound
+    from coham.cueing import cue
+    from coham.io import write_table
+    from coham.metrics import json_safe
+    from coham.metrics.comparison import compare_runs
 
     opts = {k: v for k, v in (options or {}).items() if v is not None}
     runs, paths = [], []
@@ -1223,7 +1247,9 @@ def _cue_all(
 ) -> None:
     """``coham cue LOG --filter all -o DIR``: every filter and the bound on the log, the
     comparison printed and written (DIR/comparison.json), one report of every run."""
+    from coham.io import read_table, write_text
     from coham.logs import column_mapping
+    from coham.metrics import json_safe
     from coham.viz.html import report
 
     try:
@@ -1285,6 +1311,10 @@ def demo_cmd(
     COHAM on Desdemona's drive limits and, for the same flight, on the ideal platform (the
     paper's algorithms as written); then every filter and the acausal bound on Desdemona's
     limits. ``--log`` cues the shipped example log instead."""
+    from coham.cueing import cue
+    from coham.io import read_table, write_table, write_text
+    from coham.metrics import json_safe, summarize
+
     runs: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {}
     try:
         if log:

@@ -1030,6 +1030,99 @@ fn put3<'py>(
     Ok(())
 }
 
+/// `scipy.signal.sosfilt(sos, x, zi=zi)` for a cascade of biquads (rows `[b0, b1, b2, a0, a1,
+/// a2]`, `a0 = 1`), transposed direct form II as scipy runs it: the analysis filters of the run
+/// summaries use it so that a command does not import `scipy.signal` (1.3 s) for one filter.
+/// Returns `(y, zf)`, `zf` flattened row by row (two delays per section).
+#[pyfunction]
+fn sosfilt<'py>(
+    py: Python<'py>,
+    sos: Vec<[f64; 6]>,
+    x: PyReadonlyArray1<'py, f64>,
+    zi: Vec<[f64; 2]>,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Vec<[f64; 2]>)> {
+    if zi.len() != sos.len() {
+        return Err(PyValueError::new_err(format!(
+            "sosfilt: zi has {} sections, sos has {}",
+            zi.len(),
+            sos.len()
+        )));
+    }
+    if let Some(i) = sos.iter().position(|r| r[3] != 1.0) {
+        return Err(PyValueError::new_err(format!(
+            "sosfilt: section {i}: expected a0 = 1"
+        )));
+    }
+    let x = x.as_slice()?;
+    let mut z = zi;
+    let y = py.detach(|| {
+        x.iter()
+            .map(|&v| {
+                let mut u = v;
+                for (r, zz) in sos.iter().zip(z.iter_mut()) {
+                    let y = r[0] * u + zz[0];
+                    zz[0] = r[1] * u - r[4] * y + zz[1];
+                    zz[1] = r[2] * u - r[5] * y;
+                    u = y;
+                }
+                u
+            })
+            .collect::<Vec<f64>>()
+    });
+    Ok((y.into_pyarray(py), z))
+}
+
+/// `scipy.signal.filtfilt([1 - a], [1, -a], x, padtype="constant")` along each row of the
+/// C-ordered `rows x n` samples `x` (flattened): a first-order low-pass run forward, then
+/// backward, each started settled (`lfilter_zi`) on a constant extension of 6 samples at both
+/// ends (scipy's default `padlen` for this filter), the extension then cut off.
+#[pyfunction]
+fn filtfilt_first_order<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray1<'py, f64>,
+    rows: usize,
+    a: f64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let x = x.as_slice()?;
+    if rows == 0 || x.len() % rows != 0 {
+        return Err(PyValueError::new_err(format!(
+            "filtfilt_first_order: {} samples do not make {rows} rows",
+            x.len()
+        )));
+    }
+    const PAD: usize = 6;
+    let n = x.len() / rows;
+    let b0 = 1.0 - a;
+    let out = py.detach(|| {
+        let mut out = Vec::with_capacity(x.len());
+        let mut ext = vec![0.0; n + 2 * PAD];
+        for row in x.chunks(n) {
+            if n == 0 {
+                continue;
+            }
+            ext[..PAD].fill(row[0]);
+            ext[PAD..PAD + n].copy_from_slice(row);
+            ext[PAD + n..].fill(row[n - 1]);
+            // y = b0 x + z, z' = a y (transposed direct form II); settled: z = a x0.
+            let mut z = a * ext[0];
+            for v in ext.iter_mut() {
+                let y = b0 * *v + z;
+                z = a * y;
+                *v = y;
+            }
+            let mut z = a * ext[ext.len() - 1];
+            for v in ext.iter_mut().rev() {
+                let y = b0 * *v + z;
+                z = a * y;
+                *v = y;
+            }
+            out.extend_from_slice(&ext[PAD..PAD + n]);
+        }
+        out
+    });
+    Ok(out.into_pyarray(py))
+}
+
 /// The linear canal of Telban & Cardullo (`perception::LinearCanal`) over an array of angular
 /// velocity [rad/s] about one head axis; `adapted`: settled on the first sample.
 #[pyfunction]
@@ -1400,6 +1493,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(theta_true_from_g_rad, m)?)?;
     m.add_function(wrap_pyfunction!(observer_block, m)?)?;
     m.add_function(wrap_pyfunction!(linear_canal, m)?)?;
+    m.add_function(wrap_pyfunction!(sosfilt, m)?)?;
+    m.add_function(wrap_pyfunction!(filtfilt_first_order, m)?)?;
     m.add_function(wrap_pyfunction!(cabin_motion, m)?)?;
     m.add("CANAL_TAU_LONG_S", per::CANAL_TAU_LONG_S.to_vec())?;
     m.add("CANAL_TAU_SHORT_S", per::CANAL_TAU_SHORT_S)?;

@@ -21,13 +21,7 @@ from coham.cli_common import console, echo
 from coham.cli_common import err_console as err
 from coham.cli_common import fail as _fail
 from coham.errors import CohamError
-from coham.experiment import scales
-from coham.experiment.csvio import export_dir, import_files
-from coham.experiment.objective import objective_measures
-from coham.experiment.schedule import make_schedule, schedule_table
 from coham.experiment.storage import Conflict, ExperimentError, SaveError, Store
-from coham.experiment.tables import RENDERERS, compute_tables, to_rich
-from coham.io import write_text
 
 app = typer.Typer(
     help="Experiment ratings: MISC, AWS, PBWS, ALAC, AMS, preference.",
@@ -63,6 +57,9 @@ def paper_dataset() -> Path:
 
 
 def _open(db: Path | None, dataset: str | None) -> Store:
+    from coham.experiment.csvio import import_files
+    from coham.experiment.storage import Store
+
     if dataset is not None:
         if dataset != "paper":
             raise ExperimentError(f"dataset: expected 'paper', got {dataset!r}")
@@ -77,6 +74,9 @@ def _open(db: Path | None, dataset: str | None) -> Store:
 def _write_tables(tabs, fmt: str, output: Path | None) -> None:
     """Tables as markdown, CSV or LaTeX (``terminal`` with an output file: markdown), to
     ``output`` (atomically) or stdout."""
+    from coham.experiment.tables import RENDERERS
+    from coham.io import write_text
+
     render = RENDERERS["markdown" if fmt == "terminal" else fmt]
     text = "\n".join(render(t) for t in tabs)
     if output is not None:
@@ -91,6 +91,8 @@ def _write_tables(tabs, fmt: str, output: Path | None) -> None:
 def init(db: DbArg) -> None:
     """Create a database (or bring an existing one to the current schema). A file that is not
     a coham database is refused, never written into."""
+    from coham.experiment.storage import Store
+
     existed = db.exists()
     with Store.open(db, create=True) as s:
         if not existed:
@@ -113,6 +115,9 @@ def schedule(
     as_json: Annotated[bool, typer.Option("--json", help="Print every round as JSON.")] = False,
 ) -> None:
     """Counterbalanced schedule like the paper's (C12121 / C21212 training, swapped R1/R2)."""
+    from coham.experiment.schedule import make_schedule, schedule_table
+    from coham.experiment.storage import Store
+
     rounds = make_schedule(subjects, tuple(c.strip() for c in conditions.split(",")), training_days)
     if db is not None:
         with Store.open(db) as s, s.transaction():
@@ -150,6 +155,9 @@ def import_cmd(
 ) -> None:
     """Import CSV files in one transaction: all rows or none. A key twice in the files, or one
     already stored (without --replace), refuses the whole import."""
+    from coham.experiment.csvio import import_files
+    from coham.experiment.storage import Store
+
     with Store.open(db) as s:
         result = import_files(s, files, replace=replace)
     for line in result.replaced:
@@ -164,6 +172,9 @@ def import_cmd(
 def export(db: DbArg, folder: Annotated[Path, typer.Argument(help="Folder for the CSV files.")]) -> None:
     """Export every kind to FOLDER/KIND.csv (the import format). A damaged database is refused
     whole rather than exported in part."""
+    from coham.experiment.csvio import export_dir
+    from coham.experiment.storage import Store
+
     with Store.open(db) as s:
         paths = export_dir(s, folder)
     console.print(f"wrote {len(paths)} files to {folder}")
@@ -179,6 +190,8 @@ def tables(
     as_json: Annotated[bool, typer.Option("--json", help="Print the totals as JSON.")] = False,
 ) -> None:
     """The paper's tables: MISC, MISC totals, AWS, PBWS, ALAC, AMS, overall preference."""
+    from coham.experiment.tables import RENDERERS, compute_tables, to_rich
+
     if fmt not in ("terminal", *RENDERERS):
         raise ExperimentError(f"--format: expected terminal, markdown, csv or latex; got {fmt!r}")
     with _open(db, dataset) as s:
@@ -204,6 +217,8 @@ def attach(
 ) -> None:
     """Link a run file to a round, for the objective measures. The run must be a cueing run
     of the round's condition (rm: filter rocketman, coham: filter coham)."""
+    from coham.experiment.storage import Store
+
     if not run.exists():
         raise ExperimentError(f"{run}: no such file")
     with Store.open(db) as s:
@@ -217,6 +232,9 @@ def attach(
 @_guarded
 def objective(db: DbArg) -> None:
     """G-peaks above 2 G per subject and day, cabin rotation and rate per condition (JSON)."""
+    from coham.experiment.objective import objective_measures
+    from coham.experiment.storage import Store
+
     with Store.open(db) as s:
         echo(json.dumps(objective_measures(s), indent=2))
 
@@ -268,6 +286,7 @@ def _commit(label: str, answer: str, save: Callable[[], object]) -> None:
     another writer for too long, full, read-only), say so showing the answer, and offer to try
     again; declining ends the session with the answer in the message, never lost silently.
     Refusals of the answer itself (:class:`ExperimentError`) pass to the caller to re-ask."""
+
     while True:
         try:
             save()
@@ -292,6 +311,7 @@ def _settle(label: str, answer: str, save: Callable[..., object]) -> None:
     session or an import stored this answer meanwhile with another value (:class:`Conflict`),
     show both and ask which to keep; replacing the stored one is said. Nothing is written
     without the operator seeing it."""
+
     try:
         _commit(label, answer, lambda: save(only_new=True))
     except Conflict as c:
@@ -344,6 +364,8 @@ def _missing(store: Store, table: str, sess: int, comp: str, **keys: str) -> boo
 def _questionnaire(store: Store, subject: str, day: str, sess: int, comp: str) -> None:
     """The evaluation questionnaire of one comparison; asks only what is not recorded yet
     (looked up again before each question: another session may be answering too)."""
+    from coham.experiment import scales
+
     order = store.comparison_order(sess, comp)
     console.print(f"comparison {comp}: first = {order[0]}, second = {order[1]}")
 
@@ -417,6 +439,8 @@ def record(
     """Enter ratings during a session, validated one by one and saved at once. Asks only for
     what is missing, so it can be resumed. A MISC of 5 or more aborts the session. Another
     process writing (an import) makes a save wait; an answer that cannot be saved is shown."""
+    from coham.experiment.storage import Store
+
     with Store.open(db) as store:
         sess = store.session_id(subject, day, create=False)
         try:
@@ -433,6 +457,8 @@ def _record(store: Store, subject: str, day: str, sess: int) -> None:
     answer is looked up again before it is asked and saved only where it is still missing, so
     a second session or an import on the same subject and day loses nothing (a different value
     stored meanwhile is shown beside the new one, and the operator chooses)."""
+    from coham.experiment import scales
+
     rounds = store.query("SELECT * FROM round WHERE session_id = ? ORDER BY number", (sess,))
 
     def missing(round_id: int, point: str) -> bool:
@@ -593,6 +619,8 @@ def thresholds(
     median angle at detection and by a psychometric ML fit with bootstrap CIs over subjects;
     optionally a figure and the CAZ table they imply (default margin: lower CI bound)."""
     from coham.experiment import tilt, tilt_report
+    from coham.experiment.storage import Store
+    from coham.experiment.tables import RENDERERS, to_rich
 
     methods = {"all": tilt.METHODS, "median": ("median", "median-correct"), "psychometric": ("psychometric",)}
     if method not in methods:

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from coham import _core
 from coham._core import FLAG_NAMES
 from coham.filters import BY_NAME
 
@@ -37,20 +38,30 @@ AT_LIMIT_REL = 1e-3
 _BIT = {name: 1 << i for i, name in enumerate(FLAG_NAMES)}
 
 
+def butter4_highpass_sos(cutoff_hz: float, fs_hz: float) -> list[list[float]]:
+    """The fourth-order Butterworth high-pass of ``scipy.signal.butter(4, cutoff_hz, "highpass",
+    fs=fs_hz, output="sos")``: bilinear transform with the cut-off pre-warped,
+    ``k = tan(pi fc / fs)``, two sections ``(1 - q)^2 / (D + 2 (k^2 - 1) q + (1 - 2 zeta k + k^2)
+    q^2)``, ``D = 1 + 2 zeta k + k^2``, with the damping ``zeta = sin(pi/8), sin(3 pi/8)`` of the
+    analog poles (a test checks it against scipy)."""
+    k = math.tan(math.pi * cutoff_hz / fs_hz)
+    sos = []
+    for zeta in (math.sin(math.pi / 8), math.sin(3 * math.pi / 8)):
+        d = 1.0 + 2.0 * zeta * k + k * k
+        sos.append(
+            [1.0 / d, -2.0 / d, 1.0 / d, 1.0, 2.0 * (k * k - 1.0) / d, (1.0 - 2.0 * zeta * k + k * k) / d]
+        )
+    return sos
+
+
 class _HighPassRms:
     """RMS of a signal above ``band_hz`` (fourth-order Butterworth high-pass, started settled on
     the first finite sample, its first second left out), fed chunk by chunk; None when the log
     is too slow to hold the band or shorter than two seconds."""
 
     def __init__(self, dt_s: float, band_hz: float = NOISE_BAND_HZ):
-        from scipy import signal
-
         self.fs = 1.0 / dt_s
-        self.sos = (
-            signal.butter(4, band_hz, btype="highpass", fs=self.fs, output="sos")
-            if band_hz < 0.45 * self.fs
-            else None
-        )
+        self.sos = butter4_highpass_sos(band_hz, self.fs) if band_hz < 0.45 * self.fs else None
         self.zi = None
         self.x0 = 0.0
         self.seen = 0
@@ -58,16 +69,15 @@ class _HighPassRms:
         self.count = 0
 
     def update(self, x: np.ndarray) -> None:
-        from scipy import signal
-
         x = np.asarray(x, dtype=float)
         x = x[np.isfinite(x)]
         if self.sos is None or x.size == 0:
             return
         if self.zi is None:
             self.x0 = float(x[0])
-            self.zi = np.zeros((self.sos.shape[0], 2))
-        y, self.zi = signal.sosfilt(self.sos, x - self.x0, zi=self.zi)
+            self.zi = [[0.0, 0.0] for _ in self.sos]
+        y, zf = _core.sosfilt(self.sos, np.ascontiguousarray(x - self.x0), self.zi)
+        self.zi = zf
         skip = max(int(self.fs) - self.seen, 0)
         self.seen += x.size
         y = y[skip:]

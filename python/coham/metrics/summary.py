@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy import signal
 
+from coham import _core
 from coham._core import FLAG_NAMES
 from coham.errors import InputError
 from coham.io import numeric_column
@@ -73,9 +73,11 @@ def band_limited_acc_deg_s2(rate_deg_s: np.ndarray, dt_s: float) -> np.ndarray:
     the last axis: one run, or one row per run).
 
     The backward-difference acceleration (the run starts at rest), smoothed by a first-order
-    low-pass with its corner at :data:`ACC_BANDWIDTH_HZ` applied forward and backward
-    (``scipy.signal.filtfilt``): zero phase, and a non-negative kernel, so the smoothed peak never
-    overshoots the raw one (a Butterworth would, by a few percent, at every acceleration step).
+    low-pass with its corner at :data:`ACC_BANDWIDTH_HZ` applied forward and backward (what
+    ``scipy.signal.filtfilt`` does with constant padding; run by ``_core.filtfilt_first_order``,
+    so that no command imports ``scipy.signal`` for it): zero phase, and a non-negative kernel,
+    so the smoothed peak never overshoots the raw one (a Butterworth would, by a few percent, at
+    every acceleration step).
     The corner is lowered to 0.4 x the sample rate when the log is sampled too slowly for it.
     """
     rate = np.asarray(rate_deg_s, dtype=float)
@@ -86,7 +88,9 @@ def band_limited_acc_deg_s2(rate_deg_s: np.ndarray, dt_s: float) -> np.ndarray:
     if acc.shape[-1] <= 9:
         return acc  # too short to filter; such a log has no meaningful acceleration peak
     # Constant padding: the edge value continues (a run starts and ends in its own state).
-    return signal.filtfilt([1.0 - a], [1.0, -a], acc, padtype="constant", axis=-1)
+    flat = np.ascontiguousarray(acc.reshape(-1, acc.shape[-1]))
+    out = _core.filtfilt_first_order(flat.ravel(), flat.shape[0], a)
+    return out.reshape(acc.shape)
 
 
 class _Samples:

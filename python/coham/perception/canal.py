@@ -15,7 +15,6 @@ roll 2.04, pitch 2.07 deg/s. The parameters are the core's (``perception::CANAL_
 from __future__ import annotations
 
 import numpy as np
-from scipy import integrate
 
 from coham import _core
 from coham.perception.head import check_tilt_axis
@@ -71,7 +70,17 @@ def cross_coupled_head_rad_s(
         tilt_axis,
     )
     alpha = (m[f"cross_coupled_head_{a}_rad_s2"] for a in "xyz")
-    return tuple(integrate.cumulative_trapezoid(a, dx=dt_s, initial=0.0) for a in alpha)
+    return tuple(cumulative_trapezoid(a, dt_s) for a in alpha)
+
+
+def cumulative_trapezoid(y: np.ndarray, dx: float) -> np.ndarray:
+    """``scipy.integrate.cumulative_trapezoid(y, dx=dx, initial=0.0)``, the same operations
+    (``cumsum(dx * (y[1:] + y[:-1]) / 2)``), without importing ``scipy.integrate`` (0.4 s) into
+    every command that summarises a run."""
+    y = np.asarray(y, dtype=float)
+    if y.size == 0:
+        return y.copy()
+    return np.concatenate(([0.0], np.cumsum(dx * (y[1:] + y[:-1]) / 2.0)))
 
 
 def above_threshold(perceived_xyz, thresholds_deg_s=THRESHOLD_DEG_S) -> np.ndarray:
