@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 from coham.config import merge
 from coham.corpus import generate
-from coham.corpus.generate import nz_for_stick_g
+from coham.corpus.build import nz_for_stick_g
 from coham.corpus.score import find_logs, guarantees, onset_gains
 from coham.io import read_table
 from coham.logs import prepare_log

@@ -13,7 +13,7 @@ import pytest
 from coham.cli import app
 from coham.config import merge
 from coham.corpus import CORPUS, generate, make_log
-from coham.corpus.generate import BY_NAME, G0_M_S2, LBF_N, band_noise, commanded_nz_g
+from coham.corpus.build import BY_NAME, G0_M_S2, LBF_N, band_noise, commanded_nz_g
 from coham.corpus.score import find_logs, guarantees, onset_gains
 from coham.io import read_table
 from coham.logs import prepare_log
@@ -182,7 +182,7 @@ def test_corpus_score_reports_the_guarantees_for_a_folder_of_your_own_logs(corpu
 
 
 def test_docs_list_the_corpus_as_it_is():
-    from coham.corpus.generate import markdown_table
+    from coham.corpus.build import markdown_table
 
     from tests.conftest import ROOT
 

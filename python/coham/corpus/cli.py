@@ -40,7 +40,7 @@ def make_cmd(
 ) -> None:
     """Write the corpus (26 logs, deterministic; the JSBSim flights need coham[sim]). Logs already
     there and unchanged are kept."""
-    from coham.corpus.generate import BY_NAME, generate
+    from coham.corpus.build import BY_NAME, generate
 
     try:
         names = log or list(BY_NAME)
