@@ -257,7 +257,7 @@ def _onset_table(onsets: list[dict[str, Any]]) -> Table:
     table = Table(title="per G onset", title_justify="left")
     for col in (
         "t peak [s]",
-        "peak G",
+        "peak simulator G [G]",
         "peak rate [deg/s]",
         "peak acc [deg/s²]",
         "peak |Ω·θ̇| [deg/s²]",
@@ -454,7 +454,7 @@ def _onset_comparison(runs: dict[str, tuple[dict[str, Any], dict[str, Any]]]) ->
     """Per-onset peak cabin rate, RM against COHAM, for each label (platform)."""
     table = Table(title="per G onset: peak cabin rate [deg/s]", title_justify="left")
     table.add_column(escape("t peak [s]"), justify="right")
-    table.add_column("peak G", justify="right")
+    table.add_column(escape("peak simulator G [G]"), justify="right")
     for label in runs:
         for col in ("RM", "COHAM", "ratio"):
             table.add_column(escape(f"{label}\n{col}" if col == "RM" else col), justify="right")
