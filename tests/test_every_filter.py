@@ -99,3 +99,24 @@ def test_compare_leaves_out_ratios_that_say_nothing():
     # A reference near zero: no ratio (the ideal platform's Rocket Man has no mismatch at all).
     near = compare_runs([_run("rocketman", platform="ideal"), _run("coham", platform="ideal")])
     assert near["ratios"]["coham"]["max_abs_mismatch_deg"] is None
+
+
+def test_summary_and_compare_print_markdown_csv_and_json(every):
+    out, _ = every
+    runs = sorted(str(p) for p in out.glob("*.parquet"))
+    runner = CliRunner()
+    md = runner.invoke(app, ["compare", *runs, "--format", "markdown"])
+    assert md.exit_code == 0, md.output
+    rows = [line for line in md.output.splitlines() if line.startswith("| ")]
+    assert rows[0].startswith(
+        "| measure | rocketman (ref) | coham | coham-smooth | predictive | bound-peak-rate"
+    )
+    assert any(r.startswith("| input | raw |") for r in rows)
+    csv_out = runner.invoke(app, ["compare", *runs, "--format", "csv"])
+    assert csv_out.exit_code == 0 and "\nmeasure,rocketman (ref),coham," in csv_out.output
+    js = runner.invoke(app, ["summary", runs[0], "--format", "json"])
+    assert js.exit_code == 0 and "peak_cabin_rate_deg_s" in json.loads(js.output)
+    one = runner.invoke(app, ["summary", runs[0], "--format", "csv"])
+    assert one.exit_code == 0 and "\nmeasure,value\npeak cabin rate [deg/s]," in one.output
+    bad = runner.invoke(app, ["summary", runs[0], "--format", "xml"])
+    assert bad.exit_code == 2 and "--format: expected one of table, markdown, csv, json" in bad.output

@@ -312,6 +312,7 @@ def summary_columns(name: str) -> bool:
 def summary_cmd(
     output: Annotated[Path, typer.Argument(help="A run of `coham cue`, `coham bound` or `coham simulate`.")],
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON instead of tables.")] = False,
+    fmt: FormatOpt = "table",
     caz_deg: Annotated[
         float,
         typer.Option(
@@ -338,6 +339,7 @@ def summary_cmd(
     from coham.runs import read_runs
 
     try:
+        fmt = _check_format(fmt, as_json)
         # Only the columns a summary reads (unless --perception runs the models on the head's
         # motion): a 10^7-row run is then read in a fraction of its memory.
         runs = read_runs([output], columns=None if perception else summary_columns)
@@ -357,18 +359,19 @@ def summary_cmd(
             summaries[r.label]["perception"] = perception_metrics(p)
     except CohamError as e:
         raise _fail(e) from None
-    if as_json:  # one run: its summary; a simulate run: one summary per filter
+    if fmt == "json":  # one run: its summary; a simulate run: one summary per filter
         doc = next(iter(summaries.values())) if len(summaries) == 1 else summaries
         echo(json.dumps(json_safe(doc), indent=2, allow_nan=False))
         return
     for r in runs:
         s = summaries[r.label]
         title = f"{output} ({r.label}): {s['duration_s']:.1f} s, {len(s['onsets'])} G onsets"
-        console.print(_summary_table(escape(title), s))
-        _print_run_report(r)
+        _emit(_summary_table(escape(title), s), fmt)
+        if fmt == "table":
+            _print_run_report(r)
         if "perception" in s:
-            console.print(_perception_table(s["perception"]))
-        console.print(_onset_table(s["onsets"]))
+            _emit(_perception_table(s["perception"]), fmt)
+        _emit(_onset_table(s["onsets"]), fmt)
 
 
 def _perception_table(m: dict[str, Any]) -> Table:
@@ -475,6 +478,59 @@ def _fmt(x: float | None, digits: int = 2) -> str:
     return "–" if x is None else f"{x:.{digits}f}"
 
 
+FORMATS = ("table", "markdown", "csv", "json")
+FormatOpt = Annotated[
+    str,
+    typer.Option(
+        "--format",
+        help="table (the terminal's), markdown, csv (a table per block, its title a # line) or json.",
+    ),
+]
+
+
+def _check_format(fmt: str, as_json: bool) -> str:
+    """The output format of ``--format`` (``--json`` is ``--format json``), refused by name."""
+    if fmt not in FORMATS:
+        raise InputError(f"--format: expected one of {', '.join(FORMATS)}, got {fmt!r}")
+    return "json" if as_json else fmt
+
+
+def _emit(table: Table, fmt: str) -> None:
+    """Print a table as the terminal shows it, or as Markdown or CSV (the same cells, plain
+    text, never cut)."""
+    import csv as _csv
+    import io as _io
+
+    from rich.text import Text
+
+    if fmt == "table":
+        console.print(table)
+        return
+
+    def plain(x: Any) -> str:
+        return Text.from_markup(str(x)).plain.replace("\n", " ")
+
+    head = [plain(c.header) for c in table.columns]
+    rows = [[plain(cell) for cell in cells] for cells in zip(*(c._cells for c in table.columns), strict=True)]
+    title = plain(table.title or "")
+    if fmt == "markdown":
+        lines = ([f"**{title}**", ""] if title else []) + [
+            "| " + " | ".join(h.replace("|", "\\|") for h in head) + " |",
+            "|" + "---|" * len(head),
+            *("| " + " | ".join(c.replace("|", "\\|") for c in r) + " |" for r in rows),
+            "",
+        ]
+        echo("\n".join(lines))
+    else:
+        buf = _io.StringIO()
+        if title:
+            buf.write(f"# {title}\n")
+        w = _csv.writer(buf, lineterminator="\n")
+        w.writerow(head)
+        w.writerows(rows)
+        echo(buf.getvalue())
+
+
 def _runs_table(c: dict[str, Any], title: str) -> Table:
     """Every run's whole-run measures, each with its ratio to the reference, and gap closed."""
     from coham.metrics import METRIC_KEYS, METRIC_LABELS
@@ -535,6 +591,7 @@ def compare_cmd(
     as_json: Annotated[
         bool, typer.Option("--json", help="Print strict JSON (null for undefined ratios).")
     ] = False,
+    fmt: FormatOpt = "table",
 ) -> None:
     """Compare runs of one log side by side: ratios to the reference and, with a bound among
     them, the gap each filter closes towards it. Labels come from each file's provenance."""
@@ -542,16 +599,18 @@ def compare_cmd(
     from coham.metrics.comparison import compare_runs
 
     try:
+        fmt = _check_format(fmt, as_json)
         read = _read_runs(runs)
         c = compare_runs(read, reference)
     except CohamError as e:
         raise _fail(e) from None
-    if as_json:
+    if fmt == "json":
         echo(json.dumps(json_safe(c), indent=2, allow_nan=False))
         return
-    console.print(_runs_table(c, f"{len(c['runs'])} runs, whole run (value and ratio to {c['reference']})"))
+    _emit(_runs_table(c, f"{len(c['runs'])} runs, whole run (value and ratio to {c['reference']})"), fmt)
     _print_differences(c)
-    _print_input_lines(read)
+    if fmt == "table":
+        _print_input_lines(read)
 
 
 def _print_differences(c: dict[str, Any]) -> None:
