@@ -120,3 +120,20 @@ def test_summary_and_compare_print_markdown_csv_and_json(every):
     assert one.exit_code == 0 and "\nmeasure,value\npeak cabin rate [deg/s]," in one.output
     bad = runner.invoke(app, ["summary", runs[0], "--format", "xml"])
     assert bad.exit_code == 2 and "--format: expected one of table, markdown, csv, json" in bad.output
+
+
+def test_sweep_pareto_prints_its_front_in_every_format(tmp_path):
+    from coham.sweep import load, sweep
+
+    from tests.test_sweep import spec_file
+
+    sp = load(spec_file(tmp_path, '"coham.lp2_natural_freq_rad_s" = [0.5, 2.0]', '["coham"]'))
+    sweep(sp, tmp_path / "res.parquet", workers=1)
+    runner = CliRunner()
+    base = ["sweep-pareto", str(tmp_path / "res.parquet"), "-o", str(tmp_path / "p.png")]
+    md = runner.invoke(app, [*base, "--format", "markdown"])
+    assert md.exit_code == 0 and "| filter | coham.lp2_natural_freq_rad_s |" in md.output, md.output
+    js = runner.invoke(app, [*base, "--format", "json"])
+    assert js.exit_code == 0, js.output
+    front = json.loads(js.output[: js.output.rindex("]") + 1])
+    assert front and all(r["filter"] == "coham" for r in front)

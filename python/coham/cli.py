@@ -1140,6 +1140,7 @@ def sweep_pareto_cmd(
     output: Annotated[Path, typer.Option("-o", "--output", help="The figure (.png, .svg or .pdf).")],
     x: Annotated[str, typer.Option("--x", help="Measure on x (lower is better).")] = "max_abs_mismatch_deg",
     y: Annotated[str, typer.Option("--y", help="Measure on y (lower is better).")] = "peak_cabin_rate_deg_s",
+    fmt: FormatOpt = "table",
 ) -> None:
     """The sweep's trade-off: every run, and the Pareto front per filter (printed too)."""
     import pandas as pd
@@ -1148,6 +1149,7 @@ def sweep_pareto_cmd(
     from coham.sweep.pareto import pareto_figure, pareto_front
 
     try:
+        fmt = _check_format(fmt, False)
         runs, _ = read_results(results)
         try:
             fig = pareto_figure(runs, x, y)
@@ -1161,15 +1163,25 @@ def sweep_pareto_cmd(
         tmp.replace(output)
     except CohamError as e:
         raise _fail(e) from None
-    table = Table(title=f"Pareto front ({x} against {y})", title_justify="left")
     swept = [c for c in runs.columns if "." in c]
+    if fmt == "json":
+        from coham.metrics import json_safe
+
+        fronts = [
+            {k: (None if pd.isna(v) else v) for k, v in r.items()}
+            for filt, d in runs.groupby("filter", sort=True)
+            for r in pareto_front(d, x, y)[["filter", *swept, x, y]].to_dict("records")
+        ]
+        echo(json.dumps(json_safe(fronts), indent=2, allow_nan=False))
+        return
+    table = Table(title=f"Pareto front ({x} against {y})", title_justify="left")
     for col in ["filter", *swept, x, y]:
         table.add_column(escape(col))
     for filt, d in runs.groupby("filter", sort=True):
         for _, r in pareto_front(d, x, y).iterrows():
             # A swept field the filter does not read is NaN in its rows (coham.sweep.spec).
             table.add_row(str(filt), *(f"{r[c]:g}" if pd.notna(r[c]) else "-" for c in [*swept, x, y]))
-    console.print(table)
+    _emit(table, fmt)
     console.print(f"wrote {escape(str(output))}")
 
 
