@@ -1030,6 +1030,9 @@ fn put3<'py>(
     Ok(())
 }
 
+/// A filtered signal and the filter's final delays.
+type Filtered<'py> = (Bound<'py, PyArray1<f64>>, Vec<[f64; 2]>);
+
 /// `scipy.signal.sosfilt(sos, x, zi=zi)` for a cascade of biquads (rows `[b0, b1, b2, a0, a1,
 /// a2]`, `a0 = 1`), transposed direct form II as scipy runs it: the analysis filters of the run
 /// summaries use it so that a command does not import `scipy.signal` (1.3 s) for one filter.
@@ -1040,7 +1043,7 @@ fn sosfilt<'py>(
     sos: Vec<[f64; 6]>,
     x: PyReadonlyArray1<'py, f64>,
     zi: Vec<[f64; 2]>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Vec<[f64; 2]>)> {
+) -> PyResult<Filtered<'py>> {
     if zi.len() != sos.len() {
         return Err(PyValueError::new_err(format!(
             "sosfilt: zi has {} sections, sos has {}",
