@@ -55,9 +55,10 @@ def test_docs_table_and_schema_table_carry_the_declared_text():
 
 
 def test_the_readme_quotes_the_code():
-    """The README's example error is the core's message, word for word, and its sample-time range
-    the declared one."""
-    readme = " ".join((ROOT / "README.md").read_text().split())
+    """The configuration reference's example error (docs/guide.md) is the core's message, word for
+    word, and its sample-time range the declared one."""
+    # The configuration's reference is in docs/guide.md (the README links it).
+    readme = " ".join((ROOT / "docs" / "guide.md").read_text().split())
     with pytest.raises(ConfigError) as e:
         default_config().replace(platform={"arm_radius_m": 0.05})
     core_msg = str(e.value).removeprefix("config: ")

@@ -35,7 +35,7 @@ TOML layout (every section and key optional; unknown keys are refused)::
     [columns]                   # not cueing: which header of the log holds each input column
     nz_g = "Nz pilot"           # (read by :func:`columns_of`; CLI --map overrides it)
 
-Every field with its unit and meaning: :func:`schema_table` (and the README's configuration
+Every field with its unit and meaning: :func:`schema_table` (and docs/guide.md's configuration
 section, generated from it).
 """
 

@@ -112,7 +112,7 @@ def cue(
     DataFrame
         The input columns as cued (canonical names and units; ``nz_raw_g`` after them with a
         prefilter), then the filter's output columns with units in their names
-        (:func:`output_columns`; README, "Output columns"), then ``status_flags``.
+        (:func:`output_columns`; docs/guide.md, "Output columns"), then ``status_flags``.
         ``attrs["input_options"]`` records how the log was read (columns, units, time format,
         nz units, gaps, prefilter; the CLI stores it in the run's provenance).
 

@@ -2,7 +2,7 @@
 gaps; an optional Nz prefilter. :func:`prepare_log` turns any accepted log into the three
 canonical arrays the core cues (``t_s`` [s], ``nz_g`` [G], ``stick_pitch_lbf`` [lbf]).
 
-Headers (README, "Input logs"):
+Headers (docs/guide.md, "Input logs"):
 
 - matched case-insensitively, ignoring surrounding spaces and quotes, with an optional unit
   suffix in brackets or parentheses: ``time [ms]``, ``Nz (m/s^2)``, ``stick [N]``;
