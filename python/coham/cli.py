@@ -399,6 +399,14 @@ def perceive_cmd(
     model: Annotated[
         str, typer.Option("--model", help="canal, observer, svc or all (docs/perception.md).")
     ] = "all",
+    config: Annotated[
+        Path | None,
+        typer.Option(
+            "--config",
+            help="TOML whose [perception] section sets the models' parameters (over what the run "
+            "was cued with; docs/configuration.md lists them).",
+        ),
+    ] = None,
 ) -> None:
     """What the pilot feels: perceived rotation and tilt, the cross-coupled illusion, the
     perceived G-vector mismatch, the sickness model's conflict and MSI. A run keeps its columns
@@ -411,8 +419,15 @@ def perceive_cmd(
     from coham.runs import read_runs
 
     try:
+        params = None
+        if config is not None:
+            import tomllib
+
+            cfg, _ = run_config(config)  # validated: a value outside its range is refused by name
+            if "perception" in tomllib.loads(config.read_text()):
+                params = cfg.to_dict()["perception"]
         with console.status(f"perceiving {input}"):
-            out, meta = perceive_file(input, model)
+            out, meta = perceive_file(input, model, params)
         write_table(out, output, meta)
     except CohamError as e:
         raise _fail(e) from None

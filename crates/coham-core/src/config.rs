@@ -5,7 +5,7 @@
 //!
 //! TOML layout (every section optional): top-level `filter`, then `[platform]`, `[g_scale]`,
 //! `[stick_law]`, `[caz]`, `[coham]`, `[coham_smooth]`, `[predictive]`, `[input_limits]`,
-//! `[conditioning]`.
+//! `[conditioning]`, `[perception]`.
 
 use core::fmt;
 
@@ -15,6 +15,7 @@ use crate::error::ConfigError;
 use crate::filters::{
     BuildContext, CohamConfig, CohamSmoothConfig, FilterKind, PredictiveConfig, Sections,
 };
+use crate::perception::PerceptionConfig;
 use crate::platform::PlatformConfig;
 use crate::ranges::{Range, TableRange, DT_S};
 use crate::schema::{self, ChoiceField, NumberField, TableField, Validate, Visitor};
@@ -62,6 +63,8 @@ pub struct CueConfig {
     pub input_limits: InputLimits,
     /// Input conditioning (between the screening and Calc Gact).
     pub conditioning: ConditioningConfig,
+    /// The perception models' parameters (no cueing output depends on them).
+    pub perception: PerceptionConfig,
 }
 
 impl Default for CueConfig {
@@ -78,6 +81,7 @@ impl Default for CueConfig {
             predictive: PredictiveConfig::default(),
             input_limits: InputLimits::default(),
             conditioning: ConditioningConfig::default(),
+            perception: PerceptionConfig::DEFAULT,
         }
     }
 }
@@ -103,7 +107,8 @@ impl CueConfig {
         self.coham_smooth.visit(v)?;
         self.predictive.visit(v)?;
         self.input_limits.visit(v)?;
-        self.conditioning.visit(v)
+        self.conditioning.visit(v)?;
+        self.perception.visit(v)
     }
 
     /// The filters' own sections, for [`AnyFilter::try_build`](crate::filters::AnyFilter::try_build).

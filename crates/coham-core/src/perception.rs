@@ -20,6 +20,7 @@
 use libm::{atan2, ceil, sqrt};
 
 use crate::kinematics::G0_M_S2;
+use crate::ranges::Range;
 
 /// Longest internal integration step [s] (the SVC reference's 0.01 s).
 pub const MAX_SUBSTEP_S: f64 = 0.01;
@@ -55,16 +56,120 @@ fn norm(a: V3) -> f64 {
     sqrt(dot(a, a))
 }
 
-/// Long time constants of the linear canals per head axis (x roll, y pitch, z yaw) [s]
-/// (Telban & Cardullo 2005).
-pub const CANAL_TAU_LONG_S: [f64; 3] = [6.1, 5.3, 10.2];
-/// Short time constant of the linear canals [s] (Telban & Cardullo 2005).
-pub const CANAL_TAU_SHORT_S: f64 = 0.1;
-/// Adaptation time constant of the linear canals [s] (Telban & Cardullo 2005).
-pub const CANAL_TAU_ADAPT_S: f64 = 30.0;
+crate::section! {
+    /// The perception models' parameters (section `[perception]`), from their sources
+    /// (docs/perception.md): the linear canals of Telban & Cardullo (2005) with Benson, Hutt &
+    /// Brown's (1989) thresholds, the observer of Merfeld et al. with Rader, Oman & Merfeld's
+    /// (2009) gains, and the SVC model IN1 of Inoue, Liu & Wada (2023) as its MIT-licensed
+    /// reference sets it. They enter no cueing output, only what `coham perceive` computes.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct PerceptionConfig in ["perception"] {
+        /// Linear canal: long time constant about the head's x (roll) axis (Telban & Cardullo 2005).
+        canal_tau_roll_s: f64 = 6.1, number("s", Range::closed(0.1, 100.0));
+        /// Linear canal: long time constant about y (pitch).
+        canal_tau_pitch_s: f64 = 5.3, number("s", Range::closed(0.1, 100.0));
+        /// Linear canal: long time constant about z (yaw).
+        canal_tau_yaw_s: f64 = 10.2, number("s", Range::closed(0.1, 100.0));
+        /// Linear canal: short time constant.
+        canal_tau_short_s: f64 = 0.1, number("s", Range::closed(0.001, 10.0));
+        /// Linear canal: adaptation time constant.
+        canal_tau_adapt_s: f64 = 30.0, number("s", Range::closed(1.0, 10000.0));
+        /// Detection threshold of perceived roll rate (Benson, Hutt & Brown 1989).
+        canal_threshold_roll_deg_s: f64 = 2.04, number("deg/s", Range::closed(0.01, 100.0));
+        /// Detection threshold of perceived pitch rate.
+        canal_threshold_pitch_deg_s: f64 = 2.07, number("deg/s", Range::closed(0.01, 100.0));
+        /// Detection threshold of perceived yaw rate.
+        canal_threshold_yaw_deg_s: f64 = 1.5, number("deg/s", Range::closed(0.01, 100.0));
+        /// Observer: canal long time constant (Rader, Oman & Merfeld 2009: 5.7 s).
+        observer_tau_canal_s: f64 = 5.7, number("s", Range::closed(0.1, 100.0));
+        /// Observer: canal adaptation time constant (80 s).
+        observer_tau_adapt_s: f64 = 80.0, number("s", Range::closed(1.0, 10000.0));
+        /// Observer: angular-velocity error gain K_omega (3).
+        observer_k_omega: f64 = 3.0, number("-", Range::closed(0.0, 100.0));
+        /// Observer: gravity-direction error gain on the gravity estimate K_f (2).
+        observer_k_f: f64 = 2.0, number("-", Range::closed(0.0, 100.0));
+        /// Observer: gravity-direction error gain on the angular-velocity estimate K_omega_f (2).
+        observer_k_omega_f: f64 = 2.0, number("-", Range::closed(0.0, 100.0));
+        /// Observer: linear-acceleration error gain K_a (-2; negative in Merfeld's GIF = g - a
+        /// sign; below 1).
+        observer_k_a: f64 = -2.0, number("-", Range::closed(-100.0, 1.0).max_excl());
+        /// Observer: gravity magnitude of the internal model.
+        observer_gravity_m_s2: f64 = G0_M_S2, number("m/s^2", Range::closed(1.0, 100.0));
+        /// SVC: weight of the (true) linear acceleration in the internal GIF, Ka (0.1).
+        svc_k_a: f64 = 0.1, number("-", Range::closed(0.0, 10.0));
+        /// SVC: weight of the angular velocity in the internal model, Kw (0.1).
+        svc_k_w: f64 = 0.1, number("-", Range::closed(0.0, 10.0));
+        /// SVC: angular-velocity conflict gain, Kwc (10).
+        svc_k_wc: f64 = 10.0, number("-", Range::closed(0.0, 1000.0));
+        /// SVC: vertical-conflict integral gain, Kvc (5).
+        svc_k_vc: f64 = 5.0, number("-", Range::closed(0.0, 1000.0));
+        /// SVC: acceleration conflict gain, Kac (0.5).
+        svc_k_ac: f64 = 0.5, number("-", Range::closed(0.0, 100.0));
+        /// SVC: canal time constant, taud (7 s).
+        svc_tau_d_s: f64 = 7.0, number("s", Range::closed(0.1, 100.0));
+        /// SVC: canal adaptation time constant, taua (190 s).
+        svc_tau_a_s: f64 = 190.0, number("s", Range::closed(1.0, 10000.0));
+        /// SVC: gravity-estimation (subjective vertical) time constant, tau (2 s).
+        svc_tau_s: f64 = 2.0, number("s", Range::closed(0.01, 100.0));
+        /// SVC: MSI at saturated conflict, P (85 %).
+        svc_p_pct: f64 = 85.0, number("%", Range::closed(0.0, 100.0));
+        /// SVC: time constant of the MSI's second-order lag, tauI (720 s).
+        svc_tau_i_s: f64 = 720.0, number("s", Range::closed(1.0, 100000.0));
+        /// SVC: conflict at half saturation of the Hill function, b (0.5 m/s^2).
+        svc_b_m_s2: f64 = 0.5, number("m/s^2", Range::closed(0.001, 100.0));
+        /// SVC: gravity magnitude the true-gravity state is renormalised to.
+        svc_gravity_m_s2: f64 = G0_M_S2, number("m/s^2", Range::closed(1.0, 100.0));
+    }
+}
+
+impl PerceptionConfig {
+    /// The observer's parameters.
+    pub const fn observer(&self) -> ObserverParams {
+        ObserverParams {
+            tau_canal_s: self.observer_tau_canal_s,
+            tau_adapt_s: self.observer_tau_adapt_s,
+            k_omega: self.observer_k_omega,
+            k_f: self.observer_k_f,
+            k_omega_f: self.observer_k_omega_f,
+            k_a: self.observer_k_a,
+            gravity_m_s2: self.observer_gravity_m_s2,
+        }
+    }
+
+    /// The SVC model's parameters.
+    pub const fn svc(&self) -> SvcParams {
+        SvcParams {
+            k_a: self.svc_k_a,
+            k_w: self.svc_k_w,
+            k_wc: self.svc_k_wc,
+            k_vc: self.svc_k_vc,
+            k_ac: self.svc_k_ac,
+            tau_d_s: self.svc_tau_d_s,
+            tau_a_s: self.svc_tau_a_s,
+            tau_s: self.svc_tau_s,
+            p_pct: self.svc_p_pct,
+            tau_i_s: self.svc_tau_i_s,
+            b_m_s2: self.svc_b_m_s2,
+            gravity_m_s2: self.svc_gravity_m_s2,
+        }
+    }
+}
+
+const P: PerceptionConfig = PerceptionConfig::DEFAULT;
+/// Long time constants of the linear canals per head axis (x roll, y pitch, z yaw) [s]: the
+/// `[perception]` defaults.
+pub const CANAL_TAU_LONG_S: [f64; 3] = [P.canal_tau_roll_s, P.canal_tau_pitch_s, P.canal_tau_yaw_s];
+/// Short time constant of the linear canals [s] (the default).
+pub const CANAL_TAU_SHORT_S: f64 = P.canal_tau_short_s;
+/// Adaptation time constant of the linear canals [s] (the default).
+pub const CANAL_TAU_ADAPT_S: f64 = P.canal_tau_adapt_s;
 /// Detection thresholds of perceived rotation per head axis (x roll, y pitch, z yaw) [deg/s]
-/// (Benson, Hutt & Brown 1989, as tabulated by Telban & Cardullo 2005).
-pub const CANAL_THRESHOLD_DEG_S: [f64; 3] = [2.04, 2.07, 1.5];
+/// (the defaults).
+pub const CANAL_THRESHOLD_DEG_S: [f64; 3] = [
+    P.canal_threshold_roll_deg_s,
+    P.canal_threshold_pitch_deg_s,
+    P.canal_threshold_yaw_deg_s,
+];
 
 /// One semicircular canal of Telban & Cardullo (2005), linear:
 /// `omega_perceived / omega = tau_L tau_a s^2 / ((tau_L s + 1)(tau_S s + 1)(tau_a s + 1))`,
@@ -200,16 +305,9 @@ pub struct ObserverParams {
 }
 
 impl Default for ObserverParams {
+    /// The `[perception]` defaults ([`PerceptionConfig::DEFAULT`]).
     fn default() -> Self {
-        ObserverParams {
-            tau_canal_s: 5.7,
-            tau_adapt_s: 80.0,
-            k_omega: 3.0,
-            k_f: 2.0,
-            k_omega_f: 2.0,
-            k_a: -2.0,
-            gravity_m_s2: G0_M_S2,
-        }
+        PerceptionConfig::DEFAULT.observer()
     }
 }
 
@@ -368,21 +466,9 @@ pub struct SvcParams {
 }
 
 impl Default for SvcParams {
+    /// The `[perception]` defaults ([`PerceptionConfig::DEFAULT`]).
     fn default() -> Self {
-        SvcParams {
-            k_a: 0.1,
-            k_w: 0.1,
-            k_wc: 10.0,
-            k_vc: 5.0,
-            k_ac: 0.5,
-            tau_d_s: 7.0,
-            tau_a_s: 190.0,
-            tau_s: 2.0,
-            p_pct: 85.0,
-            tau_i_s: 720.0,
-            b_m_s2: 0.5,
-            gravity_m_s2: G0_M_S2,
-        }
+        PerceptionConfig::DEFAULT.svc()
     }
 }
 

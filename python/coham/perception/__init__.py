@@ -69,10 +69,14 @@ def perceive_motion(
     tilt_axis: str | None = None,
     observer_params: dict[str, float] | None = None,
     svc_params: dict[str, float] | None = None,
+    params: dict[str, float] | None = None,
 ) -> pd.DataFrame:
     """Perception of head motion (``t_s`` and :data:`HEAD_COLUMNS`). With the cueing ``run``
     it came from (and its ``tilt_axis``) the run-only columns are added: the cross-coupled
-    illusion, the perceived mismatch, and the true vertical for the SVC model's start."""
+    illusion, the perceived mismatch, and the true vertical for the SVC model's start.
+    ``params``: the ``[perception]`` section (:func:`params_of`; its defaults otherwise);
+    ``observer_params`` / ``svc_params`` override single model parameters by their short
+    names (``k_f``, ``tau_i_s``, ...)."""
     from coham import _core
 
     missing = [c for c in ("t_s", *HEAD_COLUMNS) if c not in motion.columns]
@@ -91,8 +95,13 @@ def perceive_motion(
     models = _model(model)
     out: dict[str, np.ndarray] = {"t_s": t}
     is_run = run is not None and tilt_axis is not None
+    pp = dict(params or {})
+    observer = {k.removeprefix("observer_"): v for k, v in pp.items() if k.startswith("observer_")}
+    observer.update(observer_params or {})
+    svc = {k.removeprefix("svc_"): v for k, v in pp.items() if k.startswith("svc_")}
+    svc.update(svc_params or {})
     if "canal" in models:
-        p = canal_model.canals(w, dt)
+        p = canal_model.canals(w, dt, params=pp)
         for axis, col in zip("xyz", p, strict=True):
             out[f"canal_omega_{axis}_rad_s"] = col
         if is_run:
@@ -104,17 +113,19 @@ def perceive_motion(
                 dt,
                 tilt_axis,
             )
-            cc = canal_model.canals(cc_in, dt, adapted=False)
+            cc = canal_model.canals(cc_in, dt, adapted=False, params=pp)
             out["perceived_cross_coupled_deg_s"] = np.degrees(np.sqrt(sum(c * c for c in cc)))
             illusion = cc
         else:
             illusion = p
-        out["above_threshold"] = canal_model.above_threshold(illusion).astype(np.int8)
+        out["above_threshold"] = canal_model.above_threshold(
+            illusion, canal_model.thresholds_deg_s(pp)
+        ).astype(np.int8)
         if "observer" not in models:
             for axis, col in zip("xyz", p, strict=True):
                 out[f"perceived_omega_{axis}_rad_s"] = col
     if "observer" in models:
-        o = _core.observer_block(dt, *w, *f, observer_params)
+        o = _core.observer_block(dt, *w, *f, observer or None)
         for axis in "xyz":
             out[f"perceived_omega_{axis}_rad_s"] = o[f"omega_hat_{axis}_rad_s"]
         ux, uy, uz = (o[f"up_hat_{a}_m_s2"] for a in "xyz")
@@ -131,24 +142,42 @@ def perceive_motion(
             up0 = tuple(
                 float(v[0]) for v in up_in_head(np.radians(run["theta_cabin_deg"].iloc[:1]), tilt_axis)
             )
-        s = _core.svc_block(dt, *w, *f, svc_params, up0)
+        s = _core.svc_block(dt, *w, *f, svc or None, up0)
         out["conflict_m_s2"] = s["conflict_m_s2"]
         out["msi_pct"] = s["msi_pct"]
     return pd.DataFrame(out)
 
 
+def params_of(meta: dict[str, Any] | None, override: dict[str, Any] | None = None) -> dict[str, float]:
+    """The ``[perception]`` section a run is perceived with: the core's defaults, then what its
+    provenance's config records, then ``override`` (a ``--config`` file's section)."""
+    from coham.config import default_config
+
+    p = dict(default_config().to_dict()["perception"])
+    recorded = ((meta or {}).get("config") or {}).get("perception") or {}
+    for layer in (recorded, override or {}):
+        p.update({k: float(v) for k, v in layer.items() if k in p and v is not None})
+    return p
+
+
 def perceive_run(
-    run: pd.DataFrame, meta: dict[str, Any] | None, model: str = "all"
+    run: pd.DataFrame, meta: dict[str, Any] | None, model: str = "all", params: dict[str, Any] | None = None
 ) -> tuple[pd.DataFrame, str]:
     """Perception of one filter's cueing run; returns the perceived columns and where the head
-    motion came from (the run's core columns, or computed by the core from its columns)."""
+    motion came from (the run's core columns, or computed by the core from its columns).
+    ``params`` override the run's recorded ``[perception]`` section (:func:`params_of`)."""
     motion, source = head_columns(run, meta)
     axis = str(platform_of(meta).get("tilt_axis", "pitch"))
-    return perceive_motion(motion, model, run=run.reset_index(drop=True), tilt_axis=axis), source
+    pp = params_of(meta, params)
+    return perceive_motion(motion, model, run=run.reset_index(drop=True), tilt_axis=axis, params=pp), source
 
 
 def perceive_table(
-    df: pd.DataFrame, meta: dict[str, Any] | None, model: str = "all", where: str = "input"
+    df: pd.DataFrame,
+    meta: dict[str, Any] | None,
+    model: str = "all",
+    where: str = "input",
+    params: dict[str, Any] | None = None,
 ) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Perception of a whole file's table: a cueing run (its columns plus the perceived ones), a
     simulate run (each filter's perceived columns under its prefix), or a generic head-motion
@@ -161,7 +190,7 @@ def perceive_table(
         out = df.reset_index(drop=True).copy()
         sources = {}
         for r in rs:
-            p, src = perceive_run(r.data, meta, model)
+            p, src = perceive_run(r.data, meta, model, params)
             sources[r.filter] = src
             cols = p.drop(columns="t_s")
             if len(rs) > 1 or runs_mod._prefixed_filters(df):
@@ -170,21 +199,25 @@ def perceive_table(
         info["input_kind"] = "run"
         info["head_motion"] = sources
         info["tilt_axis"] = str(platform_of(meta).get("tilt_axis", "pitch"))
+        info["parameters"] = params_of(meta, params)
         return out, info
-    p = perceive_motion(df, model)
+    info["parameters"] = params_of(None, params)
+    p = perceive_motion(df, model, params=info["parameters"])
     info["input_kind"] = "head motion"
     info["head_motion"] = "the file's columns"
     return p, info
 
 
-def perceive_file(path: str | Path, model: str = "all") -> tuple[pd.DataFrame, dict[str, Any]]:
+def perceive_file(
+    path: str | Path, model: str = "all", params: dict[str, Any] | None = None
+) -> tuple[pd.DataFrame, dict[str, Any]]:
     """:func:`perceive_table` of a file, with the provenance record to write beside the result:
     the input's record (a run stays a run) with ``perception`` added, or a new record."""
     from coham import provenance
     from coham.io import read_run
 
     df, meta = read_run(path)
-    out, info = perceive_table(df, meta, model, str(path))
+    out, info = perceive_table(df, meta, model, str(path), params)
     rate = 1.0 / uniform_dt_s(df["t_s"].to_numpy(float), "perception")
     if meta is not None and info["input_kind"] == "run":
         new = dict(meta)

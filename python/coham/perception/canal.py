@@ -36,16 +36,39 @@ def transfer(tau_long_s: float, tau_short_s: float = TAU_SHORT_S, tau_adapt_s: f
     return np.asarray(num, dtype=float), den
 
 
-def canal(omega_rad_s: np.ndarray, dt_s: float, tau_long_s: float, adapted: bool = True) -> np.ndarray:
+def canal(
+    omega_rad_s: np.ndarray,
+    dt_s: float,
+    tau_long_s: float,
+    adapted: bool = True,
+    tau_short_s: float = TAU_SHORT_S,
+    tau_adapt_s: float = TAU_ADAPT_S,
+) -> np.ndarray:
     """Perceived angular velocity [rad/s] about one axis (``adapted``: the state starts in
     equilibrium with the first sample, so a constant input gives 0 throughout)."""
     x = np.ascontiguousarray(omega_rad_s, dtype=float)
-    return _core.linear_canal(x, dt_s, tau_long_s, TAU_SHORT_S, TAU_ADAPT_S, adapted)
+    return _core.linear_canal(x, dt_s, tau_long_s, tau_short_s, tau_adapt_s, adapted)
 
 
-def canals(omega_xyz: tuple[np.ndarray, np.ndarray, np.ndarray], dt_s: float, adapted: bool = True):
-    """The three canals (head x, y, z)."""
-    return tuple(canal(w, dt_s, tau, adapted) for w, tau in zip(omega_xyz, TAU_LONG_S, strict=True))
+def canals(
+    omega_xyz: tuple[np.ndarray, np.ndarray, np.ndarray],
+    dt_s: float,
+    adapted: bool = True,
+    params: dict[str, float] | None = None,
+):
+    """The three canals (head x, y, z), with the ``[perception]`` section's ``canal_*`` time
+    constants where ``params`` gives them (the defaults otherwise)."""
+    p = params or {}
+    taus = [p.get(f"canal_tau_{a}_s", d) for a, d in zip(("roll", "pitch", "yaw"), TAU_LONG_S, strict=True)]
+    short, adapt = p.get("canal_tau_short_s", TAU_SHORT_S), p.get("canal_tau_adapt_s", TAU_ADAPT_S)
+    return tuple(canal(w, dt_s, tau, adapted, short, adapt) for w, tau in zip(omega_xyz, taus, strict=True))
+
+
+def thresholds_deg_s(params: dict[str, float] | None = None) -> tuple[float, float, float]:
+    """The detection thresholds (roll, pitch, yaw) [deg/s] of the ``[perception]`` section."""
+    p = params or {}
+    names = ("roll", "pitch", "yaw")
+    return tuple(p.get(f"canal_threshold_{a}_deg_s", d) for a, d in zip(names, THRESHOLD_DEG_S, strict=True))
 
 
 def cross_coupled_head_rad_s(
