@@ -63,3 +63,12 @@ def test_perceive_refuses_a_bad_section(run, tmp_path):
         app, ["perceive", str(out), "-o", str(tmp_path / "x.parquet"), "--config", str(bad)]
     )
     assert r.exit_code != 0 and "perception.svc_tau_i_s" in r.output
+
+
+def test_a_sweep_over_the_perception_section_is_refused(tmp_path):
+    from coham.errors import ConfigError
+    from coham.sweep import load
+    from tests.test_sweep import spec_file
+
+    with pytest.raises(ConfigError, match=r"perception.svc_k_wc: no cueing output depends on \[perception\]"):
+        load(spec_file(tmp_path, '"perception.svc_k_wc" = [1.0, 10.0]'))

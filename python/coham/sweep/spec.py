@@ -285,6 +285,11 @@ def _read_by_some(source: str, names: list[str], filters: list[str]) -> None:
     for name in names:
         if name not in FIELDS:
             raise ConfigError(f"{source}: unknown config field {name!r} (see docs/configuration.md)")
+        if name.startswith("perception."):
+            raise ConfigError(
+                f"{source}: {name}: no cueing output depends on [perception] (the models of "
+                "`coham perceive`), so every point of the sweep would be the same run"
+            )
         if not any(reads(f, name) for f in filters):
             raise ConfigError(
                 f"{source}: {name}: none of the sweep's filters ({', '.join(filters)}) reads "
