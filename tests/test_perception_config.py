@@ -68,6 +68,7 @@ def test_perceive_refuses_a_bad_section(run, tmp_path):
 def test_a_sweep_over_the_perception_section_is_refused(tmp_path):
     from coham.errors import ConfigError
     from coham.sweep import load
+
     from tests.test_sweep import spec_file
 
     with pytest.raises(ConfigError, match=r"perception.svc_k_wc: no cueing output depends on \[perception\]"):
