@@ -166,10 +166,11 @@ def test_a_closed_pipe_on_json_output_ends_with_exit_status_0(tmp_path):
 
 def test_an_unexpected_exception_is_one_line_and_debug_shows_the_traceback(tmp_path):
     # A file the reader cannot parse at all reaches the last-resort handler as a bug would.
+    # (The command imports its reader when it runs: patch it where it is defined.)
     script = (
-        "import coham.cli as c\n"
+        "import coham.cli as c, coham.runs as runs\n"
         "def boom(*a, **k):\n    raise ZeroDivisionError('kaboom')\n"
-        "c.read_runs = boom\n"
+        "runs.read_runs = boom\n"
         "c.main()\n"
     )
     run = tmp_path / "r.csv"
