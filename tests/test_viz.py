@@ -21,7 +21,7 @@ from coham.io import read_meta, write_table
 from coham.sim import load_scenario, simulate
 from coham.viz import style
 from coham.viz.decimate import minmax_indices
-from coham.viz.figures import FIGURES, lead_lag_paths
+from coham.viz.figures import FIGURES, SVG_MAX_BYTES, TH_TRUE, lead_lag_paths
 from coham.viz.html import MAX_POINTS, experiment_report, report_html, time_series
 from coham.viz.ratings import RATING_FIGURES
 from coham.viz.runs import as_runs, choose_onset, group_logs
@@ -155,7 +155,8 @@ def test_figures_of_several_flights_compare_them(several):
     legend = [t.get_text() for t in FIGURES["g_peaks"](runs).legends[0].get_texts()]
     assert sum("aircraft:" in t for t in legend) == 2, legend  # one box per flight, per peak
     boxes = FIGURES["rotation_boxplots"](runs)
-    assert len(boxes.legends[0].get_texts()) == len(runs)
+    names = [t.get_text() for t in boxes.axes[0].get_yticklabels()]
+    assert len(names) == len(runs) and not any(n.isdigit() for n in names), "boxes named, not numbered"
 
 
 def test_one_flight_g_peaks_are_per_peak_not_per_sample(run):
@@ -170,7 +171,7 @@ def test_a_filter_has_one_colour_in_figures_and_report(run):
     drawn = {line.get_label(): line.get_color() for line in fig.axes[0].get_lines()}
     assert drawn["Rocket Man (filter off)"].lower() == style.color("rocketman").lower()
     assert drawn["COHAM"].lower() == style.color("coham").lower()
-    assert drawn["θ_true"].lower() == style.SIGNAL_COLOR["theta_true"].lower() != style.color("rocketman")
+    assert drawn[TH_TRUE].lower() == style.SIGNAL_COLOR["theta_true"].lower() != style.color("rocketman")
     traces = {t.meta[1]: t.line.color for t in time_series(run).data if t.meta and t.meta[0] == "coham"}
     assert traces["theta_cabin_deg"] == style.color("coham")
 
@@ -383,3 +384,225 @@ def test_cli_figures_report_and_errors(run, other_flight, tmp_path, pull_log):
     assert r.exit_code == 2 and "coham simulate" in r.output
     with pytest.raises(InputError):
         coham.figures(not_a_run, tmp_path / "g")
+
+
+# -- the reviewer's defects (issue 24, item 4) ----------------------------------------------------
+
+
+def _panel_check(page: str) -> str:
+    """``page`` with a script that records, once loaded, whether plotly loaded and each plot's
+    size and drawn panels into the body's ``data-check`` attribute (read from --dump-dom)."""
+    script = (
+        "<script>window.addEventListener('load', function () { setTimeout(function () {"
+        "var plots = Array.prototype.slice.call(document.querySelectorAll('.js-plotly-plot'));"
+        "var r = {plotly: typeof window.Plotly !== 'undefined', plots: plots.map(function (p) {"
+        "var b = p.getBoundingClientRect();"
+        "var panels = Array.prototype.slice.call(p.querySelectorAll('.draglayer .nsewdrag'));"
+        "return {w: b.width, h: b.height, panels: panels.map(function (g) {"
+        "var q = g.getBoundingClientRect(); return [q.width, q.height]; }),"
+        "traces: p.querySelectorAll('.scatterlayer .trace').length}; }),"
+        "missing: getComputedStyle(document.getElementById('plotly-missing')).display};"
+        "document.body.setAttribute('data-check', JSON.stringify(r)); }, 500); });</script>"
+    )
+    return page.replace("</body>", script + "</body>")
+
+
+def _dom_check(path: Path, profile) -> dict:
+    import html as html_mod
+    import json
+
+    cmd = [
+        chromium(),
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--no-first-run",
+        "--disable-background-networking",
+        f"--user-data-dir={profile}",
+        "--window-size=1300,2400",
+        "--virtual-time-budget=10000",
+        "--dump-dom",
+        path.as_uri(),
+    ]
+    short = tempfile.mkdtemp(prefix="chr", dir="/tmp" if os.path.isdir("/tmp") else None)
+    try:
+        proc = subprocess.run(
+            cmd, capture_output=True, text=True, timeout=120, env={**os.environ, "TMPDIR": short}
+        )
+    finally:
+        shutil.rmtree(short, ignore_errors=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    m = re.search(r'data-check="([^"]*)"', proc.stdout)
+    assert m, "the page's check did not run"
+    return json.loads(html_mod.unescape(m.group(1)))
+
+
+def test_report_in_chromium_loads_plotly_and_every_panel_has_a_size(several, tmp_path):
+    page = tmp_path / "r.html"
+    page.write_text(_panel_check(report_html(several)))
+    got = _dom_check(page, tmp_path / "p2")
+    assert got["plotly"] is True and got["missing"] == "none"
+    assert len(got["plots"]) == 2, "the time series and the animation"
+    for plot in got["plots"]:
+        assert plot["w"] > 300 and plot["h"] > 300 and plot["traces"] > 0, plot
+        assert plot["panels"] and all(w > 50 and h > 50 for w, h in plot["panels"]), plot
+    assert len(got["plots"][0]["panels"]) == 5, "the five time-series panels"
+
+
+def test_report_says_so_when_plotly_does_not_load(several, tmp_path):
+    page = report_html(several[0], plotly="cdn")
+    # A CDN that cannot be reached (offline), made deterministic: a file that does not exist.
+    page = re.sub(r'src="https://cdn\.plot\.ly/[^"]+"', f'src="{(tmp_path / "nope.js").as_uri()}"', page)
+    path = tmp_path / "cdn.html"
+    path.write_text(_panel_check(page))
+    got = _dom_check(path, tmp_path / "p3")
+    assert got["plotly"] is False and got["missing"] == "block", "a visible message, not a blank page"
+    assert 'id="plotly-missing"' in page and "--plotly inline" in page
+
+
+def test_report_has_the_caz_band_and_one_g_lead_per_log(several):
+    runs = as_runs(several)
+    fig = time_series(runs)
+    logs = group_logs(runs)
+    metas = [tr.meta for tr in fig.data if tr.meta]
+    bands = [tr for tr in fig.data if tr.meta and tr.meta[1] == "caz_band"]
+    assert len(bands) == len(logs) and all(b.fill == "tonexty" for b in bands)
+    assert all(b.yaxis == "y2" for b in bands), "the band is on the cabin panel"
+    assert sum(m[1] == "g_lead_g" for m in metas) == len(logs), "G_lead drawn once per log"
+    # θ_true is drawn after (over) every cabin trace of the panel.
+    order = [tr.meta[1] for tr in fig.data if tr.meta and tr.yaxis == "y2"]
+    last_cabin = max(i for i, c in enumerate(order) if c == "theta_cabin_deg")
+    assert all(i > last_cabin for i, c in enumerate(order) if c == "theta_true_deg")
+
+
+def test_report_perception_panels_split_by_unit_with_readable_names(run):
+    df = pd.read_parquet(run)
+    df["coham_perceived_pitch_deg"] = df["coham_theta_cabin_deg"] * 0.5
+    df["coham_perceived_omega_y_rad_s"] = np.radians(df["coham_cabin_rate_deg_s"])
+    fig = time_series(df)
+    traces = {tr.meta[1]: tr for tr in fig.data if tr.meta and "perceived" in tr.meta[1]}
+    angle, rate = traces["perceived_pitch_deg"], traces["perceived_omega_y_rad_s in deg/s"]
+    assert angle.yaxis != rate.yaxis, "deg and deg/s on separate axes"
+    assert "_" not in angle.name and "_" not in rate.name and rate.name.endswith("[deg/s]")
+    assert np.isclose(np.asarray(rate.y).max(), df["coham_cabin_rate_deg_s"].max())
+    titles = [fig.layout[f"yaxis{i}"].title.text for i in range(1, 8)]
+    assert titles[-2:] == ["[deg]", "[deg/s]"] and "[as recorded]" not in titles
+
+
+def test_report_summary_has_onsets_ratios_gap_closed_and_no_developer_note(several):
+    import dataclasses
+
+    runs = as_runs(several)
+    pred = next(r for r in runs if r.filter == "predictive")
+    bound = dataclasses.replace(pred, label="bound-peak-rate", filter="bound-peak-rate", meta={})
+    page = report_html([*runs, bound])
+    summary = page[page.index("<h2>Summary</h2>") : page.index("<h2>Time series")]
+    assert "G onsets [count]" in summary
+    assert "per onset, median ratio to Rocket Man" in summary
+    assert "gap closed towards the bound" in summary and "gap closed per onset" in summary
+    assert "gap closed" not in report_html(runs), "no bound, no gap closed"
+    headings = re.findall(r"<h2>(.*?)</h2>", page)
+    assert "Time series" in headings and not any("(" in h for h in headings), headings
+
+
+def test_report_tables_fit_or_scroll_inside_their_box(several):
+    page = report_html(several)
+    tables = page.count("<table")
+    assert page.count('<div class="scroll"><table') == tables, "every table in a scrolling box"
+    assert ".scroll { overflow-x: auto; max-width: 100%" in page
+    assert '<th class="run" colspan="3">' in page, "onset table: a row of runs over the measures"
+
+
+@pytest.fixture(scope="module")
+def noisy_runs(tmp_path_factory):
+    """Rocket Man, COHAM and COHAM-smooth cue outputs of a long noisy 200 Hz log (a facility's:
+    what made 2.4 MB SVGs of solid blocks)."""
+    rng = np.random.default_rng(5)
+    t = np.arange(0, 400, 0.005)
+    pulls = sum(
+        (peak - 1.0) * np.clip((t - t0) / 1.5, 0, 1) * np.clip((t0 + 6 - t) / 1.5, 0, 1)
+        for t0, peak in ((30, 5.0), (90, 7.0), (170, 4.0), (260, 6.0), (330, 3.0))
+    )
+    log = pd.DataFrame(
+        {
+            "t_s": t,
+            "nz_g": 1.0 + pulls + rng.normal(0, 0.05, t.size),
+            "stick_pitch_lbf": 20.0 * pulls / 6 + rng.normal(0, 0.5, t.size),
+        }
+    )
+    return _cue_files(log, tmp_path_factory.mktemp("noisy"), ("rocketman", "coham", "coham-smooth"))
+
+
+def test_every_svg_the_figures_command_writes_is_under_500_kb(noisy_runs, tmp_path):
+    r = CliRunner().invoke(app, ["figures", *map(str, noisy_runs), "-o", str(tmp_path), "--format", "svg"])
+    assert r.exit_code == 0, r.output
+    svgs = sorted(tmp_path.glob("*.svg"))
+    assert len(svgs) == len(FIGURES)
+    sizes = {p.name: p.stat().st_size for p in svgs}
+    assert max(sizes.values()) < SVG_MAX_BYTES == 500_000, sizes
+
+
+def test_dense_overlays_are_drawn_as_envelopes_and_g_axes_fit_the_data(noisy_runs, run):
+    fig = FIGURES["pitch_rate"](noisy_runs)
+    lines = fig.axes[0].get_lines()
+    assert lines and all(len(line.get_xdata()) <= 2000 for line in lines), "decimated, not 80 000 points"
+    assert any(c.get_rasterized() for c in fig.axes[0].collections), "the envelope band is rasterised"
+    g = FIGURES["g_peaks"](run)
+    peaks = coham.metrics.g_peaks(pd.read_parquet(run).nz_cg_g.to_numpy())
+    lo, hi = g.axes[0].get_ylim()
+    assert hi < max(peaks) + 1.0 and lo > 1.0, (lo, hi)
+
+
+def test_figure_labels_use_subscripts_and_legends_sit_beside_the_data(run):
+    fig = FIGURES["g_coordination"](run)
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        legend = ax.get_legend()
+        assert legend is not None
+        assert legend.get_window_extent(renderer).x0 >= ax.get_window_extent(renderer).x1 - 1
+        assert "_" not in ax.get_ylabel() or "$" in ax.get_ylabel()
+    for name, make in FIGURES.items():
+        f = make(run)
+        texts = [ax.get_ylabel() for ax in f.axes] + [
+            t.get_text() for lg in f.legends for t in lg.get_texts()
+        ]
+        texts += [t.get_text() for ax in f.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+        bad = [t for t in texts if re.search(r"(θ|G|U|α)_[a-zA-Z]", t) and "$" not in t]
+        assert not bad, f"{name}: underscores for subscripts: {bad}"
+
+
+def test_lead_lag_acceleration_has_no_spike_at_the_window_edge(run):
+    fig = FIGURES["lead_lag"](run)
+    acc = fig.axes[2].get_lines()
+    for line in acc:
+        y = np.abs(np.asarray(line.get_ydata(), float))
+        if y.size > 20:
+            assert y[:3].max() <= max(1.0, 0.2 * y.max()), "the first samples are not a spike"
+
+
+def test_round_ticks_are_integers():
+    fig = RATING_FIGURES["ratings_misc"]("paper")
+    fig.canvas.draw()
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        lo, hi = ax.get_xlim()
+        ticks = [x for x in ax.get_xticks() if lo <= x <= hi]
+        assert ticks and all(float(x).is_integer() for x in ticks), ticks
+
+
+def test_every_figure_draws_in_the_project_palette(run):
+    allowed = {
+        c.lower() for c in (*style.FILTER_COLOR.values(), *style.SIGNAL_COLOR.values(), *style.CATEGORICAL)
+    }
+    import matplotlib.colors as mcolors
+
+    for name, make in FIGURES.items():
+        if name == "lookup":
+            continue  # its G_max levels are a sequential (viridis) scale, not categories
+        for ax in make(run).axes:
+            for line in ax.get_lines():
+                c = mcolors.to_hex(line.get_color()).lower()
+                grey = len({c[1:3], c[3:5], c[5:7]}) == 1
+                assert c in allowed or grey, f"{name}: {c} is not in the palette"

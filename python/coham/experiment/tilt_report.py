@@ -237,18 +237,28 @@ def figure(df: pd.DataFrame, result: dict[str, Any], path: str | Path) -> Path:
     """Left: every trial's angle at detection per subject (filled: detected, open triangle:
     censored at the maximum tilt, cross: wrong direction reported), by G-level; right: the
     population thresholds against G with their intervals, per method, axis and condition.
-    Written atomically (PNG, or by the suffix)."""
+    Written atomically (PNG, or by the suffix). Drawn in the project's palette and style
+    (:mod:`coham.viz.style`), like every figure of coham."""
     import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from coham.viz import style
+    from coham.viz.canvas import new_figure
 
     path = Path(path)
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    with matplotlib.rc_context(style.RC_PARAMS):
+        fig = new_figure(11, 4.4)
+        _draw_thresholds(fig, df, result)
+        return _save(fig, path)
+
+
+def _draw_thresholds(fig, df: pd.DataFrame, result: dict[str, Any]) -> None:
+    from coham.viz import style
+
+    a1, a2 = fig.subplots(1, 2)
     real = df[~df["catch"]]
     subjects = sorted(real["subject"].unique())
     levels = sorted(real["g_level_g"].unique())
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colours = style.CATEGORICAL
     for k, g in enumerate(levels):
         sel = real[real["g_level_g"] == g]
         x = np.array([subjects.index(s) for s in sel["subject"]]) + (k - (len(levels) - 1) / 2) * 0.15
@@ -260,10 +270,10 @@ def figure(df: pd.DataFrame, result: dict[str, Any], path: str | Path) -> Path:
         a1.scatter(x[err], y[err], s=22, color=c, marker="x")
         a1.scatter(x[~det], y[~det], s=22, facecolors="none", edgecolors=c, marker="^")
     a1.set_xticks(range(len(subjects)), subjects)
-    a1.set_xlabel("subject [code]")
-    a1.set_ylabel("angle at detection [deg]")
-    a1.set_title("trials (triangle: censored at max tilt, x: wrong direction)", fontsize=9)
-    a1.legend(fontsize=8)
+    a1.set_xlabel("Subject [code]")
+    a1.set_ylabel("Angle at detection [deg]")
+    a1.set_title("Trials (triangle: censored at max tilt, x: wrong direction)")
+    a1.legend(title="G-level", loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     series: dict[tuple, list[dict[str, Any]]] = {}
     for t in result["thresholds"]:
         series.setdefault((t["method"], t["axis"]), []).append(t)
@@ -286,11 +296,9 @@ def figure(df: pd.DataFrame, result: dict[str, Any], path: str | Path) -> Path:
             label=f"{key[0]}, {key[1]}",
         )
     a2.set_xlabel("G-level [G]")
-    a2.set_ylabel("threshold [deg]")
-    a2.set_title(f"population threshold, {result['settings']['ci_level']:.0%} CI over subjects", fontsize=9)
-    a2.legend(fontsize=7)
-    fig.tight_layout()
-    return _save(fig, path)
+    a2.set_ylabel("Threshold [deg]")
+    a2.set_title(f"Population threshold, {result['settings']['ci_level']:.0%} CI over subjects")
+    a2.legend(title="method, axis", loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
 
 
 def _save(fig, path: Path) -> Path:
@@ -301,7 +309,7 @@ def _save(fig, path: Path) -> Path:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".{fmt}", dir=path.parent)
     os.close(fd)
     try:
-        fig.savefig(tmp, dpi=150, format=fmt)
+        fig.savefig(tmp, dpi=150, format=fmt, bbox_inches="tight")
         replace_into(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -37,6 +37,7 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from coham.errors import InputError
 from coham.io import replace_into
@@ -60,11 +61,69 @@ from coham.viz.runs import (
 FORMATS: tuple[str, ...] = ("png", "svg", "pdf")
 #: Written by default (and by ``coham.figures(run, out_dir)`` since the first version).
 DEFAULT_FORMATS: tuple[str, ...] = ("png", "svg")
+#: The resolution of an SVG's rasterised (dense) artists; its vector parts do not depend on it.
+#: Lower than the PNGs' 150 dpi so that every SVG stays under :data:`SVG_MAX_BYTES`.
+SVG_RASTER_DPI = 100
+#: What an SVG of a figure may weigh at most (a test checks every one the figures command writes).
+SVG_MAX_BYTES = 500_000
 SIG = style.SIGNAL_COLOR
 
 
 def _note(ax, text: str) -> None:
     ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, color="0.3")
+
+
+#: mathtext names of the signals (subscripts, not underscores).
+TH_TRUE = r"$\theta_{true}$"
+OMEGA_THETA_DOT = r"$\Omega\cdot\dot{\theta}$"
+#: A trace with more samples than this is drawn as its envelope (per-bucket min and max, the
+#: band) and the bucket means (the line), both rasterised: a noisy full run drawn sample by
+#: sample is a solid block, and an SVG of 10^5 vertices per line is megabytes.
+DENSE_POINTS = 3000
+#: Buckets of an envelope.
+ENVELOPE_BUCKETS = 700
+ENVELOPE_LABEL = "shaded: range of each trace (dense runs: line = mean of each bucket)"
+
+
+def envelope(t: np.ndarray, y: np.ndarray, buckets: int = ENVELOPE_BUCKETS):
+    """Per bucket of consecutive samples: the mid time, the minimum, the maximum and the mean
+    of ``y`` (NaN ignored)."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    n = y.size
+    edges = np.linspace(0, n, min(buckets, n) + 1).astype(np.int64)
+    edges = np.unique(edges)
+    lo = np.fmin.reduceat(y, edges[:-1])
+    hi = np.fmax.reduceat(y, edges[:-1])
+    finite = np.where(np.isfinite(y), y, 0.0)
+    count = np.add.reduceat(np.isfinite(y).astype(float), edges[:-1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.add.reduceat(finite, edges[:-1]) / count
+    mid = 0.5 * (t[edges[:-1]] + t[np.minimum(edges[1:], n) - 1])
+    return mid, lo, hi, mean
+
+
+def trace(ax, t, y, color, ls="-", lw=1.0, label=None, band_alpha=0.2, **kw):
+    """Draw ``y`` against ``t``: as it is when short; when dense (> :data:`DENSE_POINTS`), its
+    envelope (a light band from each bucket's minimum to its maximum, rasterised: every peak
+    still shows) and the bucket means as the line."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    if y.size <= DENSE_POINTS:
+        return ax.plot(t, y, color=color, ls=ls, lw=lw, label=label, **kw)
+    mid, lo, hi, mean = envelope(t, y)
+    ax.fill_between(mid, lo, hi, color=color, alpha=band_alpha, lw=0, rasterized=True)
+    ax._coham_enveloped = True  # the legend explains the bands (see _handles)
+    return ax.plot(mid, mean, color=color, ls=ls, lw=lw, label=label, **kw)
+
+
+def band(ax, t, lo, hi, **kw):
+    """``fill_between`` of a band, decimated to its envelope when dense (rasterised)."""
+    t, lo, hi = (np.asarray(a, float) for a in (t, lo, hi))
+    if t.size > DENSE_POINTS:
+        mid, lo, _, _ = envelope(t, lo)
+        _, _, hi, _ = envelope(t, hi)
+        t = mid
+        kw["rasterized"] = True
+    return ax.fill_between(t, lo, hi, **kw)
 
 
 # -- picking runs ----------------------------------------------------------------------------
@@ -138,7 +197,7 @@ def fig_caz(runs: AnyRuns, **_) -> Figure:
     fig = new_figure(5.5, 3.6)
     ax = fig.subplots()
     ax.fill_between(g, th - caz, th + caz, color=SIG["caz"], alpha=0.2, lw=0, label=f"CAZ ±{caz:g}°")
-    ax.plot(g, th, color=SIG["theta_true"], lw=1.8, label="θ_true = arccos(1/G)")
+    ax.plot(g, th, color=SIG["theta_true"], lw=1.8, label=TH_TRUE + " = arccos(1/G)")
     base = np.degrees(np.arccos(1 / g_low))
     ax.plot([g_low], [base], "o", color=style.color("rocketman"), label=f"Rocket Man at {g_low:g} G")
     ax.plot([g_low], [base + caz], "s", color=style.color("coham"), label=f"COHAM at {g_low:g} G")
@@ -165,16 +224,16 @@ def fig_onset(runs: AnyRuns, onset: int | None = None, t0_s=None, t1_s=None, **_
     t = ref.data["t_s"].to_numpy(float)[sl]
     th = ref.data["theta_true_deg"].to_numpy(float)[sl]
     caz = caz_deg(ref)[sl]
-    axes[0].plot(t, ref.data["g_sim_g"].to_numpy(float)[sl], color=SIG["g_act"], lw=1.4)
-    axes[1].fill_between(t, th - caz, th + caz, color=SIG["caz"], alpha=0.18, lw=0, label="θ_true ± CAZ")
-    axes[1].plot(t, th, color=SIG["theta_true"], lw=1.6, label="θ_true")
+    trace(axes[0], t, ref.data["g_sim_g"].to_numpy(float)[sl], SIG["g_act"], lw=1.4)
+    band(axes[1], t, th - caz, th + caz, color=SIG["caz"], alpha=0.18, lw=0, label=TH_TRUE + " ± CAZ")
     looks = _style_of(group)
     for r in group:
         c, ls = looks[r.label]
         d = r.data.iloc[sl]
-        axes[1].plot(t, d["theta_cabin_deg"], color=c, ls=ls, lw=1.4, label=_legend_name(r))
-        axes[2].plot(t, d["cabin_rate_deg_s"], color=c, ls=ls, lw=1.2)
-        axes[3].plot(t, d["coriolis_deg_s2"], color=c, ls=ls, lw=1.2)
+        trace(axes[1], t, d["theta_cabin_deg"], c, ls, 1.4, label=_legend_name(r))
+        trace(axes[2], t, d["cabin_rate_deg_s"], c, ls, 1.2)
+        trace(axes[3], t, d["coriolis_deg_s2"], c, ls, 1.2)
+    trace(axes[1], t, th, SIG["theta_true"], ":", 1.6, label=TH_TRUE, zorder=5)  # over the cabins
     axes[0].set_title(_onset_title(ref, w))
     _label_onset_axes(axes)
     fig.legend(loc="outside upper center", ncol=3, handles=_handles(axes[:2]))
@@ -188,6 +247,11 @@ def _handles(axes) -> list:
             if lab not in seen:
                 seen.add(lab)
                 out.append(h)
+    figure = axes[0].figure if len(axes) else None
+    if figure is not None and any(getattr(ax, "_coham_enveloped", False) for ax in figure.axes):
+        from matplotlib.patches import Patch
+
+        out.append(Patch(color="0.55", alpha=0.3, label=ENVELOPE_LABEL))
     return out
 
 
@@ -195,7 +259,7 @@ def _label_onset_axes(axes) -> None:
     axes[0].set(ylabel="Simulator G [G]")
     axes[1].set(ylabel="Cabin pitch [deg]")
     axes[2].set(ylabel="Pitch rate [deg/s]")
-    axes[3].set(ylabel="Ω·θ̇ [deg/s²]", xlabel="Time [s]")
+    axes[3].set(ylabel=OMEGA_THETA_DOT + " [deg/s²]", xlabel="Time [s]")
 
 
 MAX_STRETCH_S = 6.0
@@ -258,7 +322,7 @@ def lead_lag_paths(t: np.ndarray, th: np.ndarray, caz: float) -> dict[str, np.nd
     return {"nominal": th, "lead": path(lead, 0.0), "lag": path(0.0, lag), "ttpf": path(*both)}
 
 
-LEAD_LAG_NAMES = {"nominal": "nominal (θ_true)", "lead": "leading", "lag": "lagging", "ttpf": "TTPF"}
+LEAD_LAG_NAMES = {"nominal": f"nominal ({TH_TRUE})", "lead": "leading", "lag": "lagging", "ttpf": "TTPF"}
 
 
 @styled
@@ -290,7 +354,10 @@ def fig_lead_lag(runs: AnyRuns, onset: int | None = None, t0_s=None, t1_s=None, 
     for key, c in paths.items():
         c = c[:end]
         rate = np.gradient(c, dt)
-        acc = band_limited_acc_deg_s2(rate, dt)  # the rate's kinks would be spikes of 1/dt
+        # The rate's kinks would be spikes of 1/dt, hence the band limit; and the window starts
+        # mid-run: its first rate differenced against the run's rest (0) would be a spike of
+        # rate[0]/dt at the window's edge, so the acceleration starts from the window's own rate.
+        acc = band_limited_acc_deg_s2(rate - rate[0], dt)
         name = f"{LEAD_LAG_NAMES[key]}: peak {np.abs(rate).max():.1f} deg/s"
         for ax, y in zip(axes, (c, rate, acc), strict=True):
             ax.plot(
@@ -301,10 +368,10 @@ def fig_lead_lag(runs: AnyRuns, onset: int | None = None, t0_s=None, t1_s=None, 
                 label=name if ax is axes[0] else None,
             )
     caz = _caz_scalar(ref)
-    axes[0].fill_between(t, th - caz, th + caz, color=SIG["caz"], alpha=0.15, lw=0, label=f"CAZ ±{caz:g}°")
+    band(axes[0], t, th - caz, th + caz, color=SIG["caz"], alpha=0.15, lw=0, label=f"CAZ ±{caz:g}°")
     for ax, col, lab in (
-        (axes[1], "omega_centrifuge_rad_s", "Ω [deg/s]"),
-        (axes[2], "omega_dot_centrifuge_rad_s2", "dΩ/dt [deg/s²]"),
+        (axes[1], "omega_centrifuge_rad_s", r"$\Omega$ [deg/s]"),
+        (axes[2], "omega_dot_centrifuge_rad_s2", r"d$\Omega$/dt [deg/s²]"),
     ):
         tw = ax.twinx()
         tw.plot(t, np.degrees(ref.data[col].to_numpy(float)[sl]), "-.", color=SIG["omega"], lw=1.0)
@@ -344,24 +411,24 @@ def fig_g_coordination(runs: AnyRuns, onset: int | None = None, t0_s=None, t1_s=
     sl = slice(w.lo, w.hi) if w is not None else slice(None)
     d = r.data.iloc[sl]
     t = d["t_s"]
-    axes[0].plot(t, d["g_act_g"], color=SIG["g_act"], lw=1.5, label="G_act")
-    axes[0].plot(t, d["g_lead_g"], color=SIG["g_lead"], lw=1.3, ls="--", label="G_lead (from the stick)")
-    axes[1].plot(t, d["g_max_unf_g"], color=SIG["g_max_unf"], lw=1.3, label="G_maxunf")
-    axes[1].plot(t, d["g_max_filt_g"], color=SIG["g_max"], lw=1.5, label="G_max (LP2)")
+    trace(axes[0], t, d["g_act_g"], SIG["g_act"], lw=1.5, label=r"$G_{act}$")
+    trace(axes[0], t, d["g_lead_g"], SIG["g_lead"], "--", 1.3, label=r"$G_{lead}$ (from the stick)")
+    trace(axes[1], t, d["g_max_unf_g"], SIG["g_max_unf"], lw=1.3, label=r"$G_{max,unf}$")
+    trace(axes[1], t, d["g_max_filt_g"], SIG["g_max"], lw=1.5, label=r"$G_{max}$ (LP2)")
     caz = caz_deg(r)[sl]
-    axes[2].plot(t, d["u_cmd_deg"], color=style.color(r.filter), lw=1.5, label=f"U ({style.label(r.filter)})")
-    axes[2].plot(t, caz, color=SIG["caz"], ls=":", lw=1.0, label="±CAZ")
-    axes[2].plot(t, -caz, color=SIG["caz"], ls=":", lw=1.0)
-    for ax in axes:
-        ax.legend(loc="upper right")
+    trace(axes[2], t, d["u_cmd_deg"], style.color(r.filter), lw=1.5, label=f"U ({style.label(r.filter)})")
+    trace(axes[2], t, caz, SIG["caz"], ":", 1.0, label="±CAZ")
+    trace(axes[2], t, -caz, SIG["caz"], ":", 1.0)
+    for ax in axes:  # beside the panel, never over the data
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     axes[0].set_title("COHAM G coordination" + (f": {_onset_title(r, w)}" if w is not None else ""))
     return fig
 
 
 def _label_g_coordination(axes) -> None:
     axes[0].set(ylabel="G [G]")
-    axes[1].set(ylabel="G_max [G]")
-    axes[2].set(ylabel="U_COHAM [deg]", xlabel="Time [s]")
+    axes[1].set(ylabel=r"$G_{max}$ [G]")
+    axes[2].set(ylabel=r"$U_{COHAM}$ [deg]", xlabel="Time [s]")
 
 
 def lookup_deg(g_act_g: np.ndarray, g_max_g: float, caz_deg: float, g_low_g: float = 1.4) -> np.ndarray:
@@ -404,11 +471,13 @@ def fig_lookup(runs: AnyRuns, **_) -> Figure:
             lookup_deg(g, gm, caz, g_low),
             color=cmap(i / max(1, len(levels) - 1) * 0.9),
             lw=1.6,
-            label=f"G_max = {gm:g} G",
+            label=rf"$G_{{max}}$ = {gm:g} G",
         )
     ax.axvline(g_low, color=SIG["caz"], ls=":", lw=0.8)
     ax.set(
-        xlabel="G_act [G]", ylabel="U [deg]", title=f"COHAM dynamic lookup (CAZ {caz:g}°, from {g_low:g} G)"
+        xlabel=r"$G_{act}$ [G]",
+        ylabel="U [deg]",
+        title=f"COHAM dynamic lookup (CAZ {caz:g}°, from {g_low:g} G)",
     )
     ax.legend(loc="upper right")
     return fig
@@ -429,15 +498,15 @@ def fig_theta_traces(runs: AnyRuns, **_) -> Figure:
         t = ref.data["t_s"].to_numpy(float)
         th = ref.data["theta_true_deg"].to_numpy(float)
         caz = caz_deg(ref)
-        a.fill_between(t, th - caz, th + caz, color=SIG["caz"], alpha=0.18, lw=0, label="θ_true ± CAZ")
-        a.plot(t, th, color=SIG["theta_true"], lw=1.1, label="θ_true")
+        band(a, t, th - caz, th + caz, color=SIG["caz"], alpha=0.18, lw=0, label=TH_TRUE + " ± CAZ")
         looks = _style_of(group)
         for r in group:
             c, ls = looks[r.label]
-            a.plot(t, r.data["theta_cabin_deg"], color=c, ls=ls, lw=1.0, label=_legend_name(r))
-            b.plot(t, r.data["mismatch_deg"], color=c, ls=ls, lw=0.9)
-        b.plot(t, caz, color=SIG["caz"], ls="--", lw=0.9)
-        b.plot(t, -caz, color=SIG["caz"], ls="--", lw=0.9)
+            trace(a, t, r.data["theta_cabin_deg"], c, ls, 1.0, label=_legend_name(r))
+            trace(b, t, r.data["mismatch_deg"], c, ls, 0.9)
+        trace(a, t, th, SIG["theta_true"], ":", 1.2, label=TH_TRUE, zorder=5)  # over the cabins
+        trace(b, t, caz, SIG["caz"], "--", 0.9)
+        trace(b, t, -caz, SIG["caz"], "--", 0.9)
         a.set(ylabel="Cabin pitch [deg]", title=f"True alignment and cabin angle: {name}")
         b.set(ylabel="Mismatch [deg]")
     axes[-1].set(xlabel="Time [s]")
@@ -449,7 +518,7 @@ def _overlay(axes, runs: list[Run], column: str) -> None:
     looks = _style_of(runs)
     for r in runs:
         c, ls = looks[r.label]
-        axes.plot(r.data["t_s"], r.data[column], color=c, ls=ls, lw=0.9, label=_legend_name(r))
+        trace(axes, r.data["t_s"], r.data[column], c, ls, 0.9, label=_legend_name(r), band_alpha=0.12)
 
 
 @styled
@@ -472,7 +541,7 @@ def fig_holly(runs: AnyRuns, **_) -> Figure:
     axes = fig.subplots(3, 1, sharex=True)
     for ax, axis in zip(axes, ("x", "y", "z"), strict=True):
         _overlay(ax, rs, f"alpha_{axis}_deg_s2")
-        ax.set(ylabel=f"α_{axis} [deg/s²]")
+        ax.set(ylabel=rf"$\alpha_{axis}$ [deg/s²]")
     axes[0].set(title="Head angular accelerations (Holly)")
     axes[-1].set(xlabel="Time [s]")
     fig.legend(loc="outside upper center", ncol=4, handles=_handles([axes[0]]))
@@ -480,14 +549,7 @@ def fig_holly(runs: AnyRuns, **_) -> Figure:
 
 
 #: Colours of flights (not filters) in the G-peaks figure.
-FLIGHT_COLORS = (
-    "#000000",
-    style.OKABE_ITO["orange"],
-    style.OKABE_ITO["sky_blue"],
-    style.OKABE_ITO["bluish_green"],
-    style.OKABE_ITO["reddish_purple"],
-    "#999999",
-)
+FLIGHT_COLORS = style.CATEGORICAL
 
 
 def peak_times(t: np.ndarray, g: np.ndarray, threshold_g: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
@@ -541,15 +603,20 @@ def fig_g_peaks(runs: AnyRuns, **_) -> Figure:
     as the paper compares the G peaks flown in the Dome and in Desdemona."""
     boxes = _peak_groups(_runs(runs))
     fig = new_figure(8.5, 3.8)
-    a, h, b = fig.subplots(1, 3, sharey=True, width_ratios=[3, 1.2, 1.4])
-    top = max([9.0] + [float(gp.max()) for _, _, gp, _ in boxes if gp.size])
-    bins = np.arange(1.0, top + 0.5, 0.25)
+    a, h, b = fig.subplots(1, 3, sharey=True, width_ratios=[2.6, 1.0, 2.0])
+    # The axis spans the data (peaks are above 2 G by definition), not a fixed 0-9 G.
+    values = [float(v) for _, _, gp, _ in boxes for v in gp]
+    low = min(values, default=2.0)
+    top = max(values, default=3.0)
+    pad = max(0.1, 0.06 * (top - low))
+    bins = np.arange(np.floor(4 * low) / 4, top + 0.25, 0.25)
     for name, tp, gp, c in boxes:
         a.scatter(tp, gp, s=14, color=c, alpha=0.8, label=f"{name} ({gp.size} peaks)")
         h.hist(gp, bins=bins, orientation="horizontal", histtype="step", color=c, lw=1.4)
+    a.set_ylim(low - pad, top + pad)
     b.boxplot(
         [gp for _, _, gp, _ in boxes],
-        tick_labels=[f"{i + 1}" for i in range(len(boxes))],
+        tick_labels=[_tick_name(name, 11) for name, _, _, _ in boxes],
         whis=(0, 100),
         widths=0.6,
         medianprops={"color": "k"},
@@ -560,14 +627,18 @@ def fig_g_peaks(runs: AnyRuns, **_) -> Figure:
         b.scatter(np.full(gp.size, i + 1) + jitter, gp, s=6, color=c, alpha=0.6)
     a.set(xlabel="Time of the peak [s]", ylabel="Peak G [G]", title="G peaks, one point each")
     h.set(xlabel="Peaks [count]", title="Histogram")
-    b.set(xlabel="Box (legend number) [-]", title="Boxes")
-    fig.legend(
-        handles=a.get_legend_handles_labels()[0],
-        labels=[f"{i + 1}: {lab}" for i, lab in enumerate(a.get_legend_handles_labels()[1])],
-        loc="outside upper center",
-        ncol=min(3, len(boxes)),
-    )
+    h.xaxis.set_major_locator(MaxNLocator(integer=True))
+    b.set(title="Boxes")
+    b.tick_params(axis="x", labelsize=7)
+    fig.legend(loc="outside upper center", ncol=min(3, len(boxes)), handles=a.get_legend_handles_labels()[0])
     return fig
+
+
+def _tick_name(name: str, width: int = 18) -> str:
+    """A box's name as a tick label: wrapped onto lines of about ``width`` characters."""
+    import textwrap
+
+    return "\n".join(textwrap.wrap(name, width, break_on_hyphens=False, break_long_words=False)) or name
 
 
 def manoeuvring(run: Run) -> list[slice]:
@@ -591,8 +662,8 @@ def fig_rotation_boxplots(runs: AnyRuns, **_) -> Figure:
     turned per onset and the |rotation rate| there, one box per run (COHAM should rotate less
     than Rocket Man)."""
     rs = _runs(runs)
-    fig = new_figure(8.0, 4.0)
-    a, b = fig.subplots(1, 2)
+    fig = new_figure(8.0, 1.6 + 0.45 * len(rs))
+    a, b = fig.subplots(1, 2, sharey=True)
     rot = [rotation_per_onset_deg(r) for r in rs]
     rate = [
         np.concatenate(
@@ -600,29 +671,25 @@ def fig_rotation_boxplots(runs: AnyRuns, **_) -> Figure:
         )
         for r in rs
     ]
-    ticks = [f"{i + 1}" for i in range(len(rs))]
+    ticks = [_tick_name(_legend_name(r), 24) for r in rs]
     for ax, data in ((a, rot), (b, rate)):
         parts = ax.boxplot(
             data,
-            tick_labels=ticks,
+            tick_labels=ticks if ax is a else None,
+            manage_ticks=ax is a,  # the axis is shared: one set of names
             whis=(1, 99),
             widths=0.6,
+            orientation="horizontal",  # the runs' names side by side on the left, never overprinted
             patch_artist=True,
+            medianprops={"color": "k"},
             flierprops={"marker": ".", "markersize": 2, "alpha": 0.3},
         )
         for patch, r in zip(parts["boxes"], rs, strict=True):
             patch.set_facecolor(style.color(r.filter))
             patch.set_alpha(0.55)
-        ax.set_xlabel("Run (legend number) [-]")
-    a.set(ylabel="Cabin rotation per onset [deg]", title="Rotation per onset")
-    b.set(ylabel="|Cabin rotation rate| [deg/s]", title="Rotation rate in onsets")
-    from matplotlib.patches import Patch
-
-    handles = [
-        Patch(color=style.color(r.filter), alpha=0.55, label=f"{i + 1}: {_legend_name(r)}")
-        for i, r in enumerate(rs)
-    ]
-    fig.legend(handles=handles, loc="outside upper center", ncol=min(3, len(rs)))
+    a.invert_yaxis()  # the first run on top, as listed
+    a.set(xlabel="Cabin rotation per onset [deg]", title="Rotation per onset")
+    b.set(xlabel="|Cabin rotation rate| [deg/s]", title="Rotation rate in onsets")
     return fig
 
 
@@ -663,7 +730,7 @@ def save(fig: Figure, out_dir: str | Path, name: str, formats: Sequence[str] = D
         os.close(fd)
         try:
             with matplotlib.rc_context(style.RC_PARAMS):
-                fig.savefig(tmp, dpi=150, format=ext)
+                fig.savefig(tmp, dpi=SVG_RASTER_DPI if ext == "svg" else 150, format=ext)
             replace_into(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)

@@ -27,12 +27,21 @@ from plotly.offline import get_plotlyjs, get_plotlyjs_version
 from plotly.subplots import make_subplots
 
 from coham import provenance
-from coham.errors import InputError
+from coham.errors import CohamError, InputError
 from coham.io import write_text
-from coham.metrics import METRIC_KEYS, METRIC_LABELS, g_peaks, summarize
+from coham.metrics import (
+    GAP_KEYS,
+    METRIC_KEYS,
+    METRIC_LABELS,
+    g_peaks,
+    gap_closed,
+    median_or_none,
+    onset_ratios,
+    summarize,
+)
 from coham.runs import Run
 from coham.viz import style
-from coham.viz.decimate import minmax
+from coham.viz.decimate import minmax, minmax_indices
 from coham.viz.runs import AnyRuns, as_runs, caz_deg, flight_labels, group_logs, nz_aircraft_g
 
 #: Points per trace in the time series (per-bucket min/max: peaks are kept exactly).
@@ -132,9 +141,36 @@ def _reference_of(group: list[Run]) -> Run | None:
     return next((r for r in group if r.filter == "rocketman"), None)
 
 
+#: Per-onset measures whose median ratio (and gap closed) the summary shows.
+ONSET_KEYS = ("peak_cabin_rate_deg_s", "peak_coriolis_deg_s2")
+
+
+def _bound_of(group: list[Run]) -> Run | None:
+    return next((r for r in group if r.filter.startswith("bound")), None)
+
+
+def _bound_onsets(bound: Run, s: dict[str, Any]) -> list[dict[str, Any]]:
+    """The bound's per-onset values: the certified window optima ``coham bound`` stores when
+    present (matched by onset order), else its path's own."""
+    stored = ((bound.meta or {}).get("bound") or {}).get("onsets")
+    own = s[bound.label]["onsets"]
+    if stored and len(stored) == len(own):
+        return [{k: o.get(k) for k in ONSET_KEYS} for o in stored]
+    return own
+
+
+def _fmt(v: float | None, digits: int = 2) -> str:
+    return "–" if v is None or not math.isfinite(v) else f"{v:.{digits}f}"
+
+
 def _summary_table(runs: list[Run], s: dict[str, dict[str, Any]]) -> str:
-    """Measures per run (columns), with the ratio to Rocket Man of the same log in brackets."""
-    ref_of = {r.label: _reference_of(g) for g in group_logs(runs) for r in g}
+    """Measures per run (columns), with the ratio to Rocket Man of the same log in brackets;
+    the onset count, the median per-onset ratios to Rocket Man, the gap closed towards a bound
+    (when a ``coham bound`` run is among the runs of the log) and the perception measures
+    (when the runs carry perceived columns)."""
+    groups = group_logs(runs)
+    ref_of = {r.label: _reference_of(g) for g in groups for r in g}
+    bound_of = {r.label: _bound_of(g) for g in groups for r in g}
     rows = []
     for k in METRIC_KEYS:
         cells = [_esc(METRIC_LABELS[k])]
@@ -146,7 +182,67 @@ def _summary_table(runs: list[Run], s: dict[str, dict[str, Any]]) -> str:
                 ratio = f' <span class="ratio">({v / s[ref.label][k]:.2f})</span>'
             cells.append(f"{v:.2f}{ratio}")
         rows.append(cells)
-    return _table(["measure", *(r.label for r in runs)], rows)
+    rows.append(["G onsets [count]", *(f"{len(s[r.label]['onsets'])}" for r in runs)])
+    if any(ref_of[r.label] is not None and ref_of[r.label].label != r.label for r in runs):
+        for k in ONSET_KEYS:
+            cells = [_esc(f"{METRIC_LABELS[k].split(' [')[0]} per onset, median ratio to Rocket Man [-]")]
+            for r in runs:
+                ref = ref_of[r.label]
+                if ref is None or ref.label == r.label:
+                    cells.append("–")
+                    continue
+                cells.append(_fmt(median_or_none(onset_ratios(s[ref.label], s[r.label], k))))
+            rows.append(cells)
+    if any(bound_of[r.label] is not None and ref_of[r.label] is not None for r in runs):
+        for k in GAP_KEYS:
+            cells = [_esc(f"gap closed towards the bound: {METRIC_LABELS[k].split(' [')[0]} [-]")]
+            for r in runs:
+                ref, b = ref_of[r.label], bound_of[r.label]
+                if ref is None or b is None or r.label in (ref.label, b.label):
+                    cells.append("–")
+                    continue
+                cells.append(_fmt(gap_closed(s[ref.label][k], s[r.label][k], s[b.label][k])))
+            rows.append(cells)
+        for k in ONSET_KEYS:
+            cells = [_esc(f"gap closed per onset, median: {METRIC_LABELS[k].split(' [')[0]} [-]")]
+            for r in runs:
+                ref, b = ref_of[r.label], bound_of[r.label]
+                if ref is None or b is None or r.label in (ref.label, b.label):
+                    cells.append("–")
+                    continue
+                vals = []
+                for o, ro, bo in zip(
+                    s[r.label]["onsets"], s[ref.label]["onsets"], _bound_onsets(b, s), strict=False
+                ):
+                    if bo.get(k) is not None:
+                        g = gap_closed(ro[k], o[k], bo[k])
+                        if g is not None:
+                            vals.append(g)
+                cells.append(_fmt(median_or_none(vals)))
+            rows.append(cells)
+    perceived = {r.label: _perception_metrics(r) for r in runs}
+    if any(perceived.values()):
+        from coham.perception import METRIC_KEYS as P_KEYS
+        from coham.perception import METRIC_LABELS as P_LABELS
+
+        for k in P_KEYS:
+            vals = [(perceived[r.label] or {}).get(k) for r in runs]
+            if all(v is None for v in vals):
+                continue
+            rows.append([_esc(P_LABELS[k]), *(_fmt(v) for v in vals)])
+    return _table(["measure", *(r.label for r in runs)], rows, "summary")
+
+
+def _perception_metrics(r: Run) -> dict[str, Any] | None:
+    """The perception measures of a run with perceived columns (``coham perceive``), else None."""
+    if not any(c.startswith("perceived_") or c in ("msi_pct", "above_threshold") for c in r.data.columns):
+        return None
+    from coham.perception import metrics
+
+    try:
+        return metrics(r.data)
+    except CohamError:  # a run whose time base the perception measures refuse: no row for it
+        return None
 
 
 def _input_table(runs: list[Run]) -> str:
@@ -192,21 +288,19 @@ def _input_table(runs: list[Run]) -> str:
                 "<br>".join(_esc(w) for w in warnings_of(rep, r.filter)) or "none",
             ]
         )
-    return _table(head, rows) if rows else ""
+    return _table(head, rows, "inputs") if rows else ""
 
 
 def _onset_table(runs: list[Run], s: dict[str, dict[str, Any]]) -> str:
     """Per G onset of the first log: its peak, and per run the peak rate, peak |Ω·θ̇| and the
-    largest mismatch in it."""
+    largest mismatch in it (a header row of runs over a row of measures: the table stays
+    narrow enough for the page)."""
     group = group_logs(runs)[0]
     ref = _reference_of(group) or group[0]
-    head = ["#", "t peak [s]", "peak G [G]"]
-    for r in group:
-        head += [
-            f"{r.label} peak rate [deg/s]",
-            f"{r.label} peak |Ω·θ̇| [deg/s²]",
-            f"{r.label} max |mismatch| [deg]",
-        ]
+    measures = ("peak rate [deg/s]", "peak |Ω·θ̇| [deg/s²]", "max |mismatch| [deg]")
+    top = '<th rowspan="2">#</th><th rowspan="2">t peak [s]</th><th rowspan="2">peak G [G]</th>'
+    top += "".join(f'<th class="run" colspan="3">{_esc(r.label)}</th>' for r in group)
+    sub = "".join(f"<th>{_esc(m)}</th>" for _ in group for m in measures)
     rows = []
     for i, o in enumerate(s[ref.label]["onsets"]):
         row = [str(i + 1), f"{o['t_peak_s']:.1f}", f"{o['peak_g_sim_g']:.2f}"]
@@ -222,13 +316,29 @@ def _onset_table(runs: list[Run], s: dict[str, dict[str, Any]]) -> str:
             else:
                 row += ["-", "-", "-"]
         rows.append(row)
-    return _table(head, rows)
+    body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in rows)
+    table = f'<table class="onsets"><thead><tr>{top}</tr><tr>{sub}</tr></thead><tbody>{body}</tbody></table>'
+    return f'<div class="scroll">{table}</div>'
 
 
 # -- time series -------------------------------------------------------------------------------
 
-PANELS = ("G-levels", "Cabin pitch", "Mismatch and CAZ", "Cabin pitch rate", "Ω·θ̇")
+PANELS = ("G-levels", "Cabin pitch in the CAZ band", "Mismatch and CAZ", "Cabin pitch rate", "Ω·θ̇")
 UNITS = ("[G]", "[deg]", "[deg]", "[deg/s]", "[deg/s²]")
+
+#: Perceived columns the report draws: (column, legend name, unit key); rad/s are drawn in deg/s.
+PERCEPTION_NAMES: dict[str, str] = {
+    "perceived_pitch_deg": "perceived pitch",
+    "perceived_roll_deg": "perceived roll",
+    "perceived_mismatch_deg": "perceived G-vector mismatch",
+    "perceived_cross_coupled_deg_s": "perceived cross-coupled rotation",
+    "perceived_omega_x_rad_s": "perceived roll rate",
+    "perceived_omega_y_rad_s": "perceived pitch rate",
+    "perceived_omega_z_rad_s": "perceived yaw rate",
+}
+#: The perception panels, one per unit (title, unit): angles, and angular velocities (columns
+#: in rad/s are converted to deg/s, so no axis mixes units).
+PERCEPTION_PANELS = (("Perceived angles", "[deg]"), ("Perceived angular velocity", "[deg/s]"))
 
 
 def _perception_columns(runs: list[Run]) -> list[str]:
@@ -236,6 +346,25 @@ def _perception_columns(runs: list[Run]) -> list[str]:
     for r in runs:
         cols += [c for c in r.data.columns if c.startswith("perceived_") and c not in cols]
     return cols
+
+
+def _perception_unit(col: str) -> int | None:
+    """Which perception panel (index into :data:`PERCEPTION_PANELS`) draws ``col``."""
+    if col.endswith(("_deg_s", "_rad_s")):
+        return 1
+    if col.endswith("_deg"):
+        return 0
+    return None
+
+
+def _perception_panels(cols: list[str]) -> list[int]:
+    return sorted({u for c in cols if (u := _perception_unit(c)) is not None})
+
+
+def _perception_name(col: str) -> str:
+    if col in PERCEPTION_NAMES:
+        return PERCEPTION_NAMES[col]
+    return col.removeprefix("perceived_").rsplit("_rad_s", 1)[0].rsplit("_deg", 1)[0].replace("_", " ")
 
 
 def _line(
@@ -263,65 +392,139 @@ def _line(
     )
 
 
+def _band(fig, t: np.ndarray, lo: np.ndarray, hi: np.ndarray, name: str, group: str, meta, row: int) -> None:
+    """A filled band from ``lo`` to ``hi`` (both decimated at the same samples: the envelope of
+    each bucket's extrema)."""
+    i = np.unique(np.concatenate([minmax_indices(lo, MAX_POINTS // 2), minmax_indices(hi, MAX_POINTS // 2)]))
+    common = dict(legendgroup=group, legendgrouptitle_text=group, hoverinfo="skip", mode="lines")
+    fig.add_trace(
+        go.Scatter(
+            x=t[i],
+            y=lo[i],
+            line=dict(width=0, color=style.SIGNAL_COLOR["caz"]),
+            showlegend=False,
+            meta=[meta[0], meta[1] + " low"],
+            **common,
+        ),
+        row,
+        1,
+    )
+    fig.add_trace(
+        go.Scatter(
+            x=t[i],
+            y=hi[i],
+            line=dict(width=0, color=style.SIGNAL_COLOR["caz"]),
+            fill="tonexty",
+            fillcolor="rgba(119, 119, 119, 0.22)",
+            name=name,
+            meta=meta,
+            **common,
+        ),
+        row,
+        1,
+    )
+
+
 def _flight_traces(fig, group: list[Run], name: str) -> None:
-    """A log's own traces, once: the aircraft's G, the simulator G, θ_true and the CAZ lines."""
+    """A log's own traces, once: the aircraft's G, the simulator G, the stick's G_lead, the
+    θ_true ± CAZ band and the CAZ lines (θ_true itself is drawn last, over the cabins)."""
     ref = _reference_of(group) or group[0]
     t = ref.data["t_s"].to_numpy(float)
     lg = f"flight: {name}"
     caz = caz_deg(ref)
     th = ref.data["theta_true_deg"].to_numpy(float)
-    for row, y, label, color, dash in (
-        (1, nz_aircraft_g(ref), "aircraft Nz [G]", style.SIGNAL_COLOR["nz_aircraft"], "solid"),
-        (1, ref.data["g_sim_g"], "simulator G [G]", style.SIGNAL_COLOR["g_act"], "solid"),
-        (2, th, "θ_true [deg]", style.SIGNAL_COLOR["theta_true"], "solid"),
-        (3, caz, "+CAZ [deg]", style.SIGNAL_COLOR["caz"], "dash"),
-        (3, -caz, "-CAZ [deg]", style.SIGNAL_COLOR["caz"], "dash"),
-    ):
-        fig.add_trace(_line(t, y, label, lg, color, dash, meta=[ref.label, label]), row, 1)
+    _band(fig, t, th - caz, th + caz, "θ_true ± CAZ [deg]", lg, [ref.label, "caz_band"], 2)
+    lead = next((r for r in group if "g_lead_g" in r.data and r.filter != "rocketman"), None)
+    traces = [
+        (1, nz_aircraft_g(ref), "aircraft Nz [G]", style.SIGNAL_COLOR["nz_aircraft"], "solid", "nz_aircraft"),
+        (1, ref.data["g_sim_g"], "simulator G [G]", style.SIGNAL_COLOR["g_act"], "solid", "g_sim_g"),
+    ]
+    if lead is not None:  # from the stick: the same for every filter of the log
+        traces.append(
+            (1, lead.data["g_lead_g"], "G_lead [G]", style.SIGNAL_COLOR["g_lead"], "solid", "g_lead_g")
+        )
+    traces += [
+        (3, caz, "+CAZ [deg]", style.SIGNAL_COLOR["caz"], "dash", "+caz"),
+        (3, -caz, "-CAZ [deg]", style.SIGNAL_COLOR["caz"], "dash", "-caz"),
+    ]
+    for row, y, label, color, dash, col in traces:
+        src = lead if col == "g_lead_g" else ref
+        width = 0.8 if col == "g_lead_g" else 1.0
+        fig.add_trace(_line(t, y, label, lg, color, dash, width, meta=[src.label, col]), row, 1)
 
 
-def _run_traces(fig, r: Run, dash: str, perception: list[str]) -> None:
+def _theta_true_trace(fig, group: list[Run], name: str) -> None:
+    ref = _reference_of(group) or group[0]
+    t = ref.data["t_s"].to_numpy(float)
+    th = ref.data["theta_true_deg"].to_numpy(float)
+    color = style.SIGNAL_COLOR["theta_true"]
+    fig.add_trace(
+        _line(
+            t, th, "θ_true [deg]", f"flight: {name}", color, "dot", 1.6, meta=[ref.label, "theta_true_deg"]
+        ),
+        2,
+        1,
+    )
+
+
+def _run_traces(fig, r: Run, dash: str, perception_rows: dict[int, int]) -> None:
     t = r.data["t_s"].to_numpy(float)
     c = style.color(r.filter)
     cols = [
-        (1, "g_lead_g", "G_lead [G]"),
         (1, "g_max_filt_g", "G_max [G]"),
         (2, "theta_cabin_deg", "cabin [deg]"),
         (3, "mismatch_deg", "mismatch [deg]"),
         (4, "cabin_rate_deg_s", "rate [deg/s]"),
         (5, "coriolis_deg_s2", "Ω·θ̇ [deg/s²]"),
-    ] + [(6, p, p) for p in perception]
+    ]
     for row, col, label in cols:
         if col not in r.data or (row == 1 and r.filter == "rocketman"):
-            continue  # RM has no G coordination of its own (its G_lead is the log's)
+            continue  # RM has no G coordination of its own
         width = 0.8 if row == 1 else 1.2
         fig.add_trace(_line(t, r.data[col], label, r.label, c, dash, width, meta=[r.label, col]), row, 1)
+    for k, col in enumerate(p for p in r.data.columns if p.startswith("perceived_")):
+        unit = _perception_unit(col)
+        if unit is None:
+            continue
+        y = r.data[col].to_numpy(float)
+        meta = [r.label, col]
+        if col.endswith("_rad_s"):
+            y, meta = np.degrees(y), [r.label, col + " in deg/s"]
+        name = f"{_perception_name(col)} {PERCEPTION_PANELS[unit][1]}"
+        fig.add_trace(
+            _line(t, y, name, r.label, c, style.dash_plotly(k), 1.0, meta=meta), perception_rows[unit], 1
+        )
 
 
 def time_series(runs: AnyRuns) -> go.Figure:
     """Linked time series of every run, one legend group per run (click a group's title to hide
-    it), the flight's own traces in a group per log."""
+    it), the flight's own traces (its G, the stick's G_lead, θ_true ± CAZ) in a group per log."""
     rs = as_runs(runs)
-    perception = _perception_columns(rs)
-    titles = PANELS + (("Perception",) if perception else ())
+    units = _perception_panels(_perception_columns(rs))
+    titles = PANELS + tuple(PERCEPTION_PANELS[u][0] for u in units)
+    perception_rows = {u: len(PANELS) + 1 + k for k, u in enumerate(units)}
     fig = make_subplots(
         rows=len(titles), cols=1, shared_xaxes=True, vertical_spacing=0.03, subplot_titles=titles
     )
     groups = group_logs(rs)
+    names = flight_labels(groups)
     seen: dict[str, int] = {}
-    for group, name in zip(groups, flight_labels(groups), strict=True):
+    for gi, (group, name) in enumerate(zip(groups, names, strict=True)):
         _flight_traces(fig, group, name)
         for r in group:
             n = seen.get(style.base_filter(r.filter), 0)
             seen[style.base_filter(r.filter)] = n + 1
-            _run_traces(fig, r, style.dash_plotly(n + groups.index(group)), perception)
-    for row, unit in enumerate(UNITS + (("[as recorded]",) if perception else ()), start=1):
+            _run_traces(fig, r, style.dash_plotly(n + gi), perception_rows)
+    for group, name in zip(groups, names, strict=True):  # over every cabin, never hidden under one
+        _theta_true_trace(fig, group, name)
+    for row, unit in enumerate(UNITS + tuple(PERCEPTION_PANELS[u][1] for u in units), start=1):
         fig.update_yaxes(title_text=unit, row=row, col=1)
     fig.update_xaxes(title_text="Time [s]", row=len(titles), col=1)
     fig.update_layout(
         height=230 * len(titles) + 150,
         margin=dict(l=60, r=20, t=40, b=40),
-        legend=dict(groupclick="togglegroup", tracegroupgap=6),
+        # "grouped": plotly would reverse the legend for the band's fill="tonexty" otherwise.
+        legend=dict(groupclick="togglegroup", tracegroupgap=6, traceorder="grouped"),
         hovermode="x unified",
     )
     return fig
@@ -480,8 +683,17 @@ CSS = """
 body { font-family: system-ui, sans-serif; margin: 1.5rem auto; max-width: 1200px; padding: 0 1.5rem;
        color: #222; line-height: 1.4; }
 h1 { font-size: 1.6rem; } h2 { font-size: 1.25rem; margin-top: 2rem; }
-.scroll { overflow-x: auto; margin: 0.5rem 0 1.5rem; }
-table { border-collapse: collapse; font-size: 0.88rem; }
+.scroll { overflow-x: auto; max-width: 100%; margin: 0.5rem 0 1.5rem; border: 1px solid #eee; }
+table { border-collapse: collapse; font-size: 0.85rem; }
+th { max-width: 12rem; white-space: normal; }
+th.run { text-align: center; border-bottom: 2px solid #ccc; }
+td { white-space: nowrap; }
+table.provenance { font-size: 0.78rem; }
+table.inputs td { white-space: normal; min-width: 5rem; }
+table.provenance td { white-space: normal; overflow-wrap: break-word; max-width: 14rem; }
+table.provenance td details pre { white-space: pre; max-width: 40rem; }
+#plotly-missing { display: none; border: 2px solid #D55E00; background: #fff4ec; padding: 0.75rem 1rem;
+                  margin: 1rem 0; }
 th, td { border-bottom: 1px solid #ddd; padding: 0.25rem 0.6rem; text-align: right; vertical-align: top; }
 th:first-child, td:first-child { text-align: left; }
 table.provenance td, table.provenance th { text-align: left; }
@@ -500,10 +712,27 @@ PAGE = """<!DOCTYPE html>
 {script}</head>
 <body>
 <h1>{title}</h1>
+{missing}
 {body}
 <p class="note">Generated by coham {version}.</p>
+{check}
 </body></html>
 """
+
+#: Shown when plotly.js did not load (``--plotly cdn`` offline): the page says so instead of
+#: leaving blank boxes where the plots go.
+PLOTLY_MISSING = (
+    '<div id="plotly-missing" role="alert"><strong>The interactive plots could not be drawn:</strong> '
+    "plotly.js did not load (this report links it from the plotly CDN, which needs a network "
+    "connection). The tables below are complete; for the plots, open the page online or make the "
+    "report again with <code>--plotly inline</code>.</div>"
+)
+PLOTLY_CHECK = (
+    "<script>if (typeof window.Plotly === 'undefined') "
+    "{ document.getElementById('plotly-missing').style.display = 'block'; }</script>"
+    '<noscript><p id="plotly-noscript" style="border:2px solid #D55E00;padding:0.75rem">'
+    "The interactive plots need JavaScript.</p></noscript>"
+)
 
 
 def _script(plotly: str) -> str:
@@ -515,10 +744,18 @@ def _script(plotly: str) -> str:
     return f"<script>{get_plotlyjs()}</script>"
 
 
-def _page(title: str, body: str, script: str) -> str:
+def _page(title: str, body: str, script: str, plots: bool = True) -> str:
     from coham._version import __version__
 
-    return PAGE.format(title=html.escape(title), css=CSS, script=script, body=body, version=__version__)
+    return PAGE.format(
+        title=html.escape(title),
+        css=CSS,
+        script=script,
+        body=body,
+        version=__version__,
+        missing=PLOTLY_MISSING if plots else "",
+        check=PLOTLY_CHECK if plots else "",
+    )
 
 
 def _plot(fig: go.Figure, **kw) -> str:
@@ -542,7 +779,10 @@ def report_html(runs: AnyRuns, title: str | None = None, plotly: str = "inline")
         "platform achieves."
     )
     perception = (
-        "" if _perception_columns(rs) else " (no perception model output in these runs: no perception panel)"
+        ""
+        if _perception_columns(rs)
+        else '<p class="note">These runs carry no perception model output (<code>coham perceive</code>): '
+        "no perception panels.</p>"
     )
     body = "\n".join(
         [
@@ -554,9 +794,12 @@ def report_html(runs: AnyRuns, title: str | None = None, plotly: str = "inline")
             if any(r.filter == "rocketman" for r in rs)
             else "",
             _summary_table(rs, s),
-            f"<h2>Time series (drag to zoom; the axes are linked){_esc(perception)}</h2>",
-            f'<p class="note">Each trace is drawn from the minimum and maximum of every bucket of '
-            f"samples (at most {MAX_POINTS} points): every peak shows at its true height.</p>",
+            "<h2>Time series</h2>",
+            f'<p class="note">Drag to zoom; the time axes are linked. Each trace is drawn from the '
+            f"minimum and maximum of every bucket of samples (at most {MAX_POINTS} points): every "
+            "peak shows at its true height. The grey band on the cabin panel is θ_true ± the run's "
+            "CAZ; θ_true (dotted black) is drawn over the cabins.</p>",
+            perception,
             _plot(time_series(rs)),
             "<h2>Per G onset</h2>",
             _onset_table(rs, s),
@@ -609,4 +852,4 @@ def experiment_report(experiment, output: str | Path, title: str | None = None) 
     for t in tabs.values():
         rows = [[_esc(c) for c in row] for row in t.rows + t.footer]
         parts.append(f"<h2>{_esc(t.title)}</h2>" + _table(t.columns, rows))
-    return write_text(_page(name, "\n".join(parts), ""), output)
+    return write_text(_page(name, "\n".join(parts), "", plots=False), output)

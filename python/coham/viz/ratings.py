@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from coham.experiment import scales
 from coham.experiment.storage import Store
@@ -104,6 +105,7 @@ def fig_misc(experiment: Experiment) -> Figure:
             ax.text(k - 0.4, 9.6, d, fontsize=7, color="0.4", va="top")
         ax.axhline(scales.MISC_ABORT, color="0.5", ls=":", lw=0.9)
         ax.set(title=subj, ylim=(-0.3, 10), xlabel="Round [-]", ylabel="MISC [0-10]")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # rounds are whole numbers
     for ax in axes[len(subjects) :]:
         ax.set_visible(False)
     _condition_legend(fig, extra=(("o", "entry (A)"), ("^", "exit (B)")))

@@ -58,6 +58,18 @@ SIGNAL_COLOR: dict[str, str] = {
     "lag": OKABE_ITO["sky_blue"],
     "ttpf": OKABE_ITO["bluish_green"],
 }
+#: Colours, in order, for categories that are not filters (flights, G-levels, methods): the
+#: Okabe-Ito palette less its yellow (too light on white), black first.
+CATEGORICAL: tuple[str, ...] = (
+    OKABE_ITO["black"],
+    OKABE_ITO["orange"],
+    OKABE_ITO["sky_blue"],
+    OKABE_ITO["bluish_green"],
+    OKABE_ITO["reddish_purple"],
+    OKABE_ITO["blue"],
+    OKABE_ITO["vermillion"],
+    "#999999",
+)
 #: Colours for a filter this module does not know (a file without provenance): picked by a
 #: stable hash of its name, so it keeps its colour from one figure to the next.
 _SPARE = ("#8C564B", "#7F7F7F", "#BCBD22", "#17BECF", OKABE_ITO["sky_blue"], OKABE_ITO["orange"])
