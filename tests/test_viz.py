@@ -599,8 +599,6 @@ def test_every_figure_draws_in_the_project_palette(run):
     import matplotlib.colors as mcolors
 
     for name, make in FIGURES.items():
-        if name == "lookup":
-            continue  # its G_max levels are a sequential (viridis) scale, not categories
         for ax in make(run).axes:
             for line in ax.get_lines():
                 c = mcolors.to_hex(line.get_color()).lower()

@@ -82,7 +82,7 @@ OMEGA_THETA_DOT = r"$\Omega\cdot\dot{\theta}$"
 DENSE_POINTS = 3000
 #: Buckets of an envelope.
 ENVELOPE_BUCKETS = 700
-ENVELOPE_LABEL = "shaded: range of each trace (dense runs: line = mean of each bucket)"
+ENVELOPE_LABEL = "dense run: its mean per bucket (line) and range (band)"
 
 
 def envelope(t: np.ndarray, y: np.ndarray, buckets: int = ENVELOPE_BUCKETS):
@@ -236,23 +236,36 @@ def fig_onset(runs: AnyRuns, onset: int | None = None, t0_s=None, t1_s=None, **_
     trace(axes[1], t, th, SIG["theta_true"], ":", 1.6, label=TH_TRUE, zorder=5)  # over the cabins
     axes[0].set_title(_onset_title(ref, w))
     _label_onset_axes(axes)
-    fig.legend(loc="outside upper center", ncol=3, handles=_handles(axes[:2]))
+    fig.legend(loc="outside upper center", ncol=3, **_legend_kw(axes[:2]))
     return fig
 
 
 def _handles(axes) -> list:
+    """The legend entries of ``axes``, each label once."""
     out, seen = [], set()
     for ax in axes:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             if lab not in seen:
                 seen.add(lab)
                 out.append(h)
+    return out
+
+
+def _legend_kw(axes) -> dict:
+    """``fig.legend`` arguments: the entries of ``axes``, and, when a trace of the figure was
+    drawn as an envelope, an entry saying what the band around a line is (a line over a band,
+    unlike the plain band of θ_true ± CAZ)."""
+    from matplotlib.legend_handler import HandlerTuple
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = _handles(axes)
+    labels = [h.get_label() for h in handles]
     figure = axes[0].figure if len(axes) else None
     if figure is not None and any(getattr(ax, "_coham_enveloped", False) for ax in figure.axes):
-        from matplotlib.patches import Patch
-
-        out.append(Patch(color="0.55", alpha=0.3, label=ENVELOPE_LABEL))
-    return out
+        handles.append((Patch(color="0.5", alpha=0.25, lw=0), Line2D([], [], color="0.3", lw=1.0)))
+        labels.append(ENVELOPE_LABEL)
+    return {"handles": handles, "labels": labels, "handler_map": {tuple: HandlerTuple(ndivide=1)}}
 
 
 def _label_onset_axes(axes) -> None:
@@ -379,7 +392,7 @@ def fig_lead_lag(runs: AnyRuns, onset: int | None = None, t0_s=None, t1_s=None, 
         tw.grid(False)
     axes[0].set_title(f"Lead, lag and TTPF within the CAZ ({_onset_title(ref, w)})")
     _label_lead_lag(axes)
-    fig.legend(loc="outside upper center", ncol=3, handles=_handles(axes[:1]))
+    fig.legend(loc="outside upper center", ncol=3, **_legend_kw(axes[:1]))
     return fig
 
 
@@ -464,12 +477,11 @@ def fig_lookup(runs: AnyRuns, **_) -> Figure:
             rasterized=True,
         )
     g = np.linspace(1.0, float(levels.max()) + 0.5, 300)
-    cmap = matplotlib.colormaps["viridis"]
-    for i, gm in enumerate(levels):
+    for i, gm in enumerate(levels):  # the project's categorical palette, as every figure
         ax.plot(
             g,
             lookup_deg(g, gm, caz, g_low),
-            color=cmap(i / max(1, len(levels) - 1) * 0.9),
+            color=style.CATEGORICAL[i % len(style.CATEGORICAL)],
             lw=1.6,
             label=rf"$G_{{max}}$ = {gm:g} G",
         )
@@ -510,7 +522,7 @@ def fig_theta_traces(runs: AnyRuns, **_) -> Figure:
         a.set(ylabel="Cabin pitch [deg]", title=f"True alignment and cabin angle: {name}")
         b.set(ylabel="Mismatch [deg]")
     axes[-1].set(xlabel="Time [s]")
-    fig.legend(loc="outside upper center", ncol=4, handles=_handles([axes[0]]))
+    fig.legend(loc="outside upper center", ncol=4, **_legend_kw([axes[0]]))
     return fig
 
 
@@ -518,7 +530,7 @@ def _overlay(axes, runs: list[Run], column: str) -> None:
     looks = _style_of(runs)
     for r in runs:
         c, ls = looks[r.label]
-        trace(axes, r.data["t_s"], r.data[column], c, ls, 0.9, label=_legend_name(r), band_alpha=0.12)
+        trace(axes, r.data["t_s"], r.data[column], c, ls, 0.9, label=_legend_name(r), band_alpha=0.2)
 
 
 @styled
@@ -529,7 +541,7 @@ def fig_pitch_rate(runs: AnyRuns, **_) -> Figure:
     ax = fig.subplots()
     _overlay(ax, rs, "cabin_rate_deg_s")
     ax.set(xlabel="Time [s]", ylabel="Cabin pitch rate [deg/s]", title="Cabin pitch rate")
-    fig.legend(loc="outside upper center", ncol=4, handles=_handles([ax]))
+    fig.legend(loc="outside upper center", ncol=4, **_legend_kw([ax]))
     return fig
 
 
@@ -544,7 +556,7 @@ def fig_holly(runs: AnyRuns, **_) -> Figure:
         ax.set(ylabel=rf"$\alpha_{axis}$ [deg/s²]")
     axes[0].set(title="Head angular accelerations (Holly)")
     axes[-1].set(xlabel="Time [s]")
-    fig.legend(loc="outside upper center", ncol=4, handles=_handles([axes[0]]))
+    fig.legend(loc="outside upper center", ncol=4, **_legend_kw([axes[0]]))
     return fig
 
 
