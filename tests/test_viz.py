@@ -277,7 +277,9 @@ def chromium() -> str:
     )
 
 
-def load_in_chromium(url: str, profile, screenshot=None, width_px: int = 1300) -> list[str]:
+def load_in_chromium(
+    url: str, profile, screenshot=None, width_px: int = 1300, height_px: int = 2400
+) -> list[str]:
     """Console messages of a page loaded in headless Chromium (and optionally a screenshot)."""
     cmd = [
         chromium(),
@@ -292,7 +294,7 @@ def load_in_chromium(url: str, profile, screenshot=None, width_px: int = 1300) -
         f"--user-data-dir={profile}",
         "--enable-logging=stderr",
         "--v=0",
-        f"--window-size={width_px},2400",
+        f"--window-size={width_px},{height_px}",
         "--virtual-time-budget=8000",
     ]
     cmd += [f"--screenshot={screenshot}"] if screenshot else ["--dump-dom"]
@@ -399,7 +401,7 @@ def _panel_check(page: str) -> str:
         "var b = p.getBoundingClientRect();"
         "var panels = Array.prototype.slice.call(p.querySelectorAll('.draglayer .nsewdrag'));"
         "return {w: b.width, h: b.height, panels: panels.map(function (g) {"
-        "var q = g.getBoundingClientRect(); return [q.width, q.height]; }),"
+        "var q = g.getBoundingClientRect(); return [q.left, q.top + window.scrollY, q.width, q.height]; }),"
         "traces: p.querySelectorAll('.scatterlayer .trace').length}; }),"
         "missing: getComputedStyle(document.getElementById('plotly-missing')).display};"
         "document.body.setAttribute('data-check', JSON.stringify(r)); }, 500); });</script>"
@@ -445,8 +447,22 @@ def test_report_in_chromium_loads_plotly_and_every_panel_has_a_size(several, tmp
     assert len(got["plots"]) == 2, "the time series and the animation"
     for plot in got["plots"]:
         assert plot["w"] > 300 and plot["h"] > 300 and plot["traces"] > 0, plot
-        assert plot["panels"] and all(w > 50 and h > 50 for w, h in plot["panels"]), plot
+        assert plot["panels"] and all(w > 50 and h > 50 for _, _, w, h in plot["panels"]), plot
     assert len(got["plots"][0]["panels"]) == 5, "the five time-series panels"
+    # A screenshot of the whole page, cut into the panels: each has drawn (coloured or dark) lines.
+    bottom = max(y + h for plot in got["plots"] for _, y, _, h in plot["panels"])
+    shot = tmp_path / "page.png"
+    cmd_messages = load_in_chromium(
+        page.as_uri(), tmp_path / "p4", screenshot=shot, height_px=int(bottom) + 200
+    )
+    assert cmd_messages == [], cmd_messages
+    img = mpimg.imread(shot)[..., :3]
+    for k, (x, y, w, h) in enumerate(got["plots"][0]["panels"]):
+        crop = img[int(y) + 2 : int(y + h) - 2, int(x) + 2 : int(x + w) - 2]
+        plotly_bg = np.all(np.abs(crop - np.array([229, 236, 246]) / 255) < 0.03, axis=2)
+        white = crop.min(axis=2) > 0.95
+        drawn = ~(plotly_bg | white)
+        assert drawn.mean() > 0.01, f"time-series panel {k + 1} is empty"
 
 
 def test_report_says_so_when_plotly_does_not_load(several, tmp_path):
