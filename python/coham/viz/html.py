@@ -39,6 +39,7 @@ from coham.metrics import (
     onset_ratios,
     summarize,
 )
+from coham.metrics.comparison import NEAR_ZERO, RATIO_KEYS
 from coham.runs import Run
 from coham.viz import style
 from coham.viz.decimate import minmax, minmax_indices
@@ -174,11 +175,15 @@ def _summary_table(runs: list[Run], s: dict[str, dict[str, Any]]) -> str:
     rows = []
     for k in METRIC_KEYS:
         cells = [_esc(METRIC_LABELS[k])]
+        largest = max(abs(float(s[r.label][k])) for r in runs)
         for r in runs:
             v = s[r.label][k]
             ref = ref_of[r.label]
             ratio = ""
-            if ref is not None and ref.label != r.label and s[ref.label][k]:
+            # The ratios `coham compare` gives: the cabin's motion and the cross-coupling, not a
+            # reference near zero (coham.metrics.comparison.RATIO_KEYS, NEAR_ZERO).
+            meaningful = k in RATIO_KEYS and ref is not None and abs(s[ref.label][k]) >= NEAR_ZERO * largest
+            if meaningful and ref.label != r.label and s[ref.label][k]:
                 ratio = f' <span class="ratio">({v / s[ref.label][k]:.2f})</span>'
             cells.append(f"{v:.2f}{ratio}")
         rows.append(cells)
