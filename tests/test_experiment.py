@@ -120,7 +120,7 @@ def test_ratings_are_validated_naming_the_field(paper, call, needle):
 def test_schema_constraints_hold_below_the_api(paper):
     with pytest.raises(sqlite3.IntegrityError):
         paper.conn.execute("INSERT INTO misc (round_id, point, score) VALUES (1, 'A', 42)")
-    assert paper.version == SCHEMA_VERSION == 3
+    assert paper.version == SCHEMA_VERSION == 4
 
 
 def test_import_is_all_or_nothing(tmp_path):

@@ -481,7 +481,7 @@ def test_a_version_1_database_is_marked_and_migrated(tmp_path):
     p = tmp_path / "v1.db"
     _v1_database(p, [" s1 ", "S\u200b2", "Ｓ３"])
     r = runner.invoke(app, ["experiment", "init", str(p)])
-    assert r.exit_code == 0 and "migrated" in r.output and "from schema version 1 to 3" in r.output
+    assert r.exit_code == 0 and "migrated" in r.output and "from schema version 1 to 4" in r.output
     d = dump(p)
     assert d["marks"] == [((SCHEMA_VERSION,), (APPLICATION_ID,))]
     assert d["subject"] == [("S1", ""), ("S2", ""), ("S3", "")]

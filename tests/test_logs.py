@@ -119,7 +119,8 @@ def test_stick_units_exact():
 
 def test_unknown_unit_is_refused_naming_column_and_units():
     with pytest.raises(
-        InputError, match=r"column stick_pitch_lbf \('stick \[kp\]'\): unknown unit 'kp'; .*lbf, n, dan"
+        InputError,
+        match=r"column stick_pitch_lbf \('stick \[kp\]'\): unknown unit 'kp'; .*lbf, lb, lbs, n, dan",
     ):
         checked(frame(names=("t", "nz", "stick [kp]")))
     with pytest.raises(InputError, match=r"'t_s \[ms\]' names two units \(s in its name, ms in brackets\)"):

@@ -47,7 +47,14 @@ def test_the_registry_is_the_core_s_and_its_names_round_trip():
         "coham-smooth": "smooth",
         "predictive": "predictive",
     }
-    assert filters.CONDITION_FILTER == {"rm": "rocketman", "coham": "coham"}
+    # Every filter is a study condition (issue 24: a facility rates coham-smooth and predictive).
+    assert filters.CONDITION_FILTER == {
+        "rm": "rocketman",
+        "coham": "coham",
+        "smooth": "coham-smooth",
+        "predictive": "predictive",
+    }
+    assert all(f.conditions for f in filters.REGISTRY)
     assert filters.info("coham-smooth").sections == ("coham_smooth",)
     assert filters.info("predictive").sections == ("predictive", "coham_smooth")
 
@@ -139,7 +146,7 @@ def test_the_experiment_s_conditions_are_the_registry_s():
     from coham.experiment import scales
     from coham.experiment.schema import MIGRATIONS
 
-    assert set(scales.CONDITIONS) == set(filters.CONDITION_FILTER), (
+    assert set(scales.STUDY_CONDITIONS) == set(filters.CONDITION_FILTER), (
         "each study condition names one filter of the registry, and each registry condition is one"
     )
     assert exp_runs.FILTER_OF == filters.CONDITION_FILTER

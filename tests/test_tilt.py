@@ -283,7 +283,7 @@ def test_export_import_round_trip_and_replace(two_g_db, tmp_path):
     assert runner.invoke(app, ["experiment", "export", str(two_g_db), str(tmp_path / "out")]).exit_code == 0
     fresh = tmp_path / "fresh.db"
     r = runner.invoke(app, ["experiment", "init", str(fresh)])
-    assert "schema version 3" in r.output
+    assert "schema version 4" in r.output
     r = runner.invoke(app, ["experiment", "import", str(fresh), str(tmp_path / "out" / "tilt_trials.csv")])
     assert r.exit_code == 0 and "imported 352 tilt_trials" in r.output, r.output
     assert runner.invoke(app, ["experiment", "export", str(fresh), str(tmp_path / "again")]).exit_code == 0
@@ -308,9 +308,9 @@ def test_a_version_2_database_migrates_keeping_its_data(tmp_path):
     con.commit()
     con.close()
     r = runner.invoke(app, ["experiment", "init", str(p)])
-    assert r.exit_code == 0 and "from schema version 2 to 3" in r.output
+    assert r.exit_code == 0 and "from schema version 2 to 4" in r.output
     with Store.open(p) as s:
-        assert s.version == SCHEMA_VERSION == 3
+        assert s.version == SCHEMA_VERSION == 4
         assert s.query("SELECT code FROM subject") == [{"code": "S1"}]
         assert s.query("PRAGMA application_id")[0]["application_id"] == APPLICATION_ID
         s.record_tilt_trial(
@@ -462,3 +462,39 @@ def test_weibull_fit_agrees_with_the_gaussian_on_the_threshold(two_g_db):
         assert (a["axis"], a["g_level_g"]) == (b["axis"], b["g_level_g"])
         assert abs(a["threshold_deg"] - b["threshold_deg"]) < 0.5
         assert a["ci_low_deg"] is None  # no resamples, no interval
+
+
+def test_caz_table_axis_pitch_roll_or_the_minimum(two_g_db, tmp_path):
+    """--axis pitch|roll takes that axis's thresholds only; min (the default) the minimum over
+    both, as before the option."""
+    with Store.open(two_g_db) as s:
+        res = tilt.analyse(tilt.trials_frame(s), n_boot=100)
+    g, both, _ = tilt_report.caz_points(res)
+    assert tilt_report.caz_points(res, axis="min")[1] == both
+    _, pitch, notes = tilt_report.caz_points(res, axis="pitch")
+    _, roll, _ = tilt_report.caz_points(res, axis="roll")
+    assert all("roll/" not in n for n in notes)
+    assert both == [min(p, r) for p, r in zip(pitch, roll, strict=True)] and pitch != roll
+    with pytest.raises(coham.CohamError, match="--axis: expected one of pitch, roll, min, got 'yaw'"):
+        tilt_report.caz_points(res, axis="yaw")
+    out = tmp_path / "caz.toml"
+    r = runner.invoke(
+        app,
+        [
+            "experiment",
+            "thresholds",
+            str(two_g_db),
+            "--boot",
+            "100",
+            "--caz-table",
+            str(out),
+            "--axis",
+            "roll",
+        ],
+    )
+    assert r.exit_code == 0, r.output
+    assert "roll axis only" in out.read_text()
+    r = runner.invoke(app, ["experiment", "thresholds", str(two_g_db), "--axis", "roll"])
+    assert r.exit_code == 2 and "--axis: only with --caz-table" in r.output
+    r = runner.invoke(app, ["experiment", "thresholds", "--help"])
+    assert "min (the minimum over both; the default" in " ".join(r.output.split())

@@ -30,8 +30,16 @@ FILES = {
         "[stick_law]\nstick_pitch_lbf = [-10.0, 2.0, 30.0]\nnz_incremental_g = [-3.0, 0.0, 7.0]\n"
     ),
     "columns_ignored": 'filter = "predictive"\n[columns]\nnz_g = "Nz"\n[predictive]\nknots = 20\n',
+    # Presets and filters in any case, normalised to the canonical names (issue 24).
+    "any_case": 'preset = "NASTAR"\nfilter = "COHAM-Smooth"\n',
 }
-COMMAND_LINES = [(None, None), ("desdemona", None), (None, "coham"), ("ideal", "rocketman")]
+COMMAND_LINES = [
+    (None, None),
+    ("desdemona", None),
+    (None, "coham"),
+    ("ideal", "rocketman"),
+    ("Desdemona", "RM"),
+]
 
 
 def _serve(path, platform, filt) -> dict:
@@ -86,3 +94,34 @@ def test_both_refuse_the_same_files(tmp_path, text):
         [str(binary()), "--config", str(path), "--print-config"], capture_output=True, text=True, timeout=60
     )
     assert done.returncode != 0 and done.stderr.startswith("error:"), (text, done.stderr)
+
+
+@pytest.mark.parametrize(
+    ("text", "both_say"),
+    [
+        # A string in a number field: a wrong type naming the field, never "unknown field".
+        ('[platform]\narm_radius_m = "4"\n', ["platform.arm_radius_m: wrong type: expected a number [m]"]),
+        ("[platform]\ntilt_axis = 3\n", ["platform.tilt_axis: wrong type: expected one of pitch, roll"]),
+        # Two lists of a table that differ in length: named, with both lengths.
+        (
+            "[caz]\ng_sim_g = [1.0, 3.0]\nhalf_width_deg = [5.0, 5.0, 4.0]\n",
+            ["[caz]: g_sim_g and half_width_deg differ in length (g_sim_g has 2, half_width_deg has 3)"],
+        ),
+        (
+            "[stick_law]\nstick_pitch_lbf = [-17.0, 32.0]\nnz_incremental_g = [-4.0]\n",
+            ["[stick_law]: stick_pitch_lbf and nz_incremental_g differ in length"],
+        ),
+    ],
+)
+def test_both_name_the_field_and_what_it_takes(tmp_path, text, both_say):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as e:
+        run_config(path)
+    done = subprocess.run(
+        [str(binary()), "--config", str(path), "--print-config"], capture_output=True, text=True, timeout=60
+    )
+    for said in both_say:
+        assert said in str(e.value), str(e.value)
+        assert said in done.stderr, done.stderr
+    assert "unknown field" not in str(e.value) + done.stderr

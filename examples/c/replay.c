@@ -285,6 +285,13 @@ static void error_paths(void) {
           "read a field by name");
     check(coham_config_set(&cfg, "platform.tilt_acc_maxx_deg_s2", 1.0) == COHAM_INVALID_ARGUMENT,
           "unknown field refused");
+    {
+        char why[256];
+        size_t n = coham_last_error(why, sizeof why);
+        check(n == strlen(why) && strstr(why, "unknown config field `platform.tilt_acc_maxx_deg_s2`") != NULL &&
+                  strstr(why, "did you mean `platform.tilt_acc_max_deg_s2`") != NULL,
+              "coham_last_error names the mistyped field");
+    }
     check(coham_config_set(&cfg, "platform.\xff", 1.0) == COHAM_INVALID_ARGUMENT,
           "a name that is not UTF-8 refused");
     check(coham_config_set_choice(&cfg, "filter", "coham-smooth") == COHAM_OK, "choose a filter by name");

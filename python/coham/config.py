@@ -50,7 +50,7 @@ from typing import Any
 
 from coham import _core
 from coham.columns import check_names
-from coham.errors import ConfigError
+from coham.errors import ConfigError, did_you_mean
 from coham.filters import NAMES, canonical
 
 PLATFORMS: tuple[str, ...] = tuple(_core.PLATFORMS)
@@ -172,13 +172,24 @@ CueConfig.__doc__ = """Everything the cueing needs. Build with :func:`default_co
 e.g. ``cfg.platform.tilt_acc_max_deg_s2`` or ``cfg.caz.half_width_deg``."""
 
 
-def _check_choice(field: str, value: str, choices: tuple[str, ...]) -> None:
-    if value not in choices:
-        raise ConfigError(f"{field}: expected one of {', '.join(choices)}; got {value!r}")
+def canonical_platform(name: Any, field: str = "platform") -> str:
+    """The canonical (lower-case) name of platform preset ``name``, matched ignoring case
+    (``"Desdemona"``, ``"NASTAR"``); :class:`ConfigError` naming ``field``, listing the presets
+    and suggesting the closest otherwise."""
+    if not isinstance(name, str):
+        raise ConfigError(f"{field}: expected a preset name (a string), got {name!r}")
+    key = name.strip().casefold()
+    for p in PLATFORMS:
+        if p.casefold() == key:
+            return p
+    raise ConfigError(
+        f"{field}: expected one of {', '.join(PLATFORMS)}; got {name!r}{did_you_mean(name, PLATFORMS)}"
+    )
 
 
 def default_config(platform: str = "desdemona", filter: str = "coham") -> CueConfig:
-    """The core's defaults for a platform preset and filter.
+    """The core's defaults for a platform preset and filter (both in any case: ``"NASTAR"``,
+    ``"RM"``; normalised to the canonical names).
 
     Examples
     --------
@@ -186,8 +197,7 @@ def default_config(platform: str = "desdemona", filter: str = "coham") -> CueCon
     >>> cfg.caz.half_width_deg, cfg.coham.g_floor_g, cfg.platform.arm_radius_m
     ((5.0, 5.0), 1.8, 4.0)
     """
-    _check_choice("platform", platform, PLATFORMS)
-    return _defaults(platform, canonical(filter))
+    return _defaults(canonical_platform(platform), canonical(filter))
 
 
 @functools.cache
@@ -200,11 +210,81 @@ def _defaults(platform: str, filter: str) -> CueConfig:
 def validate(config: CueConfig | dict[str, Any], dt_s: float = 0.01) -> CueConfig:
     """Check a configuration with the core's own validation; raise :class:`ConfigError`."""
     d = config.to_dict() if isinstance(config, CueConfig) else config
+    _check_tables(d)
     try:
         return CueConfig.from_dict(_core.validate_config(d, float(dt_s)))
     except (KeyError, TypeError, ValueError) as e:
         msg = e.args[0] if e.args else str(e)
         raise ConfigError(msg) from None
+
+
+#: Each table section's (x list, y list) names.
+_TABLES: dict[str, tuple[str, str]] = {
+    f["section"]: (f["x_name"], f["y_name"]) for f in SCHEMA if f["kind"] == "table"
+}
+#: Every field of the schema by section (``""``: the top level), with what it expects.
+_FIELDS: dict[str, dict[str, dict[str, Any]]] = {}
+for _f in SCHEMA:
+    if _f["kind"] == "table":
+        for _n in (_f["x_name"], _f["y_name"]):
+            _FIELDS.setdefault(_f["section"], {})[_n] = _f
+    else:
+        _FIELDS.setdefault(_f["section"], {})[_f["name"]] = _f
+
+
+def _check_tables(d: Mapping[str, Any]) -> None:
+    """A table whose two lists differ in length, named with both lists and their lengths (the
+    core would only say the point count is wrong)."""
+    for section, (x, y) in _TABLES.items():
+        sec = d.get(section)
+        if not isinstance(sec, Mapping):
+            continue
+        xs, ys = sec.get(x), sec.get(y)
+        if isinstance(xs, (list, tuple)) and isinstance(ys, (list, tuple)) and len(xs) != len(ys):
+            raise ConfigError(
+                f"[{section}]: {x} and {y} differ in length ({x} has {len(xs)}, {y} has "
+                f"{len(ys)}); expected one {y} value per {x} value"
+            )
+
+
+def _type_name(value: Any) -> str:
+    if isinstance(value, bool):
+        return f"a boolean ({value!r})"
+    if isinstance(value, str):
+        return f"a string ({value!r})"
+    if isinstance(value, (int, float)):
+        return f"a number ({value!r})"
+    if isinstance(value, (list, tuple)):
+        return f"a list ({list(value)!r})"
+    if isinstance(value, Mapping):
+        return "a table"
+    return f"{type(value).__name__} ({value!r})"
+
+
+def _check_field(section: str, name: str, value: Any, source: str) -> None:
+    """Refuse an unknown field (with the closest names) or a value of the wrong type (naming
+    the field and the type it takes) before the core sees it."""
+    fields = _FIELDS.get(section, {})
+    dotted = f"{section}.{name}" if section else name
+    f = fields.get(name)
+    if f is None:
+        raise ConfigError(
+            f"{source}: unknown field {dotted}{did_you_mean(name, fields)}; [{section}] has "
+            f"{', '.join(fields)}"
+        )
+    if f["kind"] == "table":
+        ok = isinstance(value, (list, tuple)) and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+        )
+        want = "a list of numbers"
+    elif f["kind"] == "choice":
+        ok = isinstance(value, str)
+        want = f"one of {', '.join(f['options'])} (a string)"
+    else:
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        want = f"a number [{f['unit']}]"
+    if not ok:
+        raise ConfigError(f"{source}: {dotted}: wrong type: expected {want}, got {_type_name(value)}")
 
 
 def merge(base: CueConfig, overrides: dict[str, Any], source: str = "config") -> CueConfig:
@@ -222,23 +302,50 @@ def _lay_over(d: dict[str, Any], overrides: dict[str, Any], source: str) -> None
     unknown section or one that is not a table, naming ``source``."""
     for section, values in overrides.items():
         if section == "filter":
-            d["filter"] = values
+            d["filter"] = canonical(values) if isinstance(values, str) else values
             continue
         if section not in d:
             known = ", ".join(SECTIONS)
-            raise ConfigError(f"{source}: unknown section [{section}] (expected one of: {known})")
+            hint = did_you_mean(section, [*SECTIONS, "filter", "preset"])
+            raise ConfigError(f"{source}: unknown section [{section}]{hint} (expected one of: {known})")
         if not isinstance(values, dict):
             raise ConfigError(f"{source}: `{section}` must be a [table] of fields, got {values!r}")
+        for name, value in values.items():
+            _check_field(section, name, value, source)
         d[section] = {**d[section], **values}
+
+
+def read_toml(path: str | Path, what: str = "config file") -> dict[str, Any]:
+    """A TOML file as a dict; :class:`ConfigError` naming the file and what is wrong: missing,
+    unreadable (a directory, no permission), not UTF-8 text (a binary file), not valid TOML."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such {what}") from None
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot read it: {e.strerror or e}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ConfigError(
+            f"{path}: not a TOML text file (byte {e.start} is {data[e.start : e.start + 1]!r}, not "
+            "UTF-8 text: a binary file?); expected a TOML file"
+        ) from None
+    if "\x00" in text:
+        raise ConfigError(
+            f"{path}: not a TOML text file (it holds NUL bytes: a binary file?); expected a TOML file"
+        )
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: not valid TOML: {e}") from None
 
 
 def columns_of(path: str | Path) -> dict[str, str]:
     """The ``[columns]`` table of a TOML file (canonical input column -> the log's header), or
     ``{}``. Unknown column names are refused by name."""
-    try:
-        doc = tomllib.loads(Path(path).read_text())
-    except (OSError, tomllib.TOMLDecodeError) as e:
-        raise ConfigError(f"{path}: {e}") from None
+    doc = read_toml(path)
     cols = doc.get("columns", {})
     if not isinstance(cols, dict) or not all(isinstance(v, str) for v in cols.values()):
         raise ConfigError(f'{path}: [columns] must map input columns to header names, e.g. nz_g = "Nz"')
@@ -271,16 +378,18 @@ def run_config(
     doc: dict[str, Any] = {}
     if path is not None:
         path = Path(path)
-        try:
-            doc = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise ConfigError(f"{path}: no such config file") from None
-        except tomllib.TOMLDecodeError as e:
-            raise ConfigError(f"{path}: not valid TOML: {e}") from None
+        doc = read_toml(path)
     preset = platform or doc.pop("preset", "desdemona")
     doc.pop("preset", None)
     flt = filter or doc.pop("filter", "coham")
     doc.pop("filter", None)
+    try:
+        # Any case ("Desdemona", "NASTAR"); the canonical name is what provenance records.
+        preset = canonical_platform(preset)
+        if not isinstance(flt, str):
+            raise ConfigError(f"filter: expected a filter name (a string), got {flt!r}")
+    except ConfigError as e:
+        raise ConfigError(f"{path}: {e}" if path is not None else str(e)) from None
     if "columns" in doc:
         columns_of(path)  # checked here too, so a bad [columns] fails whichever command reads it
         doc.pop("columns")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 
 class CohamError(Exception):
     """Base class of coham's own errors."""
@@ -22,3 +24,16 @@ class OutputError(CohamError, OSError):
 
 class InputWarning(UserWarning):
     """An input log is usable but may not mean what it seems (e.g. nz that could be m/s^2)."""
+
+
+def did_you_mean(name: object, candidates: Iterable[str], n: int = 2) -> str:
+    """``" (did you mean 'x'?)"`` naming the candidates closest to ``name`` (difflib's, compared
+    ignoring case), or ``""`` when none is close: the hint every "unknown name" error adds."""
+    import difflib
+
+    cands = list(dict.fromkeys(candidates))
+    folded = {c.casefold(): c for c in cands}
+    near = difflib.get_close_matches(str(name).casefold(), list(folded), n=n, cutoff=0.6)
+    if not near:
+        return ""
+    return f" (did you mean {' or '.join(repr(folded[c]) for c in near)}?)"

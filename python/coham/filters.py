@@ -21,7 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from coham import _core
-from coham.errors import ConfigError
+from coham.errors import ConfigError, did_you_mean
 
 
 @dataclass(frozen=True)
@@ -94,7 +94,9 @@ def canonical(name: str, field: str = "filter") -> str:
     try:
         return _core.filter_name(name)
     except (TypeError, ValueError):
-        raise ConfigError(f"{field}: expected one of {ACCEPTED}; got {name!r}") from None
+        names = [n for f in REGISTRY for n in (f.name, *f.aliases)]
+        hint = did_you_mean(name, names) if isinstance(name, str) else ""
+        raise ConfigError(f"{field}: expected one of {ACCEPTED}; got {name!r}{hint}") from None
 
 
 def known(name: str) -> str | None:

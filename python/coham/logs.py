@@ -30,7 +30,7 @@ import pandas as pd
 
 from coham.columns import INPUT_COLUMNS, check_names
 from coham.config import columns_of
-from coham.errors import InputError, InputWarning
+from coham.errors import InputError, InputWarning, did_you_mean
 from coham.memory import check_memory
 
 #: Standard gravity [m/s^2].
@@ -51,11 +51,32 @@ ALIASES: dict[str, tuple[str, ...]] = {
     "stick_pitch_lbf": ("stick", "fstick", "stick force"),
 }
 #: Accepted unit suffixes per column (case-insensitive) and the factor to the canonical unit.
+#: Facility spellings are aliases: ``sec``, ``secs``, ``second(s)``, ``msec`` for time; ``lb``,
+#: ``lbs`` for stick force (a stick force in pounds is pound-force); ``1`` and ``-`` for nz: a
+#: load factor is the ratio of the specific force to g, so a dimensionless nz column reads in G
+#: (n = 1 is level flight). ``1`` and ``-`` are refused for time and stick force, which are not
+#: dimensionless (:data:`DIMENSIONLESS`).
 UNITS: dict[str, dict[str, float]] = {
-    "t_s": {"s": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6, "μs": 1e-6, "ns": 1e-9, "min": 60.0},
-    "nz_g": {"g": 1.0, "m/s^2": 1 / G0_M_S2, "m/s2": 1 / G0_M_S2, "m/s²": 1 / G0_M_S2},
-    "stick_pitch_lbf": {"lbf": 1.0, "n": 1 / LBF_N, "dan": 10 / LBF_N},
+    "t_s": {
+        "s": 1.0,
+        "sec": 1.0,
+        "secs": 1.0,
+        "second": 1.0,
+        "seconds": 1.0,
+        "ms": 1e-3,
+        "msec": 1e-3,
+        "us": 1e-6,
+        "µs": 1e-6,
+        "μs": 1e-6,
+        "ns": 1e-9,
+        "min": 60.0,
+    },
+    "nz_g": {"g": 1.0, "1": 1.0, "-": 1.0, "m/s^2": 1 / G0_M_S2, "m/s2": 1 / G0_M_S2, "m/s²": 1 / G0_M_S2},
+    "stick_pitch_lbf": {"lbf": 1.0, "lb": 1.0, "lbs": 1.0, "n": 1 / LBF_N, "dan": 10 / LBF_N},
 }
+#: Units that say "dimensionless" (accepted for nz only, as G).
+DIMENSIONLESS: frozenset[str] = frozenset({"1", "-"})
+_WHAT = {"t_s": "a time", "stick_pitch_lbf": "a force"}
 #: The unit a canonical name carries.
 _NAME_UNIT = {"t_s": "s", "nz_g": "g", "stick_pitch_lbf": "lbf"}
 NZ_UNITS: tuple[str, ...] = ("g", "m/s2")
@@ -88,6 +109,11 @@ def _unit_key(unit: str) -> str:
 
 def _factor(col: str, unit: str, label: str, source: str) -> float:
     f = UNITS[col].get(_unit_key(unit))
+    if f is None and _unit_key(unit) in DIMENSIONLESS:
+        raise InputError(
+            f"{source}: column {label}: unit {unit!r} says dimensionless, but {col} is "
+            f"{_WHAT[col]}; expected one of {', '.join(k for k in UNITS[col] if k != 'μs')}"
+        )
     if f is None:
         raise InputError(
             f"{source}: column {label}: unknown unit {unit!r}; expected one of "
@@ -144,9 +170,22 @@ def match_columns(
             continue
         name, unit = split_header(want)
         hits = [h for h in headers if unit is not None and _clean(h).casefold() == name.casefold()]
-        if not hits:
-            raise InputError(f"{source}: column mapping {col}={want!r}: no such column (columns: {got})")
-        out[col] = Match(hits[0], unit, "map")
+        if hits:
+            out[col] = Match(hits[0], unit, "map")
+            continue
+        # A mapping without the unit the header states (nz_g="Nz pilot" for "Nz pilot [m/s^2]"):
+        # the one header of that name, read in its own unit.
+        named = [h for h in headers if unit is None and split_header(h)[0].casefold() == name.casefold()]
+        if len(named) == 1:
+            out[col] = Match(named[0], split_header(named[0])[1], "map")
+            continue
+        if len(named) > 1:
+            raise InputError(
+                f"{source}: column mapping {col}={want!r}: {' and '.join(repr(str(h)) for h in named[:2])} "
+                "both match it apart from the unit; write the header with its unit"
+            )
+        hint = did_you_mean(want, [_clean(h) for h in headers])
+        raise InputError(f"{source}: column mapping {col}={want!r}: no such column{hint} (columns: {got})")
     taken: dict[Any, str] = {}
     for col, m in out.items():
         if m.header in taken:

@@ -17,6 +17,8 @@ are refused (their input's sha256, length or time stamps differ).
 
 from __future__ import annotations
 
+import csv
+import functools
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -152,16 +154,88 @@ def label_uniquely(runs: list[Run]) -> list[Run]:
     return out
 
 
+def _header(path: Path) -> list[str] | None:
+    """The header line of a CSV run file as written (pandas renames a repeated name
+    ``x.1``), or None for another format."""
+    if path.suffix.lower() != ".csv" or not path.is_file():
+        return None
+    from coham.io import sniff_csv
+
+    d = sniff_csv(path)
+    with open(path, encoding=d["encoding"], newline="") as f:
+        return [c.strip() for c in next(csv.reader(f, delimiter=d["sep"]), [])]
+
+
+def check_unique(path: Path, df: pd.DataFrame | None = None) -> None:
+    """A run file names each column once: a repeated header is refused naming it and both
+    positions (a run written by `coham cue` has none; an edited one might). A CSV file's
+    header is read as written (before any reader renames or trips over the repeat); another
+    format's are ``df``'s columns."""
+    header = _header(path)
+    if header is None and df is None:
+        return
+    names = header if header is not None else [str(c) for c in df.columns]
+    seen: dict[str, int] = {}
+    for i, c in enumerate(names):
+        if c in seen:
+            raise InputError(
+                f"{path}: header: column {c!r} appears twice (columns {seen[c] + 1} and {i + 1}); "
+                "expected each column once, as `coham cue` writes a run"
+            )
+        seen[c] = i
+
+
+@functools.cache
+def _cueing_columns() -> frozenset[str]:
+    """Every column a cueing run's filters write, ``t_s`` and ``status_flags``. Not the log's
+    ``nz_g`` and ``stick_pitch_lbf``: they are the input as read, where a bad sample (NaN) is
+    kept, flagged and held by the core (``nz_cued_g`` is what the core cued)."""
+    from coham.cueing import output_columns
+    from coham.filters import NAMES
+
+    return frozenset(c for f in NAMES for c in output_columns(f)) | {"t_s", "status_flags"}
+
+
+def check_finite(run: Run) -> None:
+    """Every cueing column of a run (:func:`_cueing_columns`) holds finite numbers: a NaN (or
+    an empty cell, or an infinity) is refused naming the file, the column and the row (counted from 1 over the
+    data), as the log's own columns are. `coham cue` never writes one."""
+    known = _cueing_columns()
+    where = run.path or run.label
+    for c in run.data.columns:
+        if c not in known:
+            continue
+        raw = run.data[c]
+        if not (pd.api.types.is_float_dtype(raw.dtype) or pd.api.types.is_integer_dtype(raw.dtype)):
+            values = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=float)
+            bad = np.flatnonzero(np.isnan(values) & raw.notna().to_numpy())
+            if bad.size:
+                i = int(bad[0])
+                raise InputError(f"{where}: column {c} row {i + 1}: expected a number, got {raw.iloc[i]!r}")
+        else:
+            values = raw.to_numpy(dtype=float)
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            i = int(bad[0])
+            got = "NaN or an empty cell" if np.isnan(values[i]) else f"{values[i]}"
+            raise InputError(f"{where}: column {c} row {i + 1}: expected a finite number, got {got}")
+
+
 def read_runs(
     paths: Iterable[str | Path], same_log: bool = True, columns: Callable[[str], bool] | None = None
 ) -> list[Run]:
     """Every filter run in ``paths`` (cue outputs, bounds, simulate runs, in any mix), labelled
     uniquely; with ``same_log`` they must be runs of one log. ``columns``: read only the
-    columns it keeps (:func:`coham.io.read_table`)."""
+    columns it keeps (:func:`coham.io.read_table`). A repeated header, and a NaN or empty cell
+    in a cueing column, are refused naming the file, the column and the row."""
     runs: list[Run] = []
     for p in paths:
+        check_unique(Path(p))
         df, meta = read_run(p, columns)
-        runs += split(df, meta, p)
+        check_unique(Path(p), df)
+        for r in split(df, meta, p):
+            check_finite(r)
+            runs.append(r)
     if not runs:
         raise InputError("expected at least one run file")
     runs = label_uniquely(runs)

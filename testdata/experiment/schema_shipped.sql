@@ -104,3 +104,41 @@ CREATE TABLE tilt_trial (
     CHECK ((detected = 1) = (reported_direction != 0)),
     PRIMARY KEY (subject_id, session, trial)
 );
+
+-- migration 4
+PRAGMA legacy_alter_table = ON;
+ALTER TABLE round RENAME TO round_v3;
+CREATE TABLE round (
+    id          INTEGER PRIMARY KEY,
+    session_id  INTEGER NOT NULL REFERENCES session(id),
+    number      INTEGER NOT NULL CHECK (number >= 1),
+    condition   TEXT NOT NULL CHECK (condition IN ('rm', 'coham', 'smooth', 'predictive', 'dome')),
+    comparison  TEXT CHECK (comparison IN ('R1', 'R2')),
+    flown       INTEGER NOT NULL DEFAULT 1 CHECK (flown IN (0, 1)),
+    run_path    TEXT,
+    UNIQUE (session_id, number)
+);
+INSERT INTO round SELECT * FROM round_v3;
+DROP TABLE round_v3;
+ALTER TABLE aws RENAME TO aws_v3;
+CREATE TABLE aws (
+    session_id  INTEGER NOT NULL REFERENCES session(id),
+    comparison  TEXT NOT NULL CHECK (comparison IN ('R1', 'R2')),
+    condition   TEXT NOT NULL CHECK (condition IN ('rm', 'coham', 'smooth', 'predictive')),
+    metric      TEXT NOT NULL CHECK (metric IN ('sickness', 'dizziness', 'bearability')),
+    score       INTEGER NOT NULL CHECK (score BETWEEN 0 AND 5),
+    PRIMARY KEY (session_id, comparison, condition, metric)
+);
+INSERT INTO aws SELECT * FROM aws_v3;
+DROP TABLE aws_v3;
+ALTER TABLE alac RENAME TO alac_v3;
+CREATE TABLE alac (
+    session_id  INTEGER NOT NULL REFERENCES session(id),
+    comparison  TEXT NOT NULL CHECK (comparison IN ('R1', 'R2')),
+    condition   TEXT NOT NULL CHECK (condition IN ('rm', 'coham', 'smooth', 'predictive')),
+    score       INTEGER NOT NULL CHECK (score BETWEEN 0 AND 5),
+    PRIMARY KEY (session_id, comparison, condition)
+);
+INSERT INTO alac SELECT * FROM alac_v3;
+DROP TABLE alac_v3;
+PRAGMA legacy_alter_table = OFF;

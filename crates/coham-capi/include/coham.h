@@ -262,6 +262,20 @@ extern "C" {
 #endif // __cplusplus
 
 /*
+ Copy into `buf` (`len` bytes, NUL-terminated, truncated to fit) why this thread's last
+ refused call of this library was refused: the field, preset, filter or option named and what
+ was expected (`coham_config_default` and the `coham_config_set*` setters record it;
+ `coham_cue_init` writes its own into its `err` buffer, and records it too). A call that
+ succeeds leaves the message as it was; `""` before any refusal. Returns the message's full
+ length in bytes (without the NUL), so a host can tell it was truncated; NULL `buf` or
+ `len` 0 writes nothing.
+
+ # Safety
+ `buf` NULL or valid for writes of `len` bytes.
+ */
+size_t coham_last_error(char *buf, size_t len);
+
+/*
  Fill `*cfg` (of `cfg_size` bytes, i.e. `sizeof(CohamConfig)`) with the defaults of a
  platform preset (`"desdemona"`, `"nastar"`, `"envihab"`, `"dlr_longarm"` or `"ideal"`)
  running `filter` (`"rocketman"`, `"coham"`, `"coham-smooth"` or `"predictive"`).

@@ -14,7 +14,7 @@
 
 use core::ffi::{c_char, CStr};
 use core::mem::{align_of, size_of};
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Once;
 
@@ -113,6 +113,137 @@ fn write_message(buf: *mut c_char, len: usize, msg: &str) {
 thread_local! {
     /// Whether this thread is inside a call of this library (the panic hook's filter).
     static IN_CALL: Cell<bool> = const { Cell::new(false) };
+    /// Why this thread's last refused call of this library was refused (`coham_last_error`).
+    static LAST_ERROR: RefCell<String> = const { RefCell::new(String::new()) };
+}
+
+/// Record why a call is refused (what `coham_last_error` gives back) and return `result`.
+fn fail(result: CohamResult, msg: String) -> CohamResult {
+    LAST_ERROR.with(|e| *e.borrow_mut() = msg);
+    result
+}
+
+/// Edit distance between two names (for "did you mean").
+fn distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (row[j] + 1).min(cur + 1).min(prev + usize::from(ca != *cb));
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+/// `" (did you mean `x`?)"` for the name of `candidates` closest to `name`, if one is close
+/// (at most a third of its length edited), else `""`.
+fn did_you_mean<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> String {
+    candidates
+        .map(|c| (distance(name, c), c))
+        .filter(|(d, c)| *d <= c.len().max(3) / 3)
+        .min()
+        .map_or_else(String::new, |(_, c)| format!(" (did you mean `{c}`?)"))
+}
+
+/// What a setter was asked to do, for its error.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Number,
+    Choice,
+    Table,
+}
+
+/// The message of a refused `coham_config_set*`: the field named, what was expected.
+fn by_name_message(name: &str, kind: Kind, e: config::ByNameError) -> String {
+    use coham_core::config::Field;
+    let mut found: Option<(Kind, String)> = None;
+    let mut names: Vec<(Kind, String)> = Vec::new();
+    config::fields(|f| {
+        let (k, dotted, want) = match f {
+            Field::Number(n) => (
+                Kind::Number,
+                format!("{}.{}", n.section, n.name),
+                format!("a number [{}]", n.unit),
+            ),
+            Field::Choice(c) => (
+                Kind::Choice,
+                if c.section.is_empty() {
+                    c.name.to_string()
+                } else {
+                    format!("{}.{}", c.section, c.name)
+                },
+                format!("one of {}", c.options.join(", ")),
+            ),
+            Field::Table(t) => (
+                Kind::Table,
+                t.section.to_string(),
+                format!(
+                    "2 to {COHAM_TABLE_MAX_POINTS} points, {} rising strictly, every value finite and in range",
+                    t.x_name
+                ),
+            ),
+        };
+        if dotted == name {
+            found = Some((k, want));
+        }
+        names.push((k, dotted));
+    });
+    let setter = |k: Kind| match k {
+        Kind::Number => "coham_config_set",
+        Kind::Choice => "coham_config_set_choice",
+        Kind::Table => "coham_config_set_table",
+    };
+    match (found, e) {
+        (Some((k, want)), config::ByNameError::BadValue) if k == kind => {
+            format!("config field `{name}`: expected {want}")
+        }
+        (Some((k, want)), _) if k != kind => format!(
+            "config field `{name}` is not set by {} (it takes {want}: use {})",
+            setter(kind),
+            setter(k)
+        ),
+        (Some((_, want)), _) => format!("config field `{name}`: expected {want}"),
+        (None, _) => {
+            let same: Vec<&str> = names
+                .iter()
+                .filter(|(k, _)| *k == kind)
+                .map(|(_, n)| n.as_str())
+                .collect();
+            let hint = did_you_mean(name, same.iter().copied());
+            format!(
+                "unknown config field `{name}`{hint}; {} takes {}",
+                setter(kind),
+                match kind {
+                    Kind::Number => "a number field as section.name, e.g. `platform.arm_radius_m`",
+                    Kind::Choice => "`filter` or `platform.tilt_axis`",
+                    Kind::Table => "`g_scale`, `stick_law` or `caz`",
+                }
+            )
+        }
+    }
+}
+
+/// Copy into `buf` (`len` bytes, NUL-terminated, truncated to fit) why this thread's last
+/// refused call of this library was refused: the field, preset, filter or option named and what
+/// was expected (`coham_config_default` and the `coham_config_set*` setters record it;
+/// `coham_cue_init` writes its own into its `err` buffer, and records it too). A call that
+/// succeeds leaves the message as it was; `""` before any refusal. Returns the message's full
+/// length in bytes (without the NUL), so a host can tell it was truncated; NULL `buf` or
+/// `len` 0 writes nothing.
+///
+/// # Safety
+/// `buf` NULL or valid for writes of `len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn coham_last_error(buf: *mut c_char, len: usize) -> usize {
+    LAST_ERROR.with(|e| {
+        let e = e.borrow();
+        write_message(buf, len, &e);
+        e.len()
+    })
 }
 
 /// Install, once per process, a panic hook that stays silent for panics raised inside this
@@ -210,18 +341,45 @@ pub unsafe extern "C" fn coham_config_default(
             return CohamResult::CohamNullPointer;
         }
         if cfg_size < size_of::<ConfigInner>() {
-            return CohamResult::CohamInvalidArgument;
+            return fail(
+                CohamResult::CohamInvalidArgument,
+                "CohamConfig: cfg_size is smaller than this library needs (header from another version?)".into(),
+            );
         }
         // SAFETY: checked non-NULL; the caller guarantees NUL termination.
         let (p, f) = match (unsafe { arg_str(platform) }, unsafe { arg_str(filter) }) {
             (Ok(p), Ok(f)) => (p, f),
-            (Err(r), _) | (_, Err(r)) => return r,
+            (Err(r), _) | (_, Err(r)) => {
+                return fail(r, "platform, filter: expected UTF-8 strings".into())
+            }
         };
         let Some(kind) = FilterKind::from_name(f) else {
-            return CohamResult::CohamInvalidArgument;
+            let hint = did_you_mean(
+                &f.to_ascii_lowercase(),
+                FilterKind::INFO
+                    .iter()
+                    .flat_map(|i| core::iter::once(i.name).chain(i.aliases.iter().copied())),
+            );
+            return fail(
+                CohamResult::CohamInvalidArgument,
+                format!(
+                    "filter: unknown filter {f:?}{hint}; expected one of {}",
+                    FilterKind::accepted()
+                ),
+            );
         };
         let Some(config) = CueConfig::preset(p, kind) else {
-            return CohamResult::CohamInvalidArgument;
+            let hint = did_you_mean(
+                &p.to_ascii_lowercase(),
+                coham_core::PlatformConfig::PRESETS.iter().copied(),
+            );
+            return fail(
+                CohamResult::CohamInvalidArgument,
+                format!(
+                    "platform: unknown preset {p:?}{hint}; expected one of {}",
+                    coham_core::PlatformConfig::PRESETS.join(", ")
+                ),
+            );
         };
         // SAFETY: checked non-NULL and large enough; `CohamConfig` is 8-aligned.
         unsafe {
@@ -235,9 +393,21 @@ pub unsafe extern "C" fn coham_config_default(
 }
 
 /// Apply `access` to the field `name` of `config` (the core's [`config::by_name`]);
-/// `COHAM_INVALID_ARGUMENT` for an unknown field or a bad value.
+/// `COHAM_INVALID_ARGUMENT` for an unknown field or a bad value, with the message naming the
+/// field for `coham_last_error`.
 fn by_name(config: &mut CueConfig, name: &str, access: Access<'_>) -> Result<f64, CohamResult> {
-    config::by_name(config, name, access).map_err(|_| CohamResult::CohamInvalidArgument)
+    let kind = match access {
+        Access::SetNumber(_) | Access::GetNumber => Kind::Number,
+        Access::SetChoice(_) => Kind::Choice,
+        Access::SetTable(..) => Kind::Table,
+    };
+    config::by_name(config, name, access).map_err(|e| {
+        let mut msg = by_name_message(name, kind, e);
+        if let (Access::SetChoice(o), config::ByNameError::BadValue) = (access, e) {
+            msg.push_str(&format!(", got {o:?}"));
+        }
+        fail(CohamResult::CohamInvalidArgument, msg)
+    })
 }
 
 /// Set the number field `field` (dotted, e.g. `"platform.tilt_acc_max_deg_s2"`, units in its
@@ -351,7 +521,10 @@ pub unsafe extern "C" fn coham_config_set_table(
             return CohamResult::CohamNullPointer;
         }
         if n > COHAM_TABLE_MAX_POINTS {
-            return CohamResult::CohamInvalidArgument;
+            return fail(
+                CohamResult::CohamInvalidArgument,
+                format!("table: expected at most {COHAM_TABLE_MAX_POINTS} points, got {n}"),
+            );
         }
         // SAFETY: forwarded contract.
         let inner = match unsafe { config_mut(cfg) } {
@@ -408,8 +581,9 @@ pub unsafe extern "C" fn coham_cue_init(
             return CohamResult::CohamNullPointer;
         }
         if cue_size < size_of::<CueInner>() {
-            write_message(err, err_len, "CohamCue: cue_size is smaller than this library needs (header from another version?)");
-            return CohamResult::CohamInvalidArgument;
+            let msg = "CohamCue: cue_size is smaller than this library needs (header from another version?)";
+            write_message(err, err_len, msg);
+            return fail(CohamResult::CohamInvalidArgument, msg.into());
         }
         // SAFETY: forwarded contract.
         let cfg = match unsafe { config_ref(config) } {
@@ -420,8 +594,9 @@ pub unsafe extern "C" fn coham_cue_init(
             Ok(v) => v,
             Err(e) => {
                 let mut msg = [0u8; 192];
-                write_message(err, err_len, format_into(&mut msg, e));
-                return CohamResult::CohamInvalidConfig;
+                let text = format_into(&mut msg, e);
+                write_message(err, err_len, text);
+                return fail(CohamResult::CohamInvalidConfig, text.into());
             }
         };
         let state = CueState::trimmed(
@@ -662,6 +837,87 @@ mod tests {
                 coham_cue_step_at(cue, 1.0, 3.0, 0.0, core::ptr::null_mut()),
                 CohamResult::CohamNullPointer
             );
+        }
+    }
+
+    fn last_error() -> String {
+        let mut buf = [0 as c_char; 256];
+        // SAFETY: a buffer of its length.
+        let n = unsafe { coham_last_error(buf.as_mut_ptr(), buf.len()) };
+        // SAFETY: NUL-terminated by coham_last_error.
+        let s = unsafe { CStr::from_ptr(buf.as_ptr()) }
+            .to_str()
+            .unwrap()
+            .to_string();
+        assert_eq!(n, s.len());
+        s
+    }
+
+    /// A refused setter names the field (and what was expected) in `coham_last_error`.
+    #[test]
+    fn refused_setters_name_the_field() {
+        let mut cfg = std::mem::MaybeUninit::<CohamConfig>::zeroed();
+        let x = [1.0, 3.0];
+        let y = [5.0, 5.0];
+        // SAFETY: valid storage of the right size, NUL-terminated strings.
+        unsafe {
+            let cfg = cfg.as_mut_ptr();
+            let size = size_of::<CohamConfig>();
+            let r = coham_config_default(cfg, size, c"Desdemona".as_ptr(), c"cohm".as_ptr());
+            assert_eq!(r, CohamResult::CohamInvalidArgument);
+            let e = last_error();
+            assert!(
+                e.starts_with("filter: unknown filter \"cohm\" (did you mean `coham`?)"),
+                "{e}"
+            );
+            let r = coham_config_default(cfg, size, c"desdemonaa".as_ptr(), c"COHAM".as_ptr());
+            assert_eq!(r, CohamResult::CohamInvalidArgument);
+            let e = last_error();
+            assert!(
+                e.contains("platform: unknown preset \"desdemonaa\" (did you mean `desdemona`?)"),
+                "{e}"
+            );
+            let r = coham_config_default(cfg, size, c"NASTAR".as_ptr(), c"RM".as_ptr());
+            assert_eq!(r, CohamResult::CohamOk, "presets and filters in any case");
+            let r = coham_config_set(cfg, c"platform.arm_radius".as_ptr(), 4.0);
+            assert_eq!(r, CohamResult::CohamInvalidArgument);
+            let e = last_error();
+            assert!(e.contains("unknown config field `platform.arm_radius` (did you mean `platform.arm_radius_m`?)"), "{e}");
+            let r = coham_config_set(cfg, c"filter".as_ptr(), 1.0);
+            assert_eq!(r, CohamResult::CohamInvalidArgument);
+            let e = last_error();
+            assert!(
+                e.contains("`filter` is not set by coham_config_set")
+                    && e.contains("coham_config_set_choice"),
+                "{e}"
+            );
+            let r = coham_config_set_choice(cfg, c"platform.tilt_axis".as_ptr(), c"yaw".as_ptr());
+            assert_eq!(r, CohamResult::CohamInvalidArgument);
+            let e = last_error();
+            assert!(
+                e.contains("`platform.tilt_axis`: expected one of pitch, roll, got \"yaw\""),
+                "{e}"
+            );
+            let r = coham_config_set_table(cfg, c"cazz".as_ptr(), x.as_ptr(), y.as_ptr(), 2);
+            assert_eq!(r, CohamResult::CohamInvalidArgument);
+            let e = last_error();
+            assert!(
+                e.contains("unknown config field `cazz` (did you mean `caz`?)"),
+                "{e}"
+            );
+            let r = coham_config_set_table(cfg, c"caz".as_ptr(), y.as_ptr(), x.as_ptr(), 2);
+            assert_eq!(r, CohamResult::CohamInvalidArgument);
+            let e = last_error();
+            assert!(
+                e.contains("config field `caz`: expected 2 to 16 points, g_sim_g rising strictly"),
+                "{e}"
+            );
+            // A success leaves the message alone; a NULL buffer writes nothing.
+            assert_eq!(
+                coham_config_set(cfg, c"platform.arm_radius_m".as_ptr(), 4.0),
+                CohamResult::CohamOk
+            );
+            assert_eq!(coham_last_error(core::ptr::null_mut(), 0), e.len());
         }
     }
 

@@ -150,7 +150,7 @@ impl PlatformConfig {
 
     /// Preset by name: one of [`PlatformConfig::PRESETS`].
     pub fn preset(name: &str) -> Option<Self> {
-        match name {
+        match Self::preset_name(name)? {
             "desdemona" => Some(Self::desdemona()),
             "nastar" => Some(Self::nastar()),
             "envihab" => Some(Self::envihab()),
@@ -160,7 +160,16 @@ impl PlatformConfig {
         }
     }
 
-    /// Names accepted by [`PlatformConfig::preset`].
+    /// The canonical (lower-case) name of preset `name`, matched ignoring ASCII case
+    /// (`"Desdemona"`, `"NASTAR"`), if there is one.
+    pub fn preset_name(name: &str) -> Option<&'static str> {
+        Self::PRESETS
+            .iter()
+            .copied()
+            .find(|p| p.eq_ignore_ascii_case(name))
+    }
+
+    /// Names accepted by [`PlatformConfig::preset`] (in any case).
     pub const PRESETS: [&'static str; 5] =
         ["desdemona", "nastar", "envihab", "dlr_longarm", "ideal"];
 

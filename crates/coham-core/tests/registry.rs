@@ -5,8 +5,8 @@
 //! leaves every output column bit-identical; in each section it lists, some field changes them.
 //! (A sweep relies on this: it crosses a field only with the filters that list its section.)
 
-use coham_core::filters::FilterKind;
 use coham_core::config::{self, Access, Field};
+use coham_core::filters::FilterKind;
 use coham_core::{Cue, CueConfig, CueInput, CueState, COLUMNS};
 
 const DT_S: f64 = 0.01;

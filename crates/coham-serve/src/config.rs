@@ -16,16 +16,13 @@ pub struct Resolved {
 }
 
 fn preset_name(name: &str) -> Result<&'static str, String> {
-    PlatformConfig::PRESETS
-        .iter()
-        .copied()
-        .find(|p| *p == name)
-        .ok_or_else(|| {
-            format!(
-                "unknown platform preset {name:?}; expected one of {}",
-                PlatformConfig::PRESETS.join(", ")
-            )
-        })
+    // Any case (`Desdemona`, `NASTAR`), as `coham cue` takes it; the canonical name is kept.
+    PlatformConfig::preset_name(name).ok_or_else(|| {
+        format!(
+            "unknown platform preset {name:?}; expected one of {}",
+            PlatformConfig::PRESETS.join(", ")
+        )
+    })
 }
 
 fn filter_kind(name: &str) -> Result<FilterKind, String> {
@@ -50,6 +47,24 @@ fn numbers(v: &toml::Value, field: &str) -> Result<Vec<f64>, String> {
         toml::Value::Array(a) => a.iter().map(|x| number(x, field)).collect(),
         other => Err(format!("{field}: expected a list of numbers, got {other}")),
     }
+}
+
+/// What a dotted name outside a table is, for a value of the wrong type: `Some("a number")` for
+/// a number field, `Some("one of OPTIONS")` for a choice field, `None` for no field.
+fn expected_of(dotted: &str) -> Option<String> {
+    let mut out = None;
+    config::fields(|f| match f {
+        Field::Number(n) if format!("{}.{}", n.section, n.name) == dotted => {
+            out = Some(format!("a number [{}]", n.unit));
+        }
+        Field::Choice(c)
+            if !c.section.is_empty() && format!("{}.{}", c.section, c.name) == dotted =>
+        {
+            out = Some(format!("one of {}", c.options.join(", ")));
+        }
+        _ => {}
+    });
+    out
 }
 
 /// The table fields: section -> (x list name, y list name).
@@ -116,8 +131,18 @@ pub fn resolve(
                 ));
             }
             let (x, y) = (get(x_name)?, get(y_name)?);
+            if x.len() != y.len() {
+                return Err(format!(
+                    "{source}: [{sec}]: {x_name} and {y_name} differ in length ({x_name} has {}, {y_name} has {}); expected one {y_name} value per {x_name} value",
+                    x.len(),
+                    y.len()
+                ));
+            }
             config::by_name(&mut config, sec, Access::SetTable(&x, &y)).map_err(|_| {
-                format!("{source}: [{sec}]: expected 2-16 points with x rising strictly and equal lengths")
+                format!(
+                    "{source}: [{sec}]: expected 2-16 points with {x_name} rising strictly (got {} points)",
+                    x.len()
+                )
             })?;
             continue;
         }
@@ -128,7 +153,15 @@ pub fn resolve(
                 other => Access::SetNumber(number(other, &format!("{source}: {dotted}"))?),
             };
             config::by_name(&mut config, &dotted, access).map_err(|e| match e {
-                config::ByNameError::UnknownField => format!("{source}: unknown field {dotted}"),
+                config::ByNameError::UnknownField => match expected_of(&dotted) {
+                    // The field exists, but the value is of another type (a string for a
+                    // number, a number for a choice).
+                    Some(want) => format!(
+                        "{source}: {dotted}: wrong type: expected {want}, got {} {v}",
+                        v.type_str()
+                    ),
+                    None => format!("{source}: unknown field {dotted}"),
+                },
                 config::ByNameError::BadValue => {
                     format!("{source}: {dotted}: not one of its options ({v})")
                 }
@@ -226,6 +259,21 @@ mod tests {
     }
 
     #[test]
+    fn presets_and_filters_in_any_case() {
+        let r = resolve(
+            Some(("preset = \"NASTAR\"\nfilter = \"COHAM-Smooth\"\n", "f.toml")),
+            None,
+            None,
+        )
+        .unwrap();
+        assert_eq!(r.platform, "nastar");
+        assert_eq!(r.config.filter, FilterKind::CohamSmooth);
+        let r = resolve(None, Some("Desdemona"), Some("RM")).unwrap();
+        assert_eq!(r.platform, "desdemona");
+        assert_eq!(r.config.filter, FilterKind::RocketMan);
+    }
+
+    #[test]
     fn errors_name_the_field() {
         let e = resolve(Some(("[platform]\nradius = 3\n", "f.toml")), None, None).unwrap_err();
         assert!(e.contains("unknown field platform.radius"), "{e}");
@@ -236,6 +284,23 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.contains("platform.arm_radius_m"), "{e}");
+        assert!(e.contains("wrong type: expected a number"), "{e}");
+        assert!(!e.contains("unknown field"), "{e}");
+        let e = resolve(Some(("[platform]\ntilt_axis = 3\n", "f.toml")), None, None).unwrap_err();
+        assert!(
+            e.contains("platform.tilt_axis: wrong type: expected one of pitch, roll"),
+            "{e}"
+        );
+        let e = resolve(
+            Some((
+                "[caz]\ng_sim_g = [1.0, 3.0]\nhalf_width_deg = [5.0, 5.0, 4.0]\n",
+                "f.toml",
+            )),
+            None,
+            None,
+        )
+        .unwrap_err();
+        assert!(e.contains("g_sim_g has 2, half_width_deg has 3"), "{e}");
         let e = resolve(None, Some("centrifuge_x"), None).unwrap_err();
         assert!(e.contains("desdemona, nastar"), "{e}");
         let e = resolve(

@@ -350,7 +350,7 @@ def _questionnaire(store: Store, subject: str, day: str, sess: int, comp: str) -
     def missing(table: str, **keys: str) -> Callable[[], bool]:
         return lambda: _missing(store, table, sess, comp, **keys)
 
-    for cond in scales.CONDITIONS:
+    for cond in dict.fromkeys(order) or scales.PAPER_CONDITIONS:
         for m in scales.AWS_METRICS:
             if _missing(store, "aws", sess, comp, condition=cond, metric=m):
                 _ask(
@@ -369,7 +369,7 @@ def _questionnaire(store: Store, subject: str, day: str, sess: int, comp: str) -
                 "first/second/neither",
                 missing("pbws", category=cat),
             )
-    for cond in scales.CONDITIONS:
+    for cond in dict.fromkeys(order) or scales.PAPER_CONDITIONS:
         if _missing(store, "alac", sess, comp, condition=cond):
             _ask(
                 f"{comp} ALAC with {cond}",
@@ -588,6 +588,14 @@ def thresholds(
     margin_frac: Annotated[
         float | None, typer.Option("--margin-frac", help="CAZ: threshold times (1 - F).")
     ] = None,
+    axis: Annotated[
+        str,
+        typer.Option(
+            "--axis",
+            help="CAZ: pitch or roll (that axis's thresholds only) or min (the minimum over both; "
+            "the default, as before this option).",
+        ),
+    ] = "min",
 ) -> None:
     """Tilt-detection thresholds per subject and population (axis, condition, G-level), by the
     median angle at detection and by a psychometric ML fit with bootstrap CIs over subjects;
@@ -607,6 +615,10 @@ def thresholds(
         raise ExperimentError(f"--ci: expected a level in [0.5, 1), got {level:g}")
     if fmt not in ("terminal", *RENDERERS):
         raise ExperimentError(f"--format: expected terminal, markdown, csv or latex; got {fmt!r}")
+    if axis not in tilt_report.AXES:
+        raise ExperimentError(f"--axis: expected one of {', '.join(tilt_report.AXES)}, got {axis!r}")
+    if axis != "min" and caz_table is None:
+        raise ExperimentError("--axis: only with --caz-table")
     with Store.open(db) as s:
         df = tilt.trials_frame(s)
     result = tilt.analyse(df, methods[method], function, direction_errors, n_boot, seed, level)
@@ -621,7 +633,7 @@ def thresholds(
             highlight=False,
         )
     if caz_table is not None:
-        text = tilt_report.caz_toml(result, str(db), None, margin_deg, margin_frac)
+        text = tilt_report.caz_toml(result, str(db), None, margin_deg, margin_frac, axis)
         tilt_report.write_caz_table(caz_table, text)
         err.print(f"wrote {caz_table}", highlight=False)
     elif margin_deg is not None or margin_frac is not None:

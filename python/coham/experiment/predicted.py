@@ -21,16 +21,18 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from coham.experiment.errors import ExperimentError
 from coham.experiment.storage import Store
 
 
 def _round_motion(
-    scenario: str, platform: str, seed: int | None
+    scenario: str, platform: str, seed: int | None, conditions: tuple[str, ...] | None = None
 ) -> dict[str, tuple[pd.DataFrame, pd.DataFrame]]:
-    """Head motion and cueing run of one round, per condition (rm, coham)."""
+    """Head motion and cueing run of one round, per condition (``conditions``, default every
+    study condition)."""
     from coham.config import default_config
     from coham.cueing import cue
-    from coham.experiment.scales import CONDITIONS
+    from coham.experiment.scales import STUDY_CONDITIONS as CONDITIONS
     from coham.filters import CONDITION_FILTER
     from coham.perception.head import head_columns
     from coham.sim import load_scenario, simulate
@@ -38,7 +40,7 @@ def _round_motion(
     df, _ = simulate(load_scenario(scenario), seed=seed, platform=platform, filters=("rocketman",))
     log = {"t_s": df["t_s"], "nz_g": df["nz_pilot_g"], "stick_pitch_lbf": df["stick_pitch_lbf"]}
     out = {}
-    for condition in CONDITIONS:
+    for condition in conditions if conditions is not None else CONDITIONS:
         cfg = default_config(platform, CONDITION_FILTER[condition])
         run = cue(log, config=cfg)
         meta = {"platform": {"name": platform, **cfg.to_dict()["platform"]}}
@@ -64,10 +66,17 @@ def predicted_vs_measured(
     rest (no motion is predicted for them) and not compared."""
     from scipy import stats
 
+    from coham.experiment.scales import STUDY_CONDITIONS as CONDITIONS
     from coham.perception import perceive_motion
 
-    motion = _round_motion(scenario, platform, seed)
     rows = _session_rows(store)
+    flown_conditions = tuple(c for c in CONDITIONS if any(r["condition"] == c for r in rows))
+    if not flown_conditions:
+        raise ExperimentError(
+            "predicted-msi: the database has no centrifuge rounds of a cued condition "
+            f"({', '.join(CONDITIONS)}); record or import rounds first"
+        )
+    motion = _round_motion(scenario, platform, seed, flown_conditions)
     sessions: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for r in rows:
         sessions.setdefault((r["subject"], r["day"]), []).append(r)

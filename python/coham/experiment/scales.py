@@ -2,8 +2,16 @@
 
 from __future__ import annotations
 
-#: The paper's condition labels and ours.
+from coham.filters import CONDITION_FILTER
+
+#: Every study condition a round can be flown and rated under: the filter registry's
+#: (``conditions`` in ``filter_set!``; each names one filter): ``rm``, ``coham``, ``smooth``
+#: (coham-smooth), ``predictive``. The database accepts these since schema version 4.
+STUDY_CONDITIONS: tuple[str, ...] = tuple(CONDITION_FILTER)
+#: The paper's two conditions, which its tables and rating charts compare (C1, C2), and its
+#: labels for them.
 CONDITIONS: tuple[str, ...] = ("rm", "coham")
+PAPER_CONDITIONS: tuple[str, ...] = CONDITIONS
 PAPER_LABEL = {"rm": "C1", "coham": "C2"}
 
 #: MIsery SCale (Wertheim et al.): 0-10; a rating of MISC_ABORT or more aborts the session.

@@ -38,7 +38,7 @@ def _codes(conds: list[str]) -> str:
 
 def make_schedule(
     subjects: int | list[str] = 3,
-    conditions: tuple[str, ...] = scales.CONDITIONS,
+    conditions: tuple[str, ...] = scales.PAPER_CONDITIONS,
     training_days: int = 2,
     training_rounds: int = 5,
     first_day_dome_rounds: int = 5,

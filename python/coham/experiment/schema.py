@@ -21,6 +21,7 @@ them are ``testdata/experiment/schema_shipped.sql``; a test keeps the declaratio
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import unicodedata
 from collections.abc import Iterator
@@ -325,7 +326,7 @@ def _score_range(scale: dict[int, str]) -> tuple[int, int]:
 
 
 COMPARISON = Choice(scales.COMPARISONS)
-CONDITION = Choice(scales.CONDITIONS)
+CONDITION = Choice(scales.STUDY_CONDITIONS)
 AMS_BAND = Choice(scales.AMS_BANDS)
 
 
@@ -367,7 +368,7 @@ TABLES: dict[str, Table] = {
                 Column("id", Key()),
                 _session_ref(),
                 Column("number", Whole(1, 99, stored_hi=False), field="round", csv="round"),
-                Column("condition", Choice((*scales.CONDITIONS, "dome"))),
+                Column("condition", Choice((*scales.STUDY_CONDITIONS, "dome"))),
                 _comparison(null=True),
                 Column("flown", Flag(), default="1"),
                 Column("run_path", Text(), null=True, csv="run"),
@@ -474,12 +475,52 @@ TABLES: dict[str, Table] = {
 }
 
 
-def _created_in(version: int) -> str:
-    return "\n".join(t.create_sql() for t in TABLES.values() if t.since == version)
+#: The study conditions schema versions 1 to 3 accepted (their CHECK constraints list them).
+CONDITIONS_V1: tuple[str, ...] = ("rm", "coham")
+#: The tables whose CHECK lists the study conditions (rebuilt by migration 4).
+CONDITION_TABLES: tuple[str, ...] = ("round", "aws", "alac")
+
+
+def _with_conditions(table: Table, conditions: tuple[str, ...]) -> Table:
+    """``table`` with its ``condition`` column accepting ``conditions`` (and ``dome`` where it
+    does): the table as an older schema version declared it."""
+    cols = []
+    for c in table.columns:
+        if c.name == "condition" and isinstance(c.domain, Choice):
+            extra = tuple(v for v in c.domain.values if v not in scales.STUDY_CONDITIONS)
+            c = dataclasses.replace(c, domain=Choice((*conditions, *extra)))
+        cols.append(c)
+    return dataclasses.replace(table, columns=tuple(cols))
+
+
+def _created_in(version: int, conditions: tuple[str, ...] | None = None) -> str:
+    tables = (t for t in TABLES.values() if t.since == version)
+    if conditions is not None:
+        tables = (_with_conditions(t, conditions) for t in tables)
+    return "\n".join(t.create_sql() for t in tables)
+
+
+def _rebuilt(names: tuple[str, ...]) -> str:
+    """Migration 4: each table of ``names`` made again with its current declaration (SQLite
+    cannot change a CHECK in place), its rows copied as they are. The old table is renamed
+    aside under ``legacy_alter_table`` with the foreign keys off (:data:`REBUILDS`), so the
+    other tables' references (``misc`` -> ``round``) keep the name and point at the new table;
+    the storage layer checks every reference before the migration commits. (The only
+    SQLite-specific statements besides the version pragma.)"""
+    parts = ["PRAGMA legacy_alter_table = ON;"]
+    for n in names:
+        parts += [
+            f"ALTER TABLE {n} RENAME TO {n}_v3;",
+            TABLES[n].create_sql(),
+            f"INSERT INTO {n} SELECT * FROM {n}_v3;",
+            f"DROP TABLE {n}_v3;",
+        ]
+    parts.append("PRAGMA legacy_alter_table = OFF;")
+    return "\n".join(parts)
 
 
 MIGRATIONS: tuple[tuple[int, str], ...] = (
-    (1, _created_in(1)),
+    (1, _created_in(1, CONDITIONS_V1)),
     (
         2,
         # A comment is identified by its session, comparison and text: the same words twice
@@ -493,7 +534,14 @@ MIGRATIONS: tuple[tuple[int, str], ...] = (
         """,
     ),
     (3, _created_in(3)),
+    # Every filter of the registry a study condition (smooth, predictive besides rm and coham):
+    # the tables whose CHECK lists the conditions are made again, every row kept.
+    (4, _rebuilt(CONDITION_TABLES)),
 )
+
+#: The migrations that make referenced tables again (run with the foreign keys off, checked
+#: before they commit: :meth:`coham.experiment.storage.Store.migrate`).
+REBUILDS: frozenset[int] = frozenset({4})
 
 #: The tables of schema version 1: a file with exactly these and no application id is a
 #: coham database made before the id was set (it is then marked).

@@ -28,7 +28,15 @@ from coham.errors import ConfigError
 from coham.experiment import scales
 from coham.experiment.errors import ExperimentError
 from coham.experiment.runs import check_run
-from coham.experiment.schema import MIGRATIONS, SCHEMA_VERSION, TABLES, TABLES_V1, Column, check_sign
+from coham.experiment.schema import (
+    MIGRATIONS,
+    REBUILDS,
+    SCHEMA_VERSION,
+    TABLES,
+    TABLES_V1,
+    Column,
+    check_sign,
+)
 from coham.experiment.schema import normalise_label as normalise_label
 
 #: ``PRAGMA application_id`` of a coham experiment database: ASCII "COHM" (0x434F484D).
@@ -309,17 +317,32 @@ class Store:
             )
         for version, sql in MIGRATIONS:
             if version > self.version:
-                with self.transaction():
-                    if self.version >= version:  # another process migrated meanwhile
-                        continue
-                    step = _PYTHON_STEPS.get(version)
-                    if step is not None:
-                        step(self)
-                    for statement in sql.split(";"):
-                        if statement.strip():
-                            self.conn.execute(statement)
-                    self.conn.execute(f"PRAGMA user_version = {int(version)}")
-                    self.conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+                # A migration that makes a referenced table again runs with the foreign keys
+                # off (SQLite can switch them only outside a transaction) and checks them all
+                # before it commits.
+                rebuilds = version in REBUILDS
+                if rebuilds:
+                    self.conn.execute("PRAGMA foreign_keys = OFF")
+                try:
+                    with self.transaction():
+                        if self.version >= version:  # another process migrated meanwhile
+                            continue
+                        step = _PYTHON_STEPS.get(version)
+                        if step is not None:
+                            step(self)
+                        for statement in sql.split(";"):
+                            if statement.strip():
+                                self.conn.execute(statement)
+                        if rebuilds and self.conn.execute("PRAGMA foreign_key_check").fetchone():
+                            raise ConfigError(
+                                f"database {self.location}: migration {version} would break a "
+                                "reference between tables; nothing was changed"
+                            )
+                        self.conn.execute(f"PRAGMA user_version = {int(version)}")
+                        self.conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+                finally:
+                    if rebuilds:
+                        self.conn.execute("PRAGMA foreign_keys = ON")
         if int(self.conn.execute("PRAGMA application_id").fetchone()[0]) != APPLICATION_ID:
             with self.transaction():
                 self.conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")

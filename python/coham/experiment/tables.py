@@ -81,7 +81,10 @@ def misc_tables(store: Store) -> tuple[list[TableData], dict[str, dict[str, int]
                 cells[r["number"] - 1] = f"{tag}: {a} / {b}"
         grid.rows.append([key[0], key[1], *cells])
     totals: dict[str, dict[str, int]] = {}
-    for cond in scales.CONDITIONS:
+    # The paper's two conditions always; any other study condition rated in this database after.
+    others = [c for c in scales.STUDY_CONDITIONS if c not in scales.PAPER_CONDITIONS]
+    shown = (*scales.PAPER_CONDITIONS, *(c for c in others if any(r["condition"] == c for r in rows)))
+    for cond in shown:
         mine = [r for r in rows if r["condition"] == cond]
         score = lambda rs: sum((r["a"] or 0) + (r["b"] or 0) for r in rs)  # noqa: E731
         t = {"all": score(mine)}
@@ -97,7 +100,7 @@ def misc_tables(store: Store) -> tuple[list[TableData], dict[str, dict[str, int]
         "misc_totals",
         "MISC totals per condition (sum of A and B ratings)",
         ["condition", *keys],
-        [[f"{C[c]} ({c})", *(str(totals[c][k]) for k in keys)] for c in scales.CONDITIONS],
+        [[f"{C.get(c, c)} ({c})", *(str(totals[c][k]) for k in keys)] for c in shown],
     )
     return [grid, tot], totals
 
@@ -117,20 +120,22 @@ def _rated_table(name: str, title: str, scores: dict, metrics: tuple[str, ...], 
     t = TableData(
         name, title, [label, "subject", "R1 C1", "R1 C2", "R2 C1", "R2 C2", "best R1", "best R2"], []
     )
-    sums = {(comp, cond): 0 for comp in scales.COMPARISONS for cond in scales.CONDITIONS}
+    sums = {(comp, cond): 0 for comp in scales.COMPARISONS for cond in scales.PAPER_CONDITIONS}
     for m in metrics:
         for i, s in enumerate(subjects):
             vals = {
                 (comp, cond): scores.get((m, s, comp, cond))
                 for comp in scales.COMPARISONS
-                for cond in scales.CONDITIONS
+                for cond in scales.PAPER_CONDITIONS
             }
             for k, v in vals.items():
                 sums[k] += v or 0
             cells = ["" if v is None else str(v) for v in vals.values()]
             bests = [_best(vals[(comp, "rm")], vals[(comp, "coham")]) for comp in scales.COMPARISONS]
             t.rows.append([m if i == 0 else "", s, *cells, *bests])
-    totals = {comp: {cond: sums[(comp, cond)] for cond in scales.CONDITIONS} for comp in scales.COMPARISONS}
+    totals = {
+        comp: {cond: sums[(comp, cond)] for cond in scales.PAPER_CONDITIONS} for comp in scales.COMPARISONS
+    }
     t.footer.append(
         [
             "total",
@@ -162,6 +167,8 @@ def pbws_table(store: Store) -> tuple[TableData, dict[str, dict[str, int]]]:
     }
     for r in rows:
         cond = _chosen(_order(store, r["session_id"], r["comparison"]), r["choice"]) or "neither"
+        if cond not in counts[r["comparison"]][r["category"]]:
+            continue  # a comparison of other conditions than the paper's two: not in its table
         counts[r["comparison"]][r["category"]][cond] += 1
     t = TableData(
         "pbws",

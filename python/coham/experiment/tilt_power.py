@@ -45,6 +45,23 @@ class Assumptions:
     catch_per_subject: int = 4
 
     def check(self) -> None:
+        options = {
+            "threshold_deg": "--threshold-deg",
+            "g_effect_deg_per_g": "--g-effect-deg-per-g",
+            "sd_between_deg": "--sd-between-deg",
+            "slope_sd_deg_per_g": "--slope-sd-deg-per-g",
+            "spread_deg": "--spread-deg",
+            "lapse": "--lapse",
+            "false_alarm": "--false-alarm",
+            "tilt_rate_deg_s": "tilt_rate_deg_s",
+            "max_tilt_deg": "max_tilt_deg",
+        }
+        for name, option in options.items():
+            if not math.isfinite(getattr(self, name)):
+                raise ExperimentError(f"{option}: expected a finite number, got {getattr(self, name)}")
+        bad = [g for g in self.g_levels_g if not (math.isfinite(g) and 1.0 <= g <= 15.0)]
+        if bad:
+            raise ExperimentError(f"--g-levels: expected G-levels from 1 to 15 [G], got {bad[0]:g}")
         if len(set(self.g_levels_g)) < 2:
             raise ExperimentError(f"--g-levels: expected two or more G-levels, got {list(self.g_levels_g)}")
         if not 0 <= self.lapse <= tilt.LAPSE_MAX:

@@ -26,6 +26,8 @@ from coham.experiment.storage import ExperimentError
 from coham.experiment.tables import TableData
 from coham.io import replace_into, write_text
 
+#: The choices of ``--axis``: one axis's thresholds, or the minimum over both (the default).
+AXES: tuple[str, ...] = ("pitch", "roll", "min")
 #: The config's bound on a CAZ half-width [deg].
 HALF_WIDTH_MAX_DEG = 45.0
 
@@ -129,10 +131,15 @@ def caz_points(
     method: str | None = None,
     margin_deg: float | None = None,
     margin_frac: float | None = None,
+    axis: str = "min",
 ) -> tuple[list[float], list[float], list[str]]:
     """G-levels, half-widths [deg] and one explanatory line per G-level (see the module docs
     for the margin rule). ``method`` defaults to ``psychometric`` when present, else the first
-    method of the result."""
+    method of the result. ``axis``: ``"min"`` (the default) takes the minimum over pitch and
+    roll; ``"pitch"`` or ``"roll"`` only that axis's thresholds (a cabin that tilts about one
+    axis)."""
+    if axis not in AXES:
+        raise ExperimentError(f"--axis: expected one of {', '.join(AXES)}, got {axis!r}")
     if margin_deg is not None and margin_frac is not None:
         raise ExperimentError("--margin-deg and --margin-frac: give one of them, not both")
     if margin_deg is not None and not 0 <= margin_deg < 45:
@@ -141,7 +148,12 @@ def caz_points(
         raise ExperimentError(f"--margin-frac: expected 0 to below 1, got {margin_frac:g}")
     methods = [t["method"] for t in result["thresholds"]]
     method = method or ("psychometric" if "psychometric" in methods else methods[0])
-    rows = [t for t in result["thresholds"] if t["method"] == method]
+    rows = [t for t in result["thresholds"] if t["method"] == method and axis in ("min", t["axis"])]
+    if not rows:
+        measured = sorted({t["axis"] for t in result["thresholds"]})
+        raise ExperimentError(
+            f"--axis {axis}: no {axis} trials in the data (axes measured: {', '.join(measured) or 'none'})"
+        )
     by_g: dict[float, list[tuple[float, str]]] = {}
     for t in rows:
         if margin_deg is not None:
@@ -193,10 +205,11 @@ def caz_toml(
     method: str | None = None,
     margin_deg: float | None = None,
     margin_frac: float | None = None,
+    axis: str = "min",
 ) -> str:
     """The ``[caz]`` section as TOML the config reads as it is, with a comment header saying
     how it was made; checked by the config's own validation before it is returned."""
-    g, w, notes = caz_points(result, method, margin_deg, margin_frac)
+    g, w, notes = caz_points(result, method, margin_deg, margin_frac, axis)
     try:
         default_config("desdemona", "coham-smooth").replace(caz={"g_sim_g": g, "half_width_deg": w})
     except ConfigError as e:
@@ -212,7 +225,8 @@ def caz_toml(
         "# CAZ table from tilt-detection thresholds (coham experiment thresholds --caz-table).",
         f"# data: {source}",
         f"# method: {used}{fit}; bootstrap over subjects, {s['n_boot']} resamples, seed {s['seed']}",
-        f"# margin: {margin_text(result, margin_deg, margin_frac)}, per G-level, minimum over axes",
+        f"# margin: {margin_text(result, margin_deg, margin_frac)}, per G-level, "
+        + ("minimum over axes" if axis == "min" else f"{axis} axis only, minimum over"),
         "#   and conditions, rounded down to 0.01 deg",
         f"# made: {_dt.datetime.now(_dt.UTC).isoformat(timespec='seconds')} by coham {__version__}",
         "# per G-level: axis/condition threshold [CI] -> half-width (deg):",

@@ -25,7 +25,7 @@ import pandas as pd
 from scipy import signal
 
 from coham._core import FLAG_NAMES
-from coham.errors import InputError
+from coham.errors import ConfigError, InputError
 from coham.io import numeric_column
 from coham.metrics.onsets import HYSTERESIS_G, MIN_DURATION_S, find_onsets
 
@@ -126,6 +126,31 @@ def _row(metrics: dict[str, np.ndarray], i: int) -> dict[str, float]:
     return {k: float(v[i]) for k, v in metrics.items()}
 
 
+def check_settings(
+    caz_deg: float = 5.0,
+    onset_threshold_g: float = 1.5,
+    pad_before_s: float = 2.0,
+    pad_after_s: float = 3.0,
+    hysteresis_g: float = HYSTERESIS_G,
+) -> None:
+    """A summary's settings, each refused naming it (and its option) and what it takes:
+    ``inf`` or NaN would otherwise end deep in the onset search."""
+    checks = (
+        ("caz_deg (--caz-deg)", caz_deg, "a CAZ half-width above 0 [deg]", lambda v: v > 0),
+        ("onset_threshold_g (--onset-threshold-g)", onset_threshold_g, "a finite G level [G]", None),
+        ("pad_before_s", pad_before_s, "a time >= 0 [s]", lambda v: v >= 0),
+        ("pad_after_s", pad_after_s, "a time >= 0 [s]", lambda v: v >= 0),
+        ("hysteresis_g", hysteresis_g, "a G band >= 0 [G]", lambda v: v >= 0),
+    )
+    for name, value, want, ok in checks:
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{name}: expected {want}, got {value!r}") from None
+        if not math.isfinite(v) or (ok is not None and not ok(v)):
+            raise ConfigError(f"{name}: expected {want}, got {value!r}")
+
+
 def summarize(
     df: pd.DataFrame,
     caz_deg: float = 5.0,
@@ -167,6 +192,7 @@ def summarize(
         raise InputError(
             f"{source}: missing column(s) {', '.join(missing)}; expected the output of `coham cue`"
         )
+    check_settings(caz_deg, onset_threshold_g, pad_before_s, pad_after_s, hysteresis_g)
     if len(df) < 2:
         raise InputError(f"{source}: expected at least 2 samples, got {len(df)}")
     t, g, rate, cor, mism = (

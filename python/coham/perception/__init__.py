@@ -184,6 +184,12 @@ def perceive_file(path: str | Path, model: str = "all") -> tuple[pd.DataFrame, d
     from coham.io import read_run
 
     df, meta = read_run(path)
+    from coham.runs import MARKER, _prefixed_filters, check_finite, check_unique, split
+
+    if MARKER in df.columns or _prefixed_filters(df):  # a run: refused as `summary` refuses it
+        check_unique(Path(path), df)
+        for r in split(df, meta, path):
+            check_finite(r)
     out, info = perceive_table(df, meta, model, str(path))
     rate = 1.0 / uniform_dt_s(df["t_s"].to_numpy(float), "perception")
     if meta is not None and info["input_kind"] == "run":

@@ -549,7 +549,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     elif p.suffix == ".toml":
         if not p.exists():
             raise ConfigError(f"{p}: no such scenario file")
-        text, source = p.read_text(), str(p)
+        from coham.config import read_toml
+
+        return scenario_from_dict(read_toml(p, "scenario file"), str(p))
     else:
         raise ConfigError(
             f"scenario: expected one of {', '.join(SHIPPED)} or a .toml file, got {name_or_path!r}"

@@ -40,7 +40,6 @@ import hashlib
 import itertools
 import json
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -295,13 +294,9 @@ def _read_by_some(source: str, names: list[str], filters: list[str]) -> None:
 def load(path: str | Path) -> Spec:
     """Read and validate a sweep specification file."""
     p = Path(path)
-    try:
-        doc = tomllib.loads(p.read_text())
-    except OSError as e:
-        raise ConfigError(f"{p}: cannot read it: {e.strerror or e}") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{p}: not valid TOML: {e}") from None
-    return parse(doc, str(p), p.parent)
+    from coham.config import read_toml
+
+    return parse(read_toml(p, "sweep file"), str(p), p.parent)
 
 
 def _apply(base: CueConfig, params: dict[str, float], source: str) -> CueConfig:

@@ -266,11 +266,15 @@ macro_rules! filter_set {
             }
 
             /// Parse a name of [`FilterKind::NAMES`] or an alias of the registry (`"rm"` for
-            /// Rocket Man): the one place a filter's name is resolved.
+            /// Rocket Man), ignoring ASCII case (`"COHAM"`, `"RM"`): the one place a filter's
+            /// name is resolved.
             pub fn from_name(name: &str) -> Option<Self> {
                 Self::INFO
                     .iter()
-                    .find(|i| i.name == name || i.aliases.contains(&name))
+                    .find(|i| {
+                        i.name.eq_ignore_ascii_case(name)
+                            || i.aliases.iter().any(|a| a.eq_ignore_ascii_case(name))
+                    })
                     .map(|i| i.kind)
             }
 
@@ -386,7 +390,7 @@ filter_set! {
         label: "COHAM-smooth",
         prefix: "smooth",
         sections: [coham_smooth],
-        conditions: [],
+        conditions: ["smooth"],
         paper: false,
         guaranteed: true,
         doc: "COHAM with a smooth lookup and drive-aware shaping that keeps the cabin inside the CAZ.",
@@ -399,7 +403,7 @@ filter_set! {
         // Its own section, and coham-smooth's: it builds coham-smooth (its fallback and start)
         // and takes the tube guard's margin and lead threshold from it.
         sections: [predictive, coham_smooth],
-        conditions: [],
+        conditions: ["predictive"],
         paper: false,
         guaranteed: true,
         doc: "Receding-horizon optimisation of the cabin path on a forecast of the true angle.",
@@ -417,6 +421,22 @@ mod tests {
             assert_eq!(FilterKind::from_name(k.name()), Some(*k));
         }
         assert_eq!(FilterKind::from_name("rm"), Some(FilterKind::RocketMan));
+        assert_eq!(FilterKind::from_name("RM"), Some(FilterKind::RocketMan));
+        assert_eq!(
+            FilterKind::from_name("COHAM-Smooth"),
+            Some(FilterKind::CohamSmooth)
+        );
+        assert_eq!(
+            FilterKind::from_name("Predictive"),
+            Some(FilterKind::Predictive)
+        );
+        for info in FilterKind::INFO {
+            assert!(
+                !info.conditions.is_empty(),
+                "{} has no study condition",
+                info.name
+            );
+        }
         assert_eq!(FilterKind::from_name("washout"), None);
     }
 
