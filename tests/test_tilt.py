@@ -321,7 +321,7 @@ def test_a_version_2_database_migrates_keeping_its_data(tmp_path):
 # -- the protocol -----------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("platform", ["desdemona", "nastar"])
+@pytest.mark.parametrize("platform", ["desdemona", "NASTAR"])  # presets in any case (issue 24)
 def test_protocol_command_files_stay_within_the_platform_limits(tmp_path, platform):
     r = runner.invoke(
         app,
@@ -341,7 +341,7 @@ def test_protocol_command_files_stay_within_the_platform_limits(tmp_path, platfo
     assert len(files) == len(trials)
     for f in files:
         df, meta = read_run(f)
-        assert meta["filter"] == "tilt-protocol" and meta["platform"]["name"] == platform
+        assert meta["filter"] == "tilt-protocol" and meta["platform"]["name"] == platform.lower()
         t = df["t_s"].to_numpy()
         for col in ("theta_cabin_deg", "roll_cabin_deg"):
             rate = np.gradient(df[col].to_numpy(), t)

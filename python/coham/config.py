@@ -302,7 +302,10 @@ def _lay_over(d: dict[str, Any], overrides: dict[str, Any], source: str) -> None
     unknown section or one that is not a table, naming ``source``."""
     for section, values in overrides.items():
         if section == "filter":
-            d["filter"] = canonical(values) if isinstance(values, str) else values
+            try:
+                d["filter"] = canonical(values) if isinstance(values, str) else values
+            except ConfigError as e:
+                raise ConfigError(f"{source}: {e}") from None
             continue
         if section not in d:
             known = ", ".join(SECTIONS)

@@ -150,10 +150,11 @@ def score_cmd(
     the acausal optimum. Exit status 1 when a guarantee of coham-smooth or predictive fails."""
     import pandas as pd
 
-    from coham.config import load_config
+    from coham.config import canonical_platform, load_config
     from coham.corpus.score import find_logs, score_log
 
     try:
+        platform = canonical_platform(platform, "--platform")  # any case: NASTAR is nastar
         if conditioning not in ("on", "auto", "off"):
             raise InputError(f"--conditioning: expected on, auto or off, got {conditioning!r}")
         overrides: dict[str, Any] = {"conditioning": {"mode": conditioning}}

@@ -236,9 +236,11 @@ def predicted_msi(
     session's rounds in its own order of conditions (coham.experiment.predicted)."""
     from rich.table import Table
 
+    from coham.config import canonical_platform
     from coham.experiment.predicted import predicted_vs_measured
     from coham.metrics import json_safe
 
+    platform = canonical_platform(platform, "--platform")  # any case: NASTAR is nastar
     with _open(db, dataset) as s, console.status(f"flying {scenario} and predicting every session"):
         r = predicted_vs_measured(s, scenario, platform)
     if as_json:
@@ -520,11 +522,14 @@ def tilt_protocol(
     seed: Annotated[int, typer.Option("--seed", help="Seed of the trial order.")] = 0,
 ) -> None:
     """Randomised, counterbalanced tilt-detection trials and each trial's platform motion."""
-    from coham.config import PLATFORMS
+    from coham.config import canonical_platform
+    from coham.errors import ConfigError
     from coham.experiment.tilt_protocol import make_trials, write_protocol
 
-    if platform not in PLATFORMS:
-        raise ExperimentError(f"--platform: expected one of {', '.join(PLATFORMS)}, got {platform!r}")
+    try:
+        platform = canonical_platform(platform, "--platform")  # any case: NASTAR is nastar
+    except ConfigError as e:
+        raise ExperimentError(str(e)) from None
     if fmt not in ("parquet", "csv"):
         raise ExperimentError(f"--format: expected parquet or csv, got {fmt!r}")
     if not 1 <= rate_hz <= 1000:

@@ -99,6 +99,9 @@ def simulate(
     (flown time over the wall time of flying and cueing). The same seed gives the same run,
     sample for sample.
     """
+    from coham.config import canonical_platform
+
+    platform = canonical_platform(platform)  # any case (NASTAR), recorded as its canonical name
     names = tuple(known(f) or f for f in filters)  # the core resolves aliases (rm)
     unknown = [f for f in names if f not in PREFIXES]
     if unknown or not names or len(set(names)) != len(names):
