@@ -15,11 +15,51 @@ pub struct Resolved {
     pub platform: &'static str,
 }
 
+/// Edit distance between two names (for "did you mean").
+fn distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (row[j] + 1).min(cur + 1).min(prev + usize::from(ca != *cb));
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+/// `" (did you mean x?)"` naming the candidate closest to `name` when it is close (at most a
+/// third of its length edited), else `""`; as `coham cue`'s messages suggest one.
+fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    let name = name.to_ascii_lowercase();
+    candidates
+        .into_iter()
+        .map(|c| (distance(&name, c), c))
+        .filter(|(d, c)| *d <= c.len().max(3) / 3)
+        .min()
+        .map_or_else(String::new, |(_, c)| format!(" (did you mean {c}?)"))
+}
+
+/// The field names of section `section` (for a suggestion).
+fn section_fields(section: &str) -> Vec<&'static str> {
+    let mut out = Vec::new();
+    config::fields(|f| match f {
+        Field::Number(n) if n.section == section => out.push(n.name),
+        Field::Choice(c) if c.section == section => out.push(c.name),
+        _ => {}
+    });
+    out
+}
+
 fn preset_name(name: &str) -> Result<&'static str, String> {
     // Any case (`Desdemona`, `NASTAR`), as `coham cue` takes it; the canonical name is kept.
     PlatformConfig::preset_name(name).ok_or_else(|| {
         format!(
-            "unknown platform preset {name:?}; expected one of {}",
+            "unknown platform preset {name:?}{}; expected one of {}",
+            did_you_mean(name, PlatformConfig::PRESETS),
             PlatformConfig::PRESETS.join(", ")
         )
     })
@@ -27,8 +67,12 @@ fn preset_name(name: &str) -> Result<&'static str, String> {
 
 fn filter_kind(name: &str) -> Result<FilterKind, String> {
     FilterKind::from_name(name).ok_or_else(|| {
+        let names = FilterKind::INFO
+            .iter()
+            .flat_map(|i| core::iter::once(i.name).chain(i.aliases.iter().copied()));
         format!(
-            "unknown filter {name:?}; expected one of {}",
+            "unknown filter {name:?}{}; expected one of {}",
+            did_you_mean(name, names),
             FilterKind::accepted()
         )
     })
@@ -160,7 +204,10 @@ pub fn resolve(
                         "{source}: {dotted}: wrong type: expected {want}, got {} {v}",
                         v.type_str()
                     ),
-                    None => format!("{source}: unknown field {dotted}"),
+                    None => format!(
+                        "{source}: unknown field {dotted}{}",
+                        did_you_mean(name, section_fields(key))
+                    ),
                 },
                 config::ByNameError::BadValue => {
                     format!("{source}: {dotted}: not one of its options ({v})")
@@ -277,6 +324,15 @@ mod tests {
     fn errors_name_the_field() {
         let e = resolve(Some(("[platform]\nradius = 3\n", "f.toml")), None, None).unwrap_err();
         assert!(e.contains("unknown field platform.radius"), "{e}");
+        let e = resolve(Some(("[platform]\narm_radius = 3\n", "f.toml")), None, None).unwrap_err();
+        assert!(
+            e.contains("unknown field platform.arm_radius (did you mean arm_radius_m?)"),
+            "{e}"
+        );
+        let e = resolve(None, Some("desdemonaa"), Some("coham")).unwrap_err();
+        assert!(e.contains("(did you mean desdemona?)"), "{e}");
+        let e = resolve(None, None, Some("cohm")).unwrap_err();
+        assert!(e.contains("(did you mean coham?)"), "{e}");
         let e = resolve(
             Some(("[platform]\narm_radius_m = \"x\"\n", "f.toml")),
             None,

@@ -53,6 +53,13 @@ def _chosen(order: list[str], choice: str) -> str | None:
     return None
 
 
+def _condition_label(condition: str) -> str:
+    """The paper's label (C1, C2), else the label of the filter the condition names."""
+    from coham.filters import CONDITION_FILTER, info
+
+    return C.get(condition) or info(CONDITION_FILTER[condition]).label
+
+
 def misc_tables(store: Store) -> tuple[list[TableData], dict[str, dict[str, int]]]:
     rows = store.query(
         "SELECT j.code subject, s.day, r.number, r.condition, r.comparison, r.flown, "
@@ -100,7 +107,7 @@ def misc_tables(store: Store) -> tuple[list[TableData], dict[str, dict[str, int]
         "misc_totals",
         "MISC totals per condition (sum of A and B ratings)",
         ["condition", *keys],
-        [[f"{C.get(c, c)} ({c})", *(str(totals[c][k]) for k in keys)] for c in shown],
+        [[f"{_condition_label(c)} ({c})", *(str(totals[c][k]) for k in keys)] for c in shown],
     )
     return [grid, tot], totals
 
