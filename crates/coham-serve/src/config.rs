@@ -15,23 +15,64 @@ pub struct Resolved {
     pub platform: &'static str,
 }
 
+/// Edit distance between two names (for "did you mean").
+fn distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (row[j] + 1).min(cur + 1).min(prev + usize::from(ca != *cb));
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+/// `" (did you mean x?)"` naming the candidate closest to `name` when it is close (at most a
+/// third of its length edited), else `""`; as `coham cue`'s messages suggest one.
+fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    let name = name.to_ascii_lowercase();
+    candidates
+        .into_iter()
+        .map(|c| (distance(&name, c), c))
+        .filter(|(d, c)| *d <= c.len().max(3) / 3)
+        .min()
+        .map_or_else(String::new, |(_, c)| format!(" (did you mean {c}?)"))
+}
+
+/// The field names of section `section` (for a suggestion).
+fn section_fields(section: &str) -> Vec<&'static str> {
+    let mut out = Vec::new();
+    config::fields(|f| match f {
+        Field::Number(n) if n.section == section => out.push(n.name),
+        Field::Choice(c) if c.section == section => out.push(c.name),
+        _ => {}
+    });
+    out
+}
+
 fn preset_name(name: &str) -> Result<&'static str, String> {
-    PlatformConfig::PRESETS
-        .iter()
-        .copied()
-        .find(|p| *p == name)
-        .ok_or_else(|| {
-            format!(
-                "unknown platform preset {name:?}; expected one of {}",
-                PlatformConfig::PRESETS.join(", ")
-            )
-        })
+    // Any case (`Desdemona`, `NASTAR`), as `coham cue` takes it; the canonical name is kept.
+    PlatformConfig::preset_name(name).ok_or_else(|| {
+        format!(
+            "unknown platform preset {name:?}{}; expected one of {}",
+            did_you_mean(name, PlatformConfig::PRESETS),
+            PlatformConfig::PRESETS.join(", ")
+        )
+    })
 }
 
 fn filter_kind(name: &str) -> Result<FilterKind, String> {
     FilterKind::from_name(name).ok_or_else(|| {
+        let names = FilterKind::INFO
+            .iter()
+            .flat_map(|i| core::iter::once(i.name).chain(i.aliases.iter().copied()));
         format!(
-            "unknown filter {name:?}; expected one of {}",
+            "unknown filter {name:?}{}; expected one of {}",
+            did_you_mean(name, names),
             FilterKind::accepted()
         )
     })
@@ -50,6 +91,24 @@ fn numbers(v: &toml::Value, field: &str) -> Result<Vec<f64>, String> {
         toml::Value::Array(a) => a.iter().map(|x| number(x, field)).collect(),
         other => Err(format!("{field}: expected a list of numbers, got {other}")),
     }
+}
+
+/// What a dotted name outside a table is, for a value of the wrong type: `Some("a number")` for
+/// a number field, `Some("one of OPTIONS")` for a choice field, `None` for no field.
+fn expected_of(dotted: &str) -> Option<String> {
+    let mut out = None;
+    config::fields(|f| match f {
+        Field::Number(n) if format!("{}.{}", n.section, n.name) == dotted => {
+            out = Some(format!("a number [{}]", n.unit));
+        }
+        Field::Choice(c)
+            if !c.section.is_empty() && format!("{}.{}", c.section, c.name) == dotted =>
+        {
+            out = Some(format!("one of {}", c.options.join(", ")));
+        }
+        _ => {}
+    });
+    out
 }
 
 /// The table fields: section -> (x list name, y list name).
@@ -116,8 +175,18 @@ pub fn resolve(
                 ));
             }
             let (x, y) = (get(x_name)?, get(y_name)?);
+            if x.len() != y.len() {
+                return Err(format!(
+                    "{source}: [{sec}]: {x_name} and {y_name} differ in length ({x_name} has {}, {y_name} has {}); expected one {y_name} value per {x_name} value",
+                    x.len(),
+                    y.len()
+                ));
+            }
             config::by_name(&mut config, sec, Access::SetTable(&x, &y)).map_err(|_| {
-                format!("{source}: [{sec}]: expected 2-16 points with x rising strictly and equal lengths")
+                format!(
+                    "{source}: [{sec}]: expected 2-16 points with {x_name} rising strictly (got {} points)",
+                    x.len()
+                )
             })?;
             continue;
         }
@@ -128,7 +197,18 @@ pub fn resolve(
                 other => Access::SetNumber(number(other, &format!("{source}: {dotted}"))?),
             };
             config::by_name(&mut config, &dotted, access).map_err(|e| match e {
-                config::ByNameError::UnknownField => format!("{source}: unknown field {dotted}"),
+                config::ByNameError::UnknownField => match expected_of(&dotted) {
+                    // The field exists, but the value is of another type (a string for a
+                    // number, a number for a choice).
+                    Some(want) => format!(
+                        "{source}: {dotted}: wrong type: expected {want}, got {} {v}",
+                        v.type_str()
+                    ),
+                    None => format!(
+                        "{source}: unknown field {dotted}{}",
+                        did_you_mean(name, section_fields(key))
+                    ),
+                },
                 config::ByNameError::BadValue => {
                     format!("{source}: {dotted}: not one of its options ({v})")
                 }
@@ -226,9 +306,33 @@ mod tests {
     }
 
     #[test]
+    fn presets_and_filters_in_any_case() {
+        let r = resolve(
+            Some(("preset = \"NASTAR\"\nfilter = \"COHAM-Smooth\"\n", "f.toml")),
+            None,
+            None,
+        )
+        .unwrap();
+        assert_eq!(r.platform, "nastar");
+        assert_eq!(r.config.filter, FilterKind::CohamSmooth);
+        let r = resolve(None, Some("Desdemona"), Some("RM")).unwrap();
+        assert_eq!(r.platform, "desdemona");
+        assert_eq!(r.config.filter, FilterKind::RocketMan);
+    }
+
+    #[test]
     fn errors_name_the_field() {
         let e = resolve(Some(("[platform]\nradius = 3\n", "f.toml")), None, None).unwrap_err();
         assert!(e.contains("unknown field platform.radius"), "{e}");
+        let e = resolve(Some(("[platform]\narm_radius = 3\n", "f.toml")), None, None).unwrap_err();
+        assert!(
+            e.contains("unknown field platform.arm_radius (did you mean arm_radius_m?)"),
+            "{e}"
+        );
+        let e = resolve(None, Some("desdemonaa"), Some("coham")).unwrap_err();
+        assert!(e.contains("(did you mean desdemona?)"), "{e}");
+        let e = resolve(None, None, Some("cohm")).unwrap_err();
+        assert!(e.contains("(did you mean coham?)"), "{e}");
         let e = resolve(
             Some(("[platform]\narm_radius_m = \"x\"\n", "f.toml")),
             None,
@@ -236,6 +340,23 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.contains("platform.arm_radius_m"), "{e}");
+        assert!(e.contains("wrong type: expected a number"), "{e}");
+        assert!(!e.contains("unknown field"), "{e}");
+        let e = resolve(Some(("[platform]\ntilt_axis = 3\n", "f.toml")), None, None).unwrap_err();
+        assert!(
+            e.contains("platform.tilt_axis: wrong type: expected one of pitch, roll"),
+            "{e}"
+        );
+        let e = resolve(
+            Some((
+                "[caz]\ng_sim_g = [1.0, 3.0]\nhalf_width_deg = [5.0, 5.0, 4.0]\n",
+                "f.toml",
+            )),
+            None,
+            None,
+        )
+        .unwrap_err();
+        assert!(e.contains("g_sim_g has 2, half_width_deg has 3"), "{e}");
         let e = resolve(None, Some("centrifuge_x"), None).unwrap_err();
         assert!(e.contains("desdemona, nastar"), "{e}");
         let e = resolve(
