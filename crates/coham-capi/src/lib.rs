@@ -123,30 +123,11 @@ fn fail(result: CohamResult, msg: String) -> CohamResult {
     result
 }
 
-/// Edit distance between two names (for "did you mean").
-fn distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut prev = row[0];
-        row[0] = i + 1;
-        for (j, cb) in b.iter().enumerate() {
-            let cur = row[j + 1];
-            row[j + 1] = (row[j] + 1).min(cur + 1).min(prev + usize::from(ca != *cb));
-            prev = cur;
-        }
-    }
-    row[b.len()]
-}
-
 /// `" (did you mean `x`?)"` for the name of `candidates` closest to `name`, if one is close
 /// (at most a third of its length edited), else `""`.
 fn did_you_mean<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> String {
-    candidates
-        .map(|c| (distance(name, c), c))
-        .filter(|(d, c)| *d <= c.len().max(3) / 3)
-        .min()
-        .map_or_else(String::new, |(_, c)| format!(" (did you mean `{c}`?)"))
+    coham_core::config::closest_name(name, candidates)
+        .map_or_else(String::new, |c| format!(" (did you mean `{c}`?)"))
 }
 
 /// What a setter was asked to do, for its error.

@@ -236,6 +236,53 @@ impl fmt::Display for ConfigError {
     }
 }
 
+/// The longest name [`closest_name`] compares (bytes); longer names are never suggested.
+const NAME_MAX: usize = 64;
+
+/// Levenshtein distance between two names of at most 64 bytes (`usize::MAX` for a longer one),
+/// without allocating.
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() > NAME_MAX || b.len() > NAME_MAX {
+        return usize::MAX;
+    }
+    let mut row = [0usize; NAME_MAX + 1];
+    for (j, r) in row.iter_mut().enumerate().take(b.len() + 1) {
+        *r = j;
+    }
+    for (i, &ca) in a.iter().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (row[j] + 1).min(cur + 1).min(prev + usize::from(ca != cb));
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+/// The candidate closest to `name` (ASCII case ignored), if it is close: at most a third of its
+/// length edited. What "did you mean" suggests in the C ABI's and the live server's messages
+/// (Python's use `difflib`).
+pub fn closest_name<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
+    let mut lower = [0u8; NAME_MAX];
+    let n = name.len().min(NAME_MAX);
+    for (l, c) in lower.iter_mut().zip(name.bytes()) {
+        *l = c.to_ascii_lowercase();
+    }
+    let name = core::str::from_utf8(&lower[..n]).unwrap_or(name);
+    candidates
+        .into_iter()
+        .map(|c| (edit_distance(name, c), c))
+        .filter(|(d, c)| *d <= c.len().max(3) / 3)
+        .min()
+        .map(|(_, c)| c)
+}
+
 /// What [`by_name`] does with the field it finds.
 #[derive(Clone, Copy, Debug)]
 pub enum Access<'a> {
@@ -385,6 +432,16 @@ mod tests {
             format!("{}", table("g_scale").unwrap()),
             "2-16 finite points, x rising strictly (finite slopes); nz_g -1000 to 1000 G; g_sim_g 1 to 20 G"
         );
+    }
+
+    #[test]
+    fn the_closest_name_is_suggested_only_when_close() {
+        assert_eq!(edit_distance("arm_radius", "arm_radius_m"), 2);
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        let names = ["arm_radius_m", "head_offset_m", "tilt_min_deg"];
+        assert_eq!(closest_name("ARM_RADIUS", names), Some("arm_radius_m"));
+        assert_eq!(closest_name("yaw", names), None);
+        assert_eq!(edit_distance(&"x".repeat(65), "x"), usize::MAX);
     }
 
     #[test]

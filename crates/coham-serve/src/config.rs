@@ -15,32 +15,11 @@ pub struct Resolved {
     pub platform: &'static str,
 }
 
-/// Edit distance between two names (for "did you mean").
-fn distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut prev = row[0];
-        row[0] = i + 1;
-        for (j, cb) in b.iter().enumerate() {
-            let cur = row[j + 1];
-            row[j + 1] = (row[j] + 1).min(cur + 1).min(prev + usize::from(ca != *cb));
-            prev = cur;
-        }
-    }
-    row[b.len()]
-}
-
 /// `" (did you mean x?)"` naming the candidate closest to `name` when it is close (at most a
 /// third of its length edited), else `""`; as `coham cue`'s messages suggest one.
 fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
-    let name = name.to_ascii_lowercase();
-    candidates
-        .into_iter()
-        .map(|c| (distance(&name, c), c))
-        .filter(|(d, c)| *d <= c.len().max(3) / 3)
-        .min()
-        .map_or_else(String::new, |(_, c)| format!(" (did you mean {c}?)"))
+    coham_core::config::closest_name(name, candidates)
+        .map_or_else(String::new, |c| format!(" (did you mean {c}?)"))
 }
 
 /// The field names of section `section` (for a suggestion).
