@@ -113,7 +113,10 @@ def test_summary_and_compare_print_markdown_csv_and_json(every):
     )
     assert any(r.startswith("| input | raw |") for r in rows)
     csv_out = runner.invoke(app, ["compare", *runs, "--format", "csv"])
-    assert csv_out.exit_code == 0 and "\nmeasure,rocketman (ref),coham," in csv_out.output
+    assert csv_out.exit_code == 0 and "\nmeasure,rocketman (ref),coham,coham ratio," in csv_out.output
+    rate = next(line for line in csv_out.output.splitlines() if line.startswith("peak cabin rate"))
+    cells = rate.split(",")
+    assert all(c == "" or float(c) >= 0 for c in cells[1:]), rate  # numbers only, ratios apart
     js = runner.invoke(app, ["summary", runs[0], "--format", "json"])
     assert js.exit_code == 0 and "peak_cabin_rate_deg_s" in json.loads(js.output)
     one = runner.invoke(app, ["summary", runs[0], "--format", "csv"])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import sys
 from importlib import resources
 from pathlib import Path
@@ -537,12 +538,21 @@ def _emit(table: Table, fmt: str) -> None:
         ]
         echo("\n".join(lines))
     else:
+        # A cell "value (ratio)" becomes two columns, "<run>" and "<run> ratio": numbers only.
+        pair = re.compile(r"^(-?[\d.]+) \((-?[\d.]+)\)$")
+        split = [any(pair.match(r[j]) for r in rows) for j in range(len(head))]
+        head_out, rows_out = [], [[] for _ in rows]
+        for j, h in enumerate(head):
+            head_out += [h, f"{h} ratio"] if split[j] else [h]
+            for r, out in zip(rows, rows_out, strict=True):
+                m = pair.match(r[j]) if split[j] else None
+                out += [m[1], m[2]] if m else ([r[j], ""] if split[j] else [r[j]])
         buf = _io.StringIO()
         if title:
             buf.write(f"# {title}\n")
         w = _csv.writer(buf, lineterminator="\n")
-        w.writerow(head)
-        w.writerows(rows)
+        w.writerow(head_out)
+        w.writerows(rows_out)
         echo(buf.getvalue())
 
 
