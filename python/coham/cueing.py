@@ -55,6 +55,31 @@ def resolve_config(
     return cfg.with_filter(filter) if filter is not None else cfg
 
 
+def _checked(
+    log: Any,
+    source: str,
+    columns: Mapping[str, str] | None,
+    nz_units: str | None,
+    gaps: str,
+    nz_prefilter_hz: float | None,
+    resample_hz: float | None,
+) -> CheckedLog:
+    """The log checked as :func:`coham.logs.prepare_log` checks it (a file's path read as the
+    command line reads it, and named in errors), for :func:`cue`, :func:`cue_chunks` and
+    :func:`cue_batch` alike."""
+    if isinstance(log, str | os.PathLike) and source == "log":
+        source = str(log)
+    return prepare_log(
+        as_frame(log),
+        source=source,
+        columns=columns,
+        nz_units=nz_units,
+        gaps=gaps,
+        nz_prefilter_hz=nz_prefilter_hz,
+        resample_hz=resample_hz,
+    )
+
+
 def cue(
     log: pd.DataFrame | Mapping[str, Any] | str | os.PathLike,
     filter: str | None = None,
@@ -124,17 +149,7 @@ def cue(
     >>> round(float(out["theta_cabin_deg"].iloc[-1]), 2), round(float(out["theta_true_deg"].iloc[-1]), 2)
     (49.42, 44.42)
     """
-    if isinstance(log, str | os.PathLike) and source == "log":
-        source = str(log)
-    p = prepare_log(
-        as_frame(log),
-        source=source,
-        columns=columns,
-        nz_units=nz_units,
-        gaps=gaps,
-        nz_prefilter_hz=nz_prefilter_hz,
-        resample_hz=resample_hz,
-    )
+    p = _checked(log, source, columns, nz_units, gaps, nz_prefilter_hz, resample_hz)
     cfg = resolve_config(filter, platform, config)
     try:
         cols = _core.cue_columns(cfg.core_dict(), p.dt_s, p.nz_g, p.stick_pitch_lbf)
@@ -188,15 +203,7 @@ def cue_chunks(
     """
     if not (isinstance(chunk_rows, int) and chunk_rows >= 1):
         raise ConfigError(f"chunk_rows: expected a positive integer, got {chunk_rows!r}")
-    p = prepare_log(
-        as_frame(log),
-        source=source,
-        columns=columns,
-        nz_units=nz_units,
-        gaps=gaps,
-        nz_prefilter_hz=nz_prefilter_hz,
-        resample_hz=resample_hz,
-    )
+    p = _checked(log, source, columns, nz_units, gaps, nz_prefilter_hz, resample_hz)
     cfg = resolve_config(filter, platform, config)
     try:
         core = _core.Cueing(cfg.core_dict(), p.dt_s, float(p.nz_g[0]), float(p.stick_pitch_lbf[0]))
@@ -298,15 +305,7 @@ def cue_batch(
         raise ConfigError("configs: expected a non-empty sequence of configurations")
     if isinstance(columns, str):
         raise ConfigError(f"columns: expected a sequence of column names, got the string {columns!r}")
-    p = prepare_log(
-        as_frame(log),
-        source=source,
-        columns=log_columns,
-        nz_units=nz_units,
-        gaps=gaps,
-        nz_prefilter_hz=nz_prefilter_hz,
-        resample_hz=resample_hz,
-    )
+    p = _checked(log, source, log_columns, nz_units, gaps, nz_prefilter_hz, resample_hz)
     resolved = []
     for i, c in enumerate(configs):
         try:

@@ -629,22 +629,17 @@ pub unsafe extern "C" fn coham_cue_step_at(
             Ok(i) => i,
             Err(r) => return r,
         };
-        let v = inner.time.check(&mut inner.time_state, t_s, 1);
-        let input = if v.fault {
-            CueInput {
-                nz_g: f64::NAN,
-                stick_pitch_lbf: f64::NAN,
-            }
-        } else {
-            CueInput {
-                nz_g,
-                stick_pitch_lbf,
-            }
+        let input = CueInput {
+            nz_g,
+            stick_pitch_lbf,
         };
-        let mut o = inner.cue.step(&mut inner.state, input);
-        if v.fault {
-            o.flags |= flags::TIME_FAULT;
-        }
+        let o = inner.cue.step_stamped(
+            &mut inner.state,
+            &inner.time,
+            &mut inner.time_state,
+            Some(t_s),
+            input,
+        );
         // SAFETY: checked non-NULL; the caller guarantees validity for writes.
         unsafe { out.write(o) };
         CohamResult::CohamOk
@@ -674,13 +669,16 @@ pub unsafe extern "C" fn coham_cue_step(
             Ok(i) => i,
             Err(r) => return r,
         };
-        inner.time_state = TimeCheckState::default();
-        let o = inner.cue.step(
+        let input = CueInput {
+            nz_g,
+            stick_pitch_lbf,
+        };
+        let o = inner.cue.step_stamped(
             &mut inner.state,
-            CueInput {
-                nz_g,
-                stick_pitch_lbf,
-            },
+            &inner.time,
+            &mut inner.time_state,
+            None,
+            input,
         );
         // SAFETY: checked non-NULL; the caller guarantees validity for writes.
         unsafe { out.write(o) };

@@ -30,6 +30,7 @@ use crate::kinematics as kin;
 use crate::limiter::{Limiter, LimiterState};
 use crate::platform::TiltAxis;
 use crate::table::Table;
+use crate::timecheck::{TimeCheck, TimeCheckState};
 use crate::{gscale, stick};
 
 /// Shortest accepted sample time [s] (100 kHz): below it the per-sample differences lose their
@@ -264,6 +265,41 @@ impl Cue {
     pub fn step(&self, st: &mut CueState, input: CueInput) -> CueOutput {
         let arm = self.arm_step(st, input);
         self.cabin_step::<true>(st, &arm)
+    }
+
+    /// One sample with the host's time stamp `t_s` checked by `time` (what the C ABI's
+    /// `coham_cue_step_at` and Python's `Cueing.step(..., t_s=...)` run): a stamp that does not
+    /// advance by the sample time is a time fault, handled as a bad input (held, then the ramp
+    /// to the safe state) and flagged [`flags::TIME_FAULT`]. Without a stamp (`None`) nothing
+    /// is checked and the check's reference is forgotten (the next stamp only sets it).
+    pub fn step_stamped(
+        &self,
+        st: &mut CueState,
+        time: &TimeCheck,
+        time_state: &mut TimeCheckState,
+        t_s: Option<f64>,
+        input: CueInput,
+    ) -> CueOutput {
+        let fault = match t_s {
+            Some(t) => time.check(time_state, t, 1).fault,
+            None => {
+                *time_state = TimeCheckState::default();
+                false
+            }
+        };
+        let input = if fault {
+            CueInput {
+                nz_g: f64::NAN,
+                stick_pitch_lbf: f64::NAN,
+            }
+        } else {
+            input
+        };
+        let mut o = self.step(st, input);
+        if fault {
+            o.flags |= flags::TIME_FAULT;
+        }
+        o
     }
 
     /// The arm's half of a sample: the input screened and conditioned, Calc Gact, the yaw

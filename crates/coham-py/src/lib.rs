@@ -660,28 +660,17 @@ impl Cueing {
         stick_pitch_lbf: f64,
         t_s: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let fault = match t_s {
-            Some(t) => self.time.check(&mut self.time_state, t, 1).fault,
-            None => {
-                self.time_state = Default::default(); // not checked: nothing to carry on
-                false
-            }
+        let input = CueInput {
+            nz_g,
+            stick_pitch_lbf,
         };
-        let input = if fault {
-            CueInput {
-                nz_g: f64::NAN,
-                stick_pitch_lbf: f64::NAN,
-            }
-        } else {
-            CueInput {
-                nz_g,
-                stick_pitch_lbf,
-            }
-        };
-        let mut o = self.cue.step(&mut self.state, input);
-        if fault {
-            o.flags |= flags::TIME_FAULT;
-        }
+        let o = self.cue.step_stamped(
+            &mut self.state,
+            &self.time,
+            &mut self.time_state,
+            t_s,
+            input,
+        );
         let d = PyDict::new(py);
         for c in columns_of(self.cue.filter()) {
             d.set_item(c.name, (c.get)(&o) * c.scale)?;
