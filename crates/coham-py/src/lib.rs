@@ -455,43 +455,69 @@ fn cue_columns<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let cue = build(config, dt_s)?;
     let (nz, stick) = log_inputs(&nz_g, &stick_pitch_lbf)?;
-    let n = nz.len();
-    let cols: Vec<(usize, &coham_core::Column)> = COLUMNS
+    let cols = produced(&cue);
+    let (data, fl) = py.detach(|| {
+        let Some((&nz_0, &stick_0)) = nz.first().zip(stick.first()) else {
+            return (cols.iter().map(|_| Vec::new()).collect(), Vec::new());
+        };
+        let (nz_0, stick_0) = trim.unwrap_or((nz_0, stick_0));
+        let mut st = CueState::trimmed(
+            &cue,
+            CueInput {
+                nz_g: nz_0,
+                stick_pitch_lbf: stick_0,
+            },
+        );
+        run_block(&cue, &mut st, nz, stick, &cols)
+    });
+    columns_dict(py, data, fl, &cols)
+}
+
+/// The output columns `cue`'s filter produces, with their index in [`CueOutput::values`].
+fn produced(cue: &Cue) -> Vec<(usize, &'static coham_core::Column)> {
+    COLUMNS
         .iter()
         .enumerate()
         .filter(|(_, c)| c.produced_by(cue.filter()))
-        .collect();
-    let (data, fl) = py.detach(|| {
-        let mut data: Vec<Vec<f64>> = cols.iter().map(|_| Vec::with_capacity(n)).collect();
-        let mut fl = Vec::with_capacity(n);
-        if n > 0 {
-            let (nz_0, stick_0) = trim.unwrap_or((nz[0], stick[0]));
-            let mut st = CueState::trimmed(
-                &cue,
-                CueInput {
-                    nz_g: nz_0,
-                    stick_pitch_lbf: stick_0,
-                },
-            );
-            for (&nz_g, &stick_pitch_lbf) in nz.iter().zip(stick) {
-                let o = cue.step(
-                    &mut st,
-                    CueInput {
-                        nz_g,
-                        stick_pitch_lbf,
-                    },
-                );
-                let v = o.values();
-                for (d, &(j, c)) in data.iter_mut().zip(&cols) {
-                    d.push(v[j] * c.scale);
-                }
-                fl.push(o.flags);
-            }
+        .collect()
+}
+
+/// Step `cue` over the samples from `st`: each of `cols` in edge units, and the status bits.
+fn run_block(
+    cue: &Cue,
+    st: &mut CueState,
+    nz: &[f64],
+    stick: &[f64],
+    cols: &[(usize, &coham_core::Column)],
+) -> (Vec<Vec<f64>>, Vec<u32>) {
+    let mut data: Vec<Vec<f64>> = cols.iter().map(|_| Vec::with_capacity(nz.len())).collect();
+    let mut fl = Vec::with_capacity(nz.len());
+    for (&nz_g, &stick_pitch_lbf) in nz.iter().zip(stick) {
+        let o = cue.step(
+            st,
+            CueInput {
+                nz_g,
+                stick_pitch_lbf,
+            },
+        );
+        let v = o.values();
+        for (d, &(j, c)) in data.iter_mut().zip(cols) {
+            d.push(v[j] * c.scale);
         }
-        (data, fl)
-    });
+        fl.push(o.flags);
+    }
+    (data, fl)
+}
+
+/// The columns of [`run_block`] as a dict of arrays by column name, with `status_flags`.
+fn columns_dict<'py>(
+    py: Python<'py>,
+    data: Vec<Vec<f64>>,
+    fl: Vec<u32>,
+    cols: &[(usize, &coham_core::Column)],
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (v, (_, c)) in data.into_iter().zip(&cols) {
+    for (v, (_, c)) in data.into_iter().zip(cols) {
         d.set_item(c.name, v.into_pyarray(py))?;
     }
     d.set_item(columns::STATUS_COLUMN, fl.into_pyarray(py))?;
@@ -690,39 +716,11 @@ impl Cueing {
         stick_pitch_lbf: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let (nz, stick) = log_inputs(&nz_g, &stick_pitch_lbf)?;
-        let n = nz.len();
-        let cols: Vec<(usize, &coham_core::Column)> = COLUMNS
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| c.produced_by(self.cue.filter()))
-            .collect();
+        let cols = produced(&self.cue);
         self.time_state = Default::default(); // no stamps: not checked
         let (cue, st) = (&self.cue, &mut self.state);
-        let (data, fl) = py.detach(|| {
-            let mut data: Vec<Vec<f64>> = cols.iter().map(|_| Vec::with_capacity(n)).collect();
-            let mut fl = Vec::with_capacity(n);
-            for (&nz_g, &stick_pitch_lbf) in nz.iter().zip(stick) {
-                let o = cue.step(
-                    st,
-                    CueInput {
-                        nz_g,
-                        stick_pitch_lbf,
-                    },
-                );
-                let v = o.values();
-                for (d, &(j, c)) in data.iter_mut().zip(&cols) {
-                    d.push(v[j] * c.scale);
-                }
-                fl.push(o.flags);
-            }
-            (data, fl)
-        });
-        let d = PyDict::new(py);
-        for (v, (_, c)) in data.into_iter().zip(&cols) {
-            d.set_item(c.name, v.into_pyarray(py))?;
-        }
-        d.set_item(columns::STATUS_COLUMN, fl.into_pyarray(py))?;
-        Ok(d)
+        let (data, fl) = py.detach(|| run_block(cue, st, nz, stick, &cols));
+        columns_dict(py, data, fl, &cols)
     }
 
     /// Re-trim on a constant input (and forget the time check's reference and fault).
